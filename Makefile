@@ -1,0 +1,24 @@
+# The two commands of the README. Each installs what it needs first.
+PYTHON ?= python
+PIP ?= $(PYTHON) -m pip
+
+.PHONY: install install-test run test lint bench
+
+install:
+	$(PIP) install -q -e .
+
+install-test:
+	$(PIP) install -q -e ".[test]"
+
+run: install
+	OMP_NUM_THREADS=2 $(PYTHON) -m phalanx train
+
+test: install-test
+	$(PYTHON) -m pytest -q -p no:cacheprovider tests
+	$(PYTHON) -m ruff check .
+
+lint:
+	$(PYTHON) -m ruff check . && $(PYTHON) -m ruff format --check .
+
+bench: install
+	$(PYTHON) bench/env_throughput.py
