@@ -1,0 +1,572 @@
+"""FormationEnv: teams of grid agents form a landmark pattern (thesis chapter 5).
+
+===================  ==========================================================================
+Agents               ``n_teams`` groups ``team0``, ``team1``, ... (at most 10); ``n_agents``
+                     agents in all (default: one per landmark), split evenly, first teams
+                     first. Agents are anonymous and homogeneous.
+Observation          ``(team, "observation")`` uint8 ``[B, n, C, 2k+1, 2k+1]`` 0/1 planes
+                     centred on the agent: 0 walls/obstacles/outside, 1 own-team agents (self
+                     included, committed ones too), 2 free own-team landmarks, then one plane per
+                     other team's agents (ascending team index) and, with several teams, one
+                     plane of the other teams' free landmarks. ``C = 3`` for one team, else
+                     ``n_teams + 3``; ``history=True`` appends the previous frame (``2C``).
+                     ``(team, "features")`` float ``[B, n, 9]``: last action one-hot (5), last
+                     reward, row / H, col / W, free own landmarks in view / (2k+1)^2.
+                     ``(team, "committed")`` bool ``[B, n]``.
+Actions              ``(team, "action")`` int64 ``[B, n]``: 0 stay, 1 up, 2 down, 3 left, 4 right.
+Rewards              ``(team, "reward")`` ``[B, n, 1]``: +10 on the step an agent commits (it
+                     stays on a free landmark of its own team), -0.05 for every step it ends
+                     uncommitted, 0 once committed; plus the optional team term.
+Episode end          terminated when every landmark or every agent is committed, truncated at
+                     ``max_steps``. Root ``done``/``terminated``/``truncated`` ``[B, 1]``;
+                     per agent ``terminated = committed | terminated``.
+Metrics (root, [B])  ``coverage`` (committed landmarks / landmarks), ``success`` (1.0 on the
+                     final step of an episode whose coverage >= ``success_threshold``, else 0.0,
+                     also before the end), ``n_committed``.
+===================  ==========================================================================
+
+Rules (DESIGN.md "FormationEnv"): moves are simultaneous (:func:`~phalanx.envs.grid.resolve_moves`):
+a move into a wall, the border or a cell occupied at the start of the step fails, and one
+seeded-random mover wins a contested free cell. An agent that chooses "stay" (0) on a free
+landmark of its own team commits: it gets +10 once, keeps occupying its cell, never moves again
+and is done. Choices written down here (DESIGN.md is silent on them):
+
+- The landmark planes show *free* landmarks only: a landmark under a committed agent
+  disappears from every view (the agent itself still shows on the agent planes), so a visible
+  landmark is always a goal someone can still take.
+- Team term: with ``team_reward = c``, on every step each teammate that was not committed at
+  the start of the step also gets ``c x`` (landmarks of its team newly covered this step) /
+  (landmarks of its team), i.e. ``c`` is what the whole team earns, per agent, for covering all
+  of its landmarks. ``c = 0`` (default) is the thesis's reward.
+- Landmarks of several teams are split spatially: landmarks sorted in column-major order
+  (left to right, then top to bottom), cut into ``n_teams`` runs of near-equal size, so team 0
+  gets the left part of the pattern.
+- ``shape="random"`` draws a new pattern per sub-env at every reset with exactly
+  ``n_landmarks`` landmarks (default: ``n_agents``, else ~3.1 % of the cells, the thesis's 700
+  on 150x150). Obstacles (``obstacle_density`` x cells, on cells that are not landmarks) are
+  drawn anew at every reset; agents spawn on distinct random non-wall cells anywhere.
+- ``layout``: ``#`` wall, ``L`` landmark, ``A`` agent, ``.`` floor; one team; agent index =
+  reading order; fixes the grid size and the agents (spawns are the same at every reset).
+"""
+
+from __future__ import annotations
+
+import math
+import os
+import textwrap
+
+import numpy as np
+import torch
+from tensordict import TensorDict, TensorDictBase
+from torch import Tensor
+
+from .base import GridEnvBase
+from .grid import MOVES_5, random_free_cells, resolve_moves
+from .shapes import load_shape, random_landmarks
+
+#: reward of the commit step, and per step for every agent that ends a step uncommitted.
+COMMIT_REWARD = 10.0
+STEP_REWARD = -0.05
+#: default landmark density of random shapes (thesis: up to 700 landmarks on 150x150).
+RANDOM_DENSITY = 700 / (150 * 150)
+MAX_TEAMS = 10
+N_FEATURES = 9
+LAYOUT_CHARS = "#LA."
+
+
+def parse_layout(layout: str) -> tuple[Tensor, Tensor, Tensor]:
+    """ASCII map -> ``(walls [H, W] bool, landmarks [H, W] bool, agents [n, 2] int64)``.
+
+    Rows are dedented and blank lines at both ends dropped; every row must have the same length.
+    """
+    lines = textwrap.dedent(layout).strip("\n").splitlines()
+    lines = [line.rstrip() for line in lines]
+    if not lines or not any(lines):
+        raise ValueError("layout is empty.")
+    width = len(lines[0])
+    for row, line in enumerate(lines):
+        if len(line) != width:
+            raise ValueError(
+                f"layout row {row} has {len(line)} characters, expected {width}: {line!r}."
+            )
+        for col, char in enumerate(line):
+            if char not in LAYOUT_CHARS:
+                raise ValueError(
+                    f"layout character {char!r} at row {row}, col {col} is not one of "
+                    f"'#' wall, 'L' landmark, 'A' agent, '.' floor."
+                )
+    grid = np.array([list(line) for line in lines])
+    agents = torch.from_numpy(np.argwhere(grid == "A")).to(torch.int64)
+    return torch.from_numpy(grid == "#"), torch.from_numpy(grid == "L"), agents
+
+
+def split_evenly(total: int, parts: int) -> list[int]:
+    """``total`` items in ``parts`` near-equal runs, the first runs one larger."""
+    return [total // parts + (index < total % parts) for index in range(parts)]
+
+
+def split_landmarks(landmarks: Tensor, counts: list[int]) -> Tensor:
+    """Owner team per cell, ``[b, H*W]`` int64 (-1: no landmark), from ``[b, H, W]`` masks.
+
+    Landmarks are taken in column-major order and cut into runs of ``counts`` (one per team).
+    """
+    batch, height, width = landmarks.shape
+    cells = height * width
+    device = landmarks.device
+    cell = torch.arange(cells, device=device)
+    column_major = (cell % width) * height + cell // width
+    key = torch.where(landmarks.reshape(batch, cells), column_major, cells + column_major)
+    order = key.argsort(dim=1)
+    teams = torch.arange(len(counts), device=device)
+    by_rank = torch.full((cells,), -1, dtype=torch.int64, device=device)
+    by_rank[: sum(counts)] = teams.repeat_interleave(torch.tensor(counts, device=device))
+    owner = torch.empty(batch, cells, dtype=torch.int64, device=device)
+    return owner.scatter_(1, order, by_rank.expand(batch, cells))
+
+
+class FormationEnv(GridEnvBase):
+    """Pattern formation on a grid with ``n_teams`` teams (see the module docstring).
+
+    Args:
+        num_envs: batched sub-environments ``B``.
+        height, width: grid size (``None`` with a ``layout``, which fixes it).
+        n_agents: agents in all teams together; ``None``: one per landmark.
+        shape: "random", a name of :data:`~phalanx.envs.shapes.SHAPE_NAMES`, a ``.txt``/``.png``
+            path or a bool tensor ``[h, w]`` (see :func:`~phalanx.envs.shapes.load_shape`).
+        n_teams: number of teams (1..10), each with its own landmarks.
+        view_radius: ``k``; views are ``(2k+1) x (2k+1)``.
+        max_steps: truncation horizon.
+        obstacle_density: share of cells turned into random walls at every reset.
+        layout: ASCII map for scripted scenarios (see :func:`parse_layout`).
+        n_landmarks: landmarks of a random shape (default ``n_agents`` or ~3.1 % of cells).
+        team_reward: coefficient of the team term (0 = the thesis's reward).
+        success_threshold: coverage needed at the end of an episode for ``success``.
+        history: append the previous frame's planes to the observation (thesis: t and t-1).
+        device: torch device of every tensor.
+        seed: seed of the env's generator (shapes, obstacles, spawns, contested cells).
+    """
+
+    def __init__(
+        self,
+        *,
+        num_envs: int,
+        height: int | None = None,
+        width: int | None = None,
+        n_agents: int | None = None,
+        shape: str | os.PathLike | Tensor = "random",
+        n_teams: int = 1,
+        view_radius: int,
+        max_steps: int,
+        obstacle_density: float = 0.0,
+        layout: str | None = None,
+        n_landmarks: int | None = None,
+        team_reward: float = 0.0,
+        success_threshold: float = 0.85,
+        history: bool = False,
+        device: torch.device | str = "cpu",
+        seed: int | None = None,
+    ) -> None:
+        if not isinstance(n_teams, int) or not 1 <= n_teams <= MAX_TEAMS:
+            raise ValueError(f"n_teams must be an integer in 1..{MAX_TEAMS}, got {n_teams!r}.")
+        _check_positive_int("max_steps", max_steps)
+        if not 0.0 <= obstacle_density < 1.0:
+            raise ValueError(f"obstacle_density must be in [0, 1), got {obstacle_density}.")
+        if not 0.0 <= success_threshold <= 1.0:
+            raise ValueError(f"success_threshold must be in [0, 1], got {success_threshold}.")
+        if not math.isfinite(team_reward):
+            raise ValueError(f"team_reward must be a finite number, got {team_reward}.")
+        walls, landmarks, spawn = self._parse_world(layout, height, width, shape, n_teams)
+        self.height, self.width = walls.shape
+        self.n_teams = n_teams
+        self.max_steps = max_steps
+        self.team_reward = float(team_reward)
+        self.success_threshold = float(success_threshold)
+        self.history = bool(history)
+        self.obstacle_density = float(obstacle_density)
+        self.random_shape = landmarks is None
+        cells = self.height * self.width
+        if self.random_shape:
+            total = n_landmarks if n_landmarks is not None else n_agents
+            total = max(1, round(RANDOM_DENSITY * cells)) if total is None else total
+            _check_positive_int("n_landmarks", total)
+        else:
+            if n_landmarks is not None:
+                raise ValueError(
+                    f"n_landmarks={n_landmarks} only applies to shape='random' without 'L' "
+                    "cells in the layout."
+                )
+            landmarks = landmarks & ~walls
+            total = int(landmarks.sum())
+            if total == 0:
+                raise ValueError("every landmark of the shape lies under a wall.")
+        landmark_counts = split_evenly(total, n_teams)
+        if spawn is not None:
+            if n_agents is not None and n_agents != spawn.shape[0]:
+                raise ValueError(
+                    f"n_agents={n_agents} differs from the layout's {spawn.shape[0]} agents."
+                )
+            n_agents = spawn.shape[0]
+        elif n_agents is None:
+            n_agents = total
+        _check_positive_int("n_agents", n_agents)
+        agent_counts = split_evenly(n_agents, n_teams)
+        if min(landmark_counts) == 0 or min(agent_counts) == 0:
+            raise ValueError(
+                f"{n_teams} teams need at least one landmark and one agent each, got "
+                f"{total} landmarks and {n_agents} agents."
+            )
+        self.n_obstacles = round(obstacle_density * cells)
+        self._check_room(walls, total, n_agents, spawn)
+        self.n_landmarks = total
+        self.n_agents = n_agents
+        self.landmark_counts = landmark_counts
+        self.agent_counts = agent_counts
+        self.n_obs_channels = 3 if n_teams == 1 else n_teams + 3
+        super().__init__(
+            num_envs=num_envs,
+            groups={f"team{team}": n for team, n in enumerate(agent_counts)},
+            n_channels=self.n_obs_channels * (2 if self.history else 1),
+            view_radius=view_radius,
+            n_features=N_FEATURES,
+            n_actions=5,
+            flag_key="committed",
+            root_metrics=("coverage", "success", "n_committed"),
+            device=device,
+            seed=seed,
+        )
+        self.groups = list(self.group_map)
+        self._init_static(walls, landmarks, spawn)
+        self._init_state()
+
+    @staticmethod
+    def _parse_world(layout, height, width, shape, n_teams):
+        """``(walls [H, W], landmarks [H, W] | None (random), spawn [n, 2] | None)``."""
+        if layout is None:
+            _check_positive_int("height", height)
+            _check_positive_int("width", width)
+            walls = torch.zeros(height, width, dtype=torch.bool)
+            if isinstance(shape, str) and shape == "random":
+                return walls, None, None
+            return walls, load_shape(shape, height, width), None
+        if not isinstance(layout, str):
+            raise ValueError(f"layout must be an ASCII map string, got {type(layout).__name__}.")
+        walls, landmarks, spawn = parse_layout(layout)
+        for name, value, size in (
+            ("height", height, walls.shape[0]),
+            ("width", width, walls.shape[1]),
+        ):
+            if value is not None and value != size:
+                raise ValueError(f"{name}={value} differs from the layout's {name} {size}.")
+        if n_teams != 1:
+            raise ValueError(f"a layout holds one team, got n_teams={n_teams}.")
+        if spawn.shape[0] == 0:
+            raise ValueError("the layout has no agent ('A').")
+        if landmarks.any():
+            if not (isinstance(shape, str) and shape == "random"):
+                raise ValueError(
+                    f"give landmarks either as 'L' in the layout or as shape, not both "
+                    f"(shape={shape!r})."
+                )
+            return walls, landmarks, spawn
+        if isinstance(shape, str) and shape == "random":
+            return walls, None, spawn
+        return walls, load_shape(shape, *walls.shape), spawn
+
+    def _check_room(self, walls: Tensor, total: int, n_agents: int, spawn: Tensor | None) -> None:
+        open_cells = int((~walls).sum())
+        if total > open_cells:
+            raise ValueError(f"{total} landmarks do not fit in {open_cells} free cells.")
+        spare = open_cells - total - (0 if spawn is None else spawn.shape[0])
+        if self.n_obstacles > spare:
+            raise ValueError(
+                f"obstacle_density={self.obstacle_density} asks for {self.n_obstacles} obstacles, "
+                f"but only {spare} cells are neither wall, landmark nor agent spawn."
+            )
+        if n_agents > open_cells - self.n_obstacles:
+            raise ValueError(
+                f"n_agents={n_agents} is more than the {open_cells - self.n_obstacles} free cells."
+            )
+
+    # ----------------------------------------------------------------------------- set-up
+
+    def _init_static(self, walls: Tensor, landmarks: Tensor | None, spawn: Tensor | None) -> None:
+        device, teams, radius = self.device, self.n_teams, self.view_radius
+        side = 2 * radius + 1
+        self._static_walls = walls.reshape(-1).to(device)
+        self._static_owner = None
+        if landmarks is not None:
+            owner = split_landmarks(landmarks.unsqueeze(0).to(device), self.landmark_counts)
+            self._static_owner = owner[0]
+        self._spawn = None if spawn is None else (spawn[:, 0] * self.width + spawn[:, 1]).to(device)
+        self._team = torch.arange(teams, device=device).repeat_interleave(
+            torch.tensor(self.agent_counts, device=device)
+        )
+        self._team_onehot = torch.nn.functional.one_hot(self._team, teams).float()
+        self._team_landmarks = torch.tensor(self.landmark_counts, device=device, dtype=torch.float)
+        # Packed planes: bit 0 wall, 1+t agents of team t, 1+T+t free landmarks of team t,
+        # 1+2T+t free landmarks of teams other than t (several teams only).
+        n_bits = 1 + (2 if teams == 1 else 3) * teams
+        self._pack_dtype = torch.uint8 if n_bits <= 8 else torch.int32
+        self._agent_shift = 1 + self._team
+        self._landmark_shift = 1 + teams + self._team
+        shifts = [torch.zeros_like(self._team), self._agent_shift, self._landmark_shift]
+        if teams > 1:
+            others = torch.arange(teams, device=device).expand(teams, teams)
+            others = others[~torch.eye(teams, dtype=torch.bool, device=device)].view(teams, -1)
+            shifts += list((1 + others[self._team]).unbind(1)) + [1 + 2 * teams + self._team]
+        shift = torch.stack(shifts, dim=1).to(self._pack_dtype)
+        self._channel_shift = (
+            shift[:1].view(1, 1, -1, 1, 1) if teams == 1 else shift.view(1, self.n_agents, -1, 1, 1)
+        )
+        one = torch.ones((), dtype=self._pack_dtype, device=device)
+        self._agent_bit = one << self._agent_shift.to(self._pack_dtype)
+        landmark_bits = one << self._landmark_shift.to(self._pack_dtype)
+        if teams > 1:
+            all_others = sum(1 << (1 + 2 * teams + team) for team in range(teams))
+            other_bits = all_others - (1 << (1 + 2 * teams + self._team))
+            landmark_bits = landmark_bits | other_bits.to(self._pack_dtype)
+        self._commit_keep = ~landmark_bits
+        self._padded_width = self.width + 2 * radius
+        span = torch.arange(side, device=device)
+        self._window = (span.view(-1, 1) * self._padded_width + span.view(1, -1)).view(
+            1, 1, side, side
+        )
+        self._moves = MOVES_5.to(device)
+
+    def _init_state(self) -> None:
+        batch, n, device = self.num_envs, self.n_agents, self.device
+        cells = self.height * self.width
+        radius, side = self.view_radius, 2 * self.view_radius + 1
+        padded = torch.ones(
+            batch,
+            self.height + 2 * radius,
+            self._padded_width,
+            dtype=self._pack_dtype,
+            device=device,
+        )
+        self._packed = padded.view(batch, -1)
+        self._walls = torch.zeros(batch, cells, dtype=torch.bool, device=device)
+        self._owner = torch.full((batch, cells), -1, dtype=torch.int64, device=device)
+        self._pos = torch.zeros(batch, n, 2, dtype=torch.int64, device=device)
+        self._committed = torch.zeros(batch, n, dtype=torch.bool, device=device)
+        self._last_action = torch.zeros(batch, n, dtype=torch.int64, device=device)
+        self._last_reward = torch.zeros(batch, n, dtype=torch.float32, device=device)
+        self._steps = torch.zeros(batch, dtype=torch.int64, device=device)
+        self._present = torch.ones(batch, n, dtype=torch.bool, device=device)
+        self._window_index = torch.empty(batch, n, side, side, dtype=torch.int64, device=device)
+        channels = self.n_obs_channels * (2 if self.history else 1)
+        self._last_obs = torch.zeros(
+            batch, n, channels, side, side, dtype=torch.uint8, device=device
+        )
+
+    # ----------------------------------------------------------------------------- reset
+
+    def _reset(self, tensordict: TensorDictBase | None = None, **kwargs) -> TensorDictBase:
+        envs = self.reset_mask(tensordict).nonzero().squeeze(1)
+        if envs.numel():
+            self._new_episodes(envs)
+        frame = self._frame()
+        if self.history:
+            fresh = torch.cat([frame[envs], frame[envs]], dim=2)
+            obs = self._last_obs.clone()
+            obs[envs] = fresh
+        else:
+            obs = frame
+        self._last_obs = obs
+        zeros = torch.zeros(self.num_envs, 1, dtype=torch.bool, device=self.device)
+        return self._output(obs, None, zeros, zeros, zeros)
+
+    def _new_episodes(self, envs: Tensor) -> None:
+        count, cells = envs.numel(), self.height * self.width
+        walls = self._static_walls.expand(count, cells)
+        if self.random_shape:
+            landmarks = random_landmarks(
+                count, self.height, self.width, self.n_landmarks,
+                blocked=walls, generator=self.generator, device=self.device,
+            )  # fmt: skip
+            owner = split_landmarks(landmarks, self.landmark_counts)
+        else:
+            owner = self._static_owner.expand(count, cells)
+        if self.n_obstacles:
+            room = ~walls & owner.lt(0)
+            if self._spawn is not None:
+                room = room.clone()
+                room[:, self._spawn] = False
+            obstacles = random_free_cells(room, self.n_obstacles, self.generator)
+            walls = walls.clone().scatter_(1, obstacles, True)
+        if self._spawn is not None:
+            spawn = self._spawn.expand(count, -1)
+        else:
+            spawn = random_free_cells(~walls, self.n_agents, self.generator)
+        self._walls[envs] = walls
+        self._owner[envs] = owner
+        self._pos[envs] = torch.stack([spawn // self.width, spawn % self.width], dim=-1)
+        self._committed[envs] = False
+        self._last_action[envs] = 0
+        self._last_reward[envs] = 0.0
+        self._steps[envs] = 0
+        self._paint(envs, walls, owner, spawn)
+
+    def _paint(self, envs: Tensor, walls: Tensor, owner: Tensor, spawn: Tensor) -> None:
+        """Rebuild the packed planes of ``envs`` from their walls, owners and agent cells."""
+        teams, dtype = self.n_teams, self._pack_dtype
+        one = torch.ones((), dtype=dtype, device=self.device)
+        has = owner.ge(0)
+        team = owner.clamp_min(0).to(dtype)
+        bits = walls.to(dtype) | torch.where(has, one << (1 + teams + team), 0).to(dtype)
+        if teams > 1:
+            all_others = sum(1 << (1 + 2 * teams + t) for t in range(teams))
+            others = all_others - (one.to(torch.int64) << (1 + 2 * teams + owner.clamp_min(0)))
+            bits = bits | torch.where(has, others, 0).to(dtype)
+        agents = self._agent_bit.expand(envs.numel(), -1)
+        bits = bits.scatter_reduce(1, spawn, agents, reduce="sum")
+        radius = self.view_radius
+        padded = self._packed.view(self.num_envs, self.height + 2 * radius, self._padded_width)
+        interior = padded[:, radius : radius + self.height, radius : radius + self.width]
+        interior[envs] = bits.view(-1, self.height, self.width)
+
+    # ----------------------------------------------------------------------------- step
+
+    def _step(self, tensordict: TensorDictBase) -> TensorDictBase:
+        action = self._gather_actions(tensordict)
+        pos, committed = self._pos, self._committed
+        cell = self._padded_cell(pos)
+        here = self._packed.gather(1, cell)
+        on_free_own = (here >> self._landmark_shift.to(here.dtype)) & 1
+        commit = ~committed & action.eq(0) & on_free_own.bool()
+        movable = ~committed & ~commit
+        new_pos, _ = resolve_moves(
+            pos, self._moves[action], movable, self._walls, self._present,
+            self.height, self.width, self.generator,
+        )  # fmt: skip
+        new_cell = self._padded_cell(new_pos)
+        packed = self._packed
+        packed.scatter_(1, cell, packed.gather(1, cell) & ~self._agent_bit)
+        kept = torch.where(commit, self._commit_keep, ~torch.zeros_like(self._commit_keep))
+        packed.scatter_(1, new_cell, (packed.gather(1, new_cell) | self._agent_bit) & kept)
+        now_committed = committed | commit
+        reward = torch.where(now_committed, 0.0, STEP_REWARD)
+        reward = torch.where(commit, COMMIT_REWARD, reward)
+        if self.team_reward:
+            gain = (commit.float() @ self._team_onehot) / self._team_landmarks
+            reward = reward + self.team_reward * gain[:, self._team] * ~committed
+        self._pos, self._committed = new_pos, now_committed
+        self._last_action = torch.where(committed, 0, action)
+        self._last_reward = reward
+        self._steps += 1
+        n_committed = now_committed.sum(1)
+        terminated = n_committed.eq(self.n_landmarks) | now_committed.all(1)
+        truncated = self._steps.ge(self.max_steps) & ~terminated
+        frame = self._frame()
+        obs = (
+            torch.cat([frame, self._last_obs[:, :, : self.n_obs_channels]], 2)
+            if self.history
+            else frame
+        )
+        self._last_obs = obs
+        return self._output(
+            obs, reward, terminated.unsqueeze(1), truncated.unsqueeze(1),
+            (terminated | truncated).unsqueeze(1),
+        )  # fmt: skip
+
+    def _gather_actions(self, tensordict: TensorDictBase) -> Tensor:
+        actions = [tensordict.get((group, "action")) for group in self.groups]
+        action = actions[0] if len(actions) == 1 else torch.cat(actions, dim=1)
+        return action.to(torch.int64).reshape(self.num_envs, self.n_agents)
+
+    def _padded_cell(self, pos: Tensor) -> Tensor:
+        radius = self.view_radius
+        return (pos[..., 0] + radius) * self._padded_width + pos[..., 1] + radius
+
+    def _frame(self) -> Tensor:
+        """Current planes of every agent, ``[B, n, C, S, S]`` uint8."""
+        batch, n = self.num_envs, self.n_agents
+        top_left = (self._pos[..., 0] * self._padded_width + self._pos[..., 1]).view(batch, n, 1, 1)
+        torch.add(top_left, self._window, out=self._window_index)
+        side = self._window.shape[-1]
+        values = self._packed.gather(1, self._window_index.view(batch, -1))
+        values = values.view(batch, n, 1, side, side)
+        if self._pack_dtype == torch.uint8:
+            frame = torch.empty(
+                batch, n, self.n_obs_channels, side, side, dtype=torch.uint8, device=self.device
+            )
+            torch.bitwise_right_shift(values, self._channel_shift, out=frame)
+            return frame.bitwise_and_(1)
+        return ((values >> self._channel_shift) & 1).to(torch.uint8)
+
+    def _output(
+        self,
+        obs: Tensor,
+        reward: Tensor | None,
+        terminated: Tensor,
+        truncated: Tensor,
+        done: Tensor,
+    ) -> TensorDictBase:
+        batch, n = self.num_envs, self.n_agents
+        committed = self._committed
+        landmarks_seen = obs[:, :, 2].sum((-1, -2), dtype=torch.float32) / obs[0, 0, 0].numel()
+        scale = torch.tensor([self.height, self.width], device=self.device, dtype=torch.float32)
+        features = torch.cat(
+            [
+                torch.nn.functional.one_hot(self._last_action, 5).float(),
+                self._last_reward.unsqueeze(-1),
+                self._pos.float() / scale,
+                landmarks_seen.unsqueeze(-1),
+            ],
+            dim=-1,
+        )
+        n_committed = committed.sum(1).float()
+        coverage = n_committed / self.n_landmarks
+        success = (done.squeeze(1) & coverage.ge(self.success_threshold)).float()
+        agent_terminated = committed.unsqueeze(-1) | terminated.unsqueeze(1)
+        agent_truncated = ~committed.unsqueeze(-1) & truncated.unsqueeze(1)
+        entries = {
+            "observation": obs,
+            "features": features,
+            "committed": committed.clone(),
+            "terminated": agent_terminated.expand(batch, n, 1),
+            "truncated": agent_truncated.expand(batch, n, 1),
+            "done": (agent_terminated | agent_truncated).expand(batch, n, 1),
+        }
+        if reward is not None:
+            entries["reward"] = reward.unsqueeze(-1)
+        out = {
+            "done": done,
+            "terminated": terminated,
+            "truncated": truncated,
+            "coverage": coverage,
+            "success": success,
+            "n_committed": n_committed,
+        }
+        start = 0
+        for group, size in zip(self.groups, self.agent_counts, strict=True):
+            part = {key: value[:, start : start + size] for key, value in entries.items()}
+            out[group] = TensorDict(part, batch_size=(batch, size), device=self.device)
+            start += size
+        return TensorDict(out, batch_size=(batch,), device=self.device)
+
+    # ----------------------------------------------------------------------------- views
+
+    def landmark_maps(self, env_index: int = 0) -> Tensor:
+        """All landmarks of sub-env ``env_index`` per team, ``[T, H, W]`` bool (covered too)."""
+        owner = self._owner[env_index].view(self.height, self.width)
+        return owner.unsqueeze(0) == torch.arange(self.n_teams, device=self.device).view(-1, 1, 1)
+
+    def render(self, env_index: int = 0) -> np.ndarray:
+        """RGB frame ``[H*cell, W*cell, 3]`` uint8 of sub-env ``env_index`` (via ``draw_grid``)."""
+        from .render import draw_grid
+
+        if not 0 <= env_index < self.num_envs:
+            raise ValueError(f"env_index {env_index} is outside 0..{self.num_envs - 1}.")
+        return draw_grid(
+            walls=self._walls[env_index].view(self.height, self.width).cpu().numpy(),
+            landmarks=list(self.landmark_maps(env_index).cpu().numpy()),
+            positions=self._pos[env_index].cpu().numpy(),
+            teams=self._team.cpu().numpy(),
+            committed=self._committed[env_index].cpu().numpy(),
+        )
+
+
+def _check_positive_int(name: str, value) -> None:
+    if not isinstance(value, (int, np.integer)) or isinstance(value, bool) or value < 1:
+        raise ValueError(f"{name} must be a positive integer, got {value!r}.")

@@ -1,0 +1,429 @@
+"""Landmark patterns for :class:`~phalanx.envs.formation.FormationEnv`.
+
+A pattern is a bool mask ``[H, W]`` (True = landmark). Sources:
+
+- :func:`random_landmarks`: domain randomization (thesis section 5.4.3). Every call draws a new
+  pattern per sub-env, mixing filled blobs (rotated ellipses), strokes (two-segment polylines,
+  1 to 4 cells wide) and scattered single cells, with **exactly** ``count`` landmarks. The
+  components are drawn as a score field (1 at a component's core, falling off with the
+  distance to it) and the ``count`` best cells are kept, so the count is met by growing or
+  thinning every component a little instead of cutting one off. Vectorized over sub-envs.
+- :func:`named_shape`: the thesis's test shapes "x", "o", "house", "dolphin", "mandala",
+  drawn procedurally as outlines at any grid size (strokes ``max(1, round(min(H, W) / 60))``
+  cells wide: 2 cells on 150x150, like the ~550-agent X of figure 5.9).
+- :func:`load_shape`: a name, a text file (``#`` = landmark, any other character empty),
+  a PNG (dark pixel, luminance < 128 after compositing on white, = landmark; one pixel one
+  cell) or a bool tensor ``[h, w]``. Files and tensors keep their size and are centred on the
+  grid; anything that does not fit, or holds no landmark, is a ``ValueError``.
+- :func:`spiral` and :func:`letter`: thin and thick test patterns for zero-shot evaluation.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+from pathlib import Path
+
+import numpy as np
+import torch
+from PIL import Image, ImageDraw, UnidentifiedImageError
+from torch import Tensor
+
+#: names accepted by :func:`named_shape`.
+SHAPE_NAMES = ("x", "o", "house", "dolphin", "mandala")
+#: file suffixes accepted by :func:`load_shape`.
+SHAPE_SUFFIXES = (".txt", ".png")
+
+# Dolphin silhouette facing right on a 100-unit canvas, (x, y) with y down: beak, melon,
+# falcate dorsal fin, flukes, belly and pectoral fin; drawn with a slight arch (leaping).
+_DOLPHIN = (
+    (99, 35), (90, 33.5), (86, 32.5), (84, 28), (80, 23), (74, 20), (62, 17), (54, 17), (50, 12),
+    (45, 6), (40, 3), (41, 8), (42, 13), (40, 19), (34, 21), (24, 27), (16, 32), (11, 34), (7, 29),
+    (3, 24), (4, 30), (7, 36), (3, 44), (5, 45), (11, 39), (18, 39), (28, 41), (40, 42), (56, 42),
+    (48, 51), (51, 52), (63, 41), (72, 40), (80, 39), (85, 37.5), (90, 36.5),
+)  # fmt: skip
+_DOLPHIN_EYE = (83, 30)
+_DOLPHIN_ARCH = 0.006
+
+# 5x7 glyphs for :func:`letter` (thick block letters).
+_GLYPHS = {
+    "A": (".###.", "#...#", "#...#", "#####", "#...#", "#...#", "#...#"),
+    "E": ("#####", "#....", "#....", "####.", "#....", "#....", "#####"),
+    "F": ("#####", "#....", "#....", "####.", "#....", "#....", "#...."),
+    "H": ("#...#", "#...#", "#...#", "#####", "#...#", "#...#", "#...#"),
+    "L": ("#....", "#....", "#....", "#....", "#....", "#....", "#####"),
+    "T": ("#####", "..#..", "..#..", "..#..", "..#..", "..#..", "..#.."),
+    "U": ("#...#", "#...#", "#...#", "#...#", "#...#", "#...#", ".###."),
+    "Z": ("#####", "....#", "...#.", "..#..", ".#...", "#....", "#####"),
+}
+
+
+def stroke_width(height: int, width: int) -> int:
+    """Outline width in cells of the named shapes on an ``height x width`` grid."""
+    return max(1, round(min(height, width) / 60))
+
+
+def _check_size(height: int, width: int) -> None:
+    for name, value in (("height", height), ("width", width)):
+        if not isinstance(value, int) or isinstance(value, bool) or value < 1:
+            raise ValueError(f"{name} must be a positive integer, got {value!r}.")
+
+
+def _canvas(height: int, width: int) -> tuple[Image.Image, ImageDraw.ImageDraw]:
+    image = Image.new("1", (width, height), 0)
+    return image, ImageDraw.Draw(image)
+
+
+def _to_mask(image: Image.Image) -> Tensor:
+    return torch.from_numpy(np.array(image, dtype=bool))
+
+
+def _box(height: int, width: int, margin: float = 0.08) -> tuple[float, float, float, float]:
+    """Centered square drawing box ``(left, top, side_x, side_y)`` in pixel units."""
+    side = min(height, width) * (1 - 2 * margin)
+    return (width - side) / 2, (height - side) / 2, side, side
+
+
+def _outline(filled: Tensor, stroke: int) -> Tensor:
+    """Cells of ``filled`` within ``stroke`` cells (chessboard distance) of its outside."""
+    outside = (~filled).float()[None, None]
+    padded = torch.nn.functional.pad(outside, (stroke,) * 4, value=1.0)
+    near = torch.nn.functional.max_pool2d(padded, 2 * stroke + 1, stride=1)[0, 0] > 0
+    return filled & near
+
+
+def _draw_x(height: int, width: int, stroke: int) -> Tensor:
+    image, draw = _canvas(height, width)
+    left, top, side_x, side_y = _box(height, width)
+    right, bottom = left + side_x - 1, top + side_y - 1
+    draw.line([(left, top), (right, bottom)], fill=1, width=stroke)
+    draw.line([(left, bottom), (right, top)], fill=1, width=stroke)
+    return _to_mask(image)
+
+
+def _draw_o(height: int, width: int, stroke: int) -> Tensor:
+    image, draw = _canvas(height, width)
+    left, top, side_x, side_y = _box(height, width)
+    draw.ellipse([left, top, left + side_x - 1, top + side_y - 1], outline=1, width=stroke)
+    return _to_mask(image)
+
+
+def _draw_house(height: int, width: int, stroke: int) -> Tensor:
+    image, draw = _canvas(height, width)
+    left, top, side_x, side_y = _box(height, width)
+    right, bottom = left + side_x - 1, top + side_y - 1
+    eaves = top + 0.42 * side_y
+    wall_left, wall_right = left + 0.12 * side_x, right - 0.12 * side_x
+    draw.rectangle([wall_left, eaves, wall_right, bottom], outline=1, width=stroke)
+    roof = [(left, eaves), ((left + right) / 2, top), (right, eaves)]
+    draw.line(roof, fill=1, width=stroke, joint="curve")
+    draw.line([(left, eaves), (right, eaves)], fill=1, width=stroke)
+    door_left, door_right = left + 0.42 * side_x, left + 0.58 * side_x
+    draw.rectangle([door_left, top + 0.70 * side_y, door_right, bottom], outline=1, width=stroke)
+    window = [left + 0.24 * side_x, top + 0.55 * side_y, left + 0.36 * side_x]
+    draw.rectangle([*window, top + 0.67 * side_y], outline=1, width=stroke)
+    mirrored = [right - 0.36 * side_x, top + 0.55 * side_y, right - 0.24 * side_x]
+    draw.rectangle([*mirrored, top + 0.67 * side_y], outline=1, width=stroke)
+    return _to_mask(image)
+
+
+def _fit_points(points: np.ndarray, height: int, width: int, margin: float) -> np.ndarray:
+    """Scale ``[m, 2]`` (x, y) points into the centred drawing box, keeping their aspect."""
+    left, top, side_x, side_y = _box(height, width, margin)
+    low, high = points.min(0), points.max(0)
+    scale = min((side_x - 1) / (high[0] - low[0]), (side_y - 1) / (high[1] - low[1]))
+    offset = np.array([left, top]) + (np.array([side_x, side_y]) - 1 - scale * (high - low)) / 2
+    return (points - low) * scale + offset
+
+
+def _draw_dolphin(height: int, width: int, stroke: int) -> Tensor:
+    raw = np.array((*_DOLPHIN, _DOLPHIN_EYE), dtype=np.float64)
+    raw[:, 1] += _DOLPHIN_ARCH * (raw[:, 0] - 50) ** 2
+    points = _fit_points(raw, height, width, margin=0.04)
+    image, draw = _canvas(height, width)
+    draw.polygon([tuple(point) for point in points[:-1]], fill=1)
+    filled = _to_mask(image)
+    eye_image, eye_draw = _canvas(height, width)
+    (eye_x, eye_y), radius = points[-1], max(0.5, stroke / 2)
+    eye_draw.ellipse([eye_x - radius, eye_y - radius, eye_x + radius, eye_y + radius], fill=1)
+    return _outline(filled, stroke) | (_to_mask(eye_image) & filled)
+
+
+def _draw_mandala(height: int, width: int, stroke: int) -> Tensor:
+    image, draw = _canvas(height, width)
+    left, top, side_x, side_y = _box(height, width, margin=0.04)
+    centre_x, centre_y = left + (side_x - 1) / 2, top + (side_y - 1) / 2
+    radius = (side_x - 1) / 2
+
+    def ring(r: float) -> None:
+        draw.ellipse(
+            [centre_x - r, centre_y - r, centre_x + r, centre_y + r], outline=1, width=stroke
+        )
+
+    for fraction in (1.0, 0.62, 0.2):
+        ring(fraction * radius)
+    petals = 8
+    for index in range(petals):
+        angle = 2 * math.pi * index / petals
+        petal_x = centre_x + 0.41 * radius * math.cos(angle)
+        petal_y = centre_y + 0.41 * radius * math.sin(angle)
+        petal_r = 0.21 * radius
+        box = [petal_x - petal_r, petal_y - petal_r, petal_x + petal_r, petal_y + petal_r]
+        draw.ellipse(box, outline=1, width=stroke)
+        outer_x = centre_x + 0.81 * radius * math.cos(angle + math.pi / petals)
+        outer_y = centre_y + 0.81 * radius * math.sin(angle + math.pi / petals)
+        dot_r = max(0.5, 0.07 * radius)
+        draw.ellipse([outer_x - dot_r, outer_y - dot_r, outer_x + dot_r, outer_y + dot_r], fill=1)
+    return _to_mask(image)
+
+
+_DRAWERS = {
+    "x": _draw_x,
+    "o": _draw_o,
+    "house": _draw_house,
+    "dolphin": _draw_dolphin,
+    "mandala": _draw_mandala,
+}
+
+
+def named_shape(name: str, height: int, width: int, stroke: int | None = None) -> Tensor:
+    """One of :data:`SHAPE_NAMES` rasterized to fill an ``height x width`` grid.
+
+    Args:
+        name: "x" (two thick diagonals), "o" (a ring), "house" (outline with roof, door and
+            windows), "dolphin" (silhouette outline with an eye), "mandala" (rings, petals
+            and dots).
+        stroke: line width in cells (default :func:`stroke_width`).
+
+    Returns:
+        ``[height, width]`` bool mask (CPU).
+    """
+    _check_size(height, width)
+    if name not in _DRAWERS:
+        raise ValueError(f"unknown shape name {name!r}; expected one of {', '.join(SHAPE_NAMES)}.")
+    return _DRAWERS[name](height, width, stroke_width(height, width) if stroke is None else stroke)
+
+
+def spiral(height: int, width: int, stroke: int = 1, turns: float = 3.0) -> Tensor:
+    """Archimedean spiral of ``stroke``-cell lines, centred (a thin zero-shot test shape).
+
+    Returns:
+        ``[height, width]`` bool mask.
+    """
+    _check_size(height, width)
+    if stroke < 1:
+        raise ValueError(f"stroke must be >= 1, got {stroke}.")
+    image, draw = _canvas(height, width)
+    left, top, side_x, side_y = _box(height, width, margin=0.04)
+    centre_x, centre_y = left + (side_x - 1) / 2, top + (side_y - 1) / 2
+    radius = (side_x - 1) / 2
+    samples = max(64, int(40 * turns * math.sqrt(radius + 1)))
+    angles = np.linspace(0.0, 2 * math.pi * turns, samples)
+    radii = radius * angles / angles[-1]
+    points = list(
+        zip(centre_x + radii * np.cos(angles), centre_y + radii * np.sin(angles), strict=True)
+    )
+    draw.line(points, fill=1, width=stroke, joint="curve")
+    return _to_mask(image)
+
+
+def letter(char: str, height: int, width: int) -> Tensor:
+    """Thick block letter (a 5x7 glyph scaled up, strokes ~1/7 of the height), centred.
+
+    ``char`` is one of "AEFHLTUZ". Returns a ``[height, width]`` bool mask.
+    """
+    _check_size(height, width)
+    glyph = _GLYPHS.get(char.upper()) if isinstance(char, str) else None
+    if glyph is None:
+        raise ValueError(f"letter {char!r} has no glyph; expected one of {''.join(_GLYPHS)}.")
+    cells = torch.tensor([[c == "#" for c in row] for row in glyph])
+    scale = max(1, min(int(height * 0.9) // 7, int(width * 0.9) // 5))
+    if height < 7 or width < 5:
+        raise ValueError(f"a letter needs a grid of at least 7x5 cells, got {height}x{width}.")
+    big = cells.repeat_interleave(scale, 0).repeat_interleave(scale, 1)
+    return center_mask(big, height, width, source=f"letter {char!r}")
+
+
+def center_mask(mask: Tensor, height: int, width: int, source: str = "shape") -> Tensor:
+    """Place ``mask`` ``[h, w]`` at the centre of an empty ``[height, width]`` grid."""
+    h, w = mask.shape
+    if h > height or w > width:
+        raise ValueError(f"{source} is {h}x{w} cells, larger than the {height}x{width} grid.")
+    out = torch.zeros(height, width, dtype=torch.bool)
+    top, left = (height - h) // 2, (width - w) // 2
+    out[top : top + h, left : left + w] = mask.to(torch.bool).cpu()
+    return out
+
+
+def _read_text(path: Path) -> Tensor:
+    try:
+        lines = path.read_text().splitlines()
+    except (OSError, UnicodeDecodeError) as error:
+        raise ValueError(f"cannot read shape file {str(path)!r}: {error}") from None
+    while lines and not lines[-1].strip():
+        lines.pop()
+    if not lines:
+        raise ValueError(f"shape file {str(path)!r} is empty.")
+    width = max(len(line) for line in lines)
+    return torch.tensor([[c == "#" for c in line.ljust(width)] for line in lines])
+
+
+def _read_png(path: Path) -> Tensor:
+    try:
+        with Image.open(path) as image:
+            rgba = image.convert("RGBA")
+    except (OSError, UnidentifiedImageError, ValueError) as error:
+        raise ValueError(f"cannot read shape image {str(path)!r}: {error}") from None
+    white = Image.new("RGBA", rgba.size, (255, 255, 255, 255))
+    grey = Image.alpha_composite(white, rgba).convert("L")
+    return torch.from_numpy(np.array(grey) < 128)
+
+
+def load_shape(shape: str | os.PathLike | Tensor, height: int, width: int) -> Tensor:
+    """Static landmark mask ``[height, width]`` bool from a name, a file or a tensor.
+
+    Args:
+        shape: a name of :data:`SHAPE_NAMES`, a path to a ``.txt`` (``#`` = landmark) or
+            ``.png`` (dark = landmark) file, or a tensor ``[h, w]`` (bool or 0/1). Files and
+            tensors keep their size and are centred.
+
+    Raises:
+        ValueError: unknown name, missing/unreadable/empty file, a pattern larger than the
+            grid, or one without any landmark; the message names the value.
+    """
+    _check_size(height, width)
+    if isinstance(shape, Tensor):
+        if shape.dim() != 2:
+            raise ValueError(f"a shape tensor must be [H, W], got shape {tuple(shape.shape)}.")
+        mask, source = shape.detach().cpu() != 0, f"shape tensor {tuple(shape.shape)}"
+    elif isinstance(shape, str) and shape in _DRAWERS:
+        mask, source = named_shape(shape, height, width), f"shape {shape!r}"
+    elif isinstance(shape, (str, os.PathLike)):
+        path = Path(shape)
+        if path.suffix.lower() not in SHAPE_SUFFIXES:
+            raise ValueError(
+                f"unknown shape {str(shape)!r}: expected 'random', one of "
+                f"{', '.join(SHAPE_NAMES)}, a .txt or .png file, or a bool tensor [H, W]."
+            )
+        if not path.is_file():
+            raise ValueError(f"shape file {str(shape)!r} does not exist.")
+        reader = _read_png if path.suffix.lower() == ".png" else _read_text
+        mask, source = reader(path), f"shape file {str(shape)!r}"
+    else:
+        raise ValueError(f"unknown shape {shape!r}: expected a name, a file path or a tensor.")
+    if not mask.any():
+        raise ValueError(f"{source} contains no landmark.")
+    return center_mask(mask, height, width, source=source)
+
+
+def _grid_coords(height: int, width: int, device: torch.device) -> tuple[Tensor, Tensor]:
+    rows = torch.arange(height, device=device, dtype=torch.float32).view(-1, 1)
+    cols = torch.arange(width, device=device, dtype=torch.float32).view(1, -1)
+    return rows.expand(height, width).reshape(-1), cols.expand(height, width).reshape(-1)
+
+
+def _blob_scores(rows: Tensor, cols: Tensor, size: tuple[int, int], budget: Tensor, rand) -> Tensor:
+    """``[b, HW]`` max over ``[b, K]`` rotated ellipses of ``1 - distance / radius``."""
+    (height, width), batch, slots = size, budget.shape[0], 6
+    active = rand(batch, slots) < rand(batch, 1).clamp_min(1 / slots)
+    active[:, 0] = True
+    size = (0.5 + rand(batch, slots)) * active
+    area = budget.view(-1, 1) * size**2 / (size**2).sum(1, keepdim=True)
+    radius = (area / math.pi).sqrt().clamp_min(0.5).unsqueeze(-1)
+    centre_r = (rand(batch, slots) * height).unsqueeze(-1)
+    centre_c = (rand(batch, slots) * width).unsqueeze(-1)
+    angle = (rand(batch, slots) * math.pi).unsqueeze(-1)
+    stretch = (0.5 + 1.5 * rand(batch, slots)).sqrt().unsqueeze(-1)
+    d_r, d_c = rows - centre_r, cols - centre_c
+    along = d_r * angle.cos() + d_c * angle.sin()
+    across = d_c * angle.cos() - d_r * angle.sin()
+    distance = ((along / stretch) ** 2 + (across * stretch) ** 2).sqrt()
+    score = 1 - distance / radius
+    return torch.where(active.unsqueeze(-1), score, -math.inf).amax(1)
+
+
+def _stroke_scores(
+    rows: Tensor, cols: Tensor, size: tuple[int, int], budget: Tensor, rand
+) -> Tensor:
+    """``[b, HW]`` max over ``[b, K]`` two-segment strokes of ``1 - distance / half_width``."""
+    (height, width), batch, slots = size, budget.shape[0], 6
+    active = rand(batch, slots) < rand(batch, 1).clamp_min(1 / slots)
+    active[:, 0] = True
+    half_width = 0.75 + (rand(batch, slots) * 4).floor() * 0.5
+    weight = (0.5 + rand(batch, slots)) * active
+    area = budget.view(-1, 1) * weight / weight.sum(1, keepdim=True)
+    length = (area / (2 * half_width)).clamp(1.0, 1.5 * (height + width))
+    start_r, start_c = rand(batch, slots) * height, rand(batch, slots) * width
+    angle = rand(batch, slots) * 2 * math.pi
+    bend = angle + (rand(batch, slots) - 0.5) * 2.5
+    mid_r, mid_c = start_r + 0.5 * length * angle.sin(), start_c + 0.5 * length * angle.cos()
+    end_r, end_c = mid_r + 0.5 * length * bend.sin(), mid_c + 0.5 * length * bend.cos()
+    distance = torch.minimum(
+        _segment_distance(rows, cols, start_r, start_c, mid_r, mid_c),
+        _segment_distance(rows, cols, mid_r, mid_c, end_r, end_c),
+    )
+    score = 1 - distance / half_width.unsqueeze(-1)
+    return torch.where(active.unsqueeze(-1), score, -math.inf).amax(1)
+
+
+def _segment_distance(
+    rows: Tensor, cols: Tensor, r0: Tensor, c0: Tensor, r1: Tensor, c1: Tensor
+) -> Tensor:
+    """``[b, K, HW]`` distance of every cell centre to segments ``[b, K]``."""
+    r0, c0, r1, c1 = (t.unsqueeze(-1) for t in (r0, c0, r1, c1))
+    seg_r, seg_c = r1 - r0, c1 - c0
+    length2 = (seg_r**2 + seg_c**2).clamp_min(1e-6)
+    t = (((rows - r0) * seg_r + (cols - c0) * seg_c) / length2).clamp(0, 1)
+    return ((rows - r0 - t * seg_r) ** 2 + (cols - c0 - t * seg_c) ** 2).sqrt()
+
+
+def random_landmarks(
+    num: int,
+    height: int,
+    width: int,
+    count: int,
+    *,
+    blocked: Tensor | None = None,
+    generator: torch.Generator | None = None,
+    device: torch.device | str = "cpu",
+) -> Tensor:
+    """``num`` fresh random patterns with exactly ``count`` landmarks each.
+
+    Each pattern spends a random share of ``count`` on scattered single cells (0-25 %), and
+    splits the rest at random between up to 6 blobs and up to 6 strokes.
+
+    Args:
+        blocked: ``[num, H*W]`` or ``[H*W]`` bool cells that may not hold a landmark (walls).
+        generator: the caller's seeded RNG (every draw comes from it).
+
+    Returns:
+        ``[num, height, width]`` bool.
+    """
+    _check_size(height, width)
+    cells = height * width
+    device = torch.device(device)
+    if num == 0:
+        return torch.zeros(0, height, width, dtype=torch.bool, device=device)
+    free = cells if blocked is None else int((~blocked.view(-1, cells)).sum(1).min())
+    if not 1 <= count <= free:
+        raise ValueError(f"a random shape needs 1 <= count <= {free} free cells, got {count}.")
+
+    def rand(*size: int) -> Tensor:
+        return torch.rand(size, generator=generator, device=device)
+
+    rows, cols = _grid_coords(height, width, device)
+    point_share = 0.25 * rand(num)
+    blob_share = (1 - point_share) * rand(num)
+    stroke_share = 1 - point_share - blob_share
+    # Overlaps eat area: aim the components ~15 % over their share and let top-k trim.
+    scores = torch.maximum(
+        _blob_scores(rows, cols, (height, width), 1.15 * count * blob_share, rand),
+        _stroke_scores(rows, cols, (height, width), 1.15 * count * stroke_share, rand),
+    )
+    points = rand(num, cells) < (point_share * count / cells).view(-1, 1)
+    scores = torch.where(points, 2.0, scores) + 1e-3 * rand(num, cells)
+    if blocked is not None:
+        scores = scores.masked_fill(blocked.view(-1, cells).expand(num, cells), -math.inf)
+    chosen = scores.topk(count, dim=1).indices
+    mask = torch.zeros(num, cells, dtype=torch.bool, device=device)
+    return mask.scatter_(1, chosen, True).view(num, height, width)
