@@ -1,0 +1,418 @@
+"""External multi-agent envs (MAgent2, VMAS, any PettingZoo parallel env) as Phalanx envs.
+
+Each factory returns a torchrl env whose groups carry what the Phalanx learners read
+(DESIGN.md "Data contract"), as far as the external env allows:
+
+==========================  ==================================  ==================================
+key                         shape                               notes
+==========================  ==================================  ==================================
+``(group, "observation")``  ``[B, n, C, H, W]`` or ``[B, n, D]``  float; images channel-first
+``(group, "action")``       ``[B, n]`` int64                    discrete (categorical) actions
+``(group, "reward")``       ``[B, n, 1]`` float32
+``(group, "done")`` etc.    ``[B, n, 1]`` bool                  also ``terminated``/``truncated``
+``(group, "alive")``        ``[B, n]`` bool                     False once the agent is out
+root ``done`` etc.          ``[B, 1]`` bool                     the episode is over
+==========================  ==================================  ==================================
+
+Everything else follows torchrl's conventions (for example PettingZoo's ``(group, "mask")`` and
+``(group, "action_mask")``, VMAS's ``(group, "info", ...)``). ``B`` is ``num_envs``: MAgent2 and
+PettingZoo envs run ``num_envs`` copies in a torchrl :class:`~torchrl.envs.SerialEnv` (or in
+worker processes with ``parallel=True``); VMAS is batched natively.
+
+A missing optional package raises one :class:`ImportError` naming what to install.
+"""
+
+from __future__ import annotations
+
+import functools
+import importlib
+import warnings
+from collections.abc import Mapping
+from types import ModuleType
+
+import torch
+from tensordict import TensorDictBase
+from torchrl.data import Categorical, Composite, TensorSpec
+from torchrl.envs import (
+    Compose,
+    EnvBase,
+    ParallelEnv,
+    PermuteTransform,
+    SerialEnv,
+    StepCounter,
+    Transform,
+    TransformedEnv,
+)
+
+#: smallest MAgent2 battle map (its generator refuses smaller ones).
+MAGENT2_MIN_MAP_SIZE = 12
+DONE_KEYS = ("done", "terminated", "truncated")
+
+
+def _require(module: str, *, needed_by: str, install: str) -> ModuleType:
+    """Import ``module`` or raise one ImportError sentence saying what to install."""
+    try:
+        return importlib.import_module(module)
+    except ImportError:
+        package = module.split(".")[0]
+        raise ImportError(
+            f"{needed_by} needs the optional package {package!r}, which is not installed: "
+            f"run `{install}`."
+        ) from None
+
+
+def _check_positive(**values: int) -> None:
+    for name, value in values.items():
+        if isinstance(value, bool) or not isinstance(value, int) or value < 1:
+            raise ValueError(f"{name} must be a positive integer, got {value!r}.")
+
+
+class AliveFlag(Transform):
+    """Adds ``(group, "alive")`` ``[*B, n]`` bool to every group.
+
+    Args:
+        groups: the groups to flag.
+        from_terminated: ``True``: alive = not ``(group, "terminated")`` (agents that died or
+            left stay flagged out; agents only truncated at the time limit are still alive).
+            ``False``: every agent is always alive (envs where agents never drop out).
+    """
+
+    def __init__(self, groups: list[str], *, from_terminated: bool) -> None:
+        super().__init__(in_keys=[], out_keys=[(group, "alive") for group in groups])
+        self.groups = list(groups)
+        self.from_terminated = from_terminated
+
+    def _call(self, next_tensordict: TensorDictBase) -> TensorDictBase:
+        for group in self.groups:
+            if self.from_terminated:
+                alive = ~next_tensordict.get((group, "terminated")).squeeze(-1)
+            else:
+                shape = next_tensordict.get(group).batch_size
+                alive = torch.ones(shape, dtype=torch.bool, device=next_tensordict.device)
+            next_tensordict.set((group, "alive"), alive)
+        return next_tensordict
+
+    def _reset(
+        self, tensordict: TensorDictBase, tensordict_reset: TensorDictBase
+    ) -> TensorDictBase:
+        return self._call(tensordict_reset)
+
+    def transform_observation_spec(self, observation_spec: Composite) -> Composite:
+        for group in self.groups:
+            group_spec = observation_spec[group]
+            group_spec["alive"] = Categorical(
+                2, shape=group_spec.shape, dtype=torch.bool, device=group_spec.device
+            )
+        return observation_spec
+
+
+class ExpandRootDone(Transform):
+    """Copies the root ``done``/``terminated``/``truncated`` ``[*B, 1]`` to every group.
+
+    For envs (VMAS) whose episode ends for all agents at once: each group gets the same flags
+    as ``[*B, n, 1]``, so learners that read per-agent done keys run unchanged.
+
+    Args:
+        group_sizes: group -> number of agents ``n``.
+    """
+
+    def __init__(self, group_sizes: Mapping[str, int]) -> None:
+        super().__init__(in_keys=[], out_keys=[])
+        self.group_sizes = dict(group_sizes)
+
+    def _root_keys(self, tensordict: TensorDictBase) -> list[str]:
+        present = set(tensordict.keys())
+        return [key for key in DONE_KEYS if key in present]
+
+    def _call(self, next_tensordict: TensorDictBase) -> TensorDictBase:
+        batch = next_tensordict.batch_size
+        for key in self._root_keys(next_tensordict):
+            root = next_tensordict.get(key)
+            for group, n in self.group_sizes.items():
+                flag = root.unsqueeze(-2).expand(*batch, n, 1).clone()
+                next_tensordict.set((group, key), flag)
+        return next_tensordict
+
+    def _reset(
+        self, tensordict: TensorDictBase, tensordict_reset: TensorDictBase
+    ) -> TensorDictBase:
+        return self._call(tensordict_reset)
+
+    def transform_done_spec(self, done_spec: Composite) -> Composite:
+        batch = done_spec.shape
+        present = set(done_spec.keys())
+        root_keys = [key for key in DONE_KEYS if key in present]
+        for group, n in self.group_sizes.items():
+            entries = {
+                key: Categorical(2, shape=(*batch, n, 1), dtype=torch.bool, device=done_spec.device)
+                for key in root_keys
+            }
+            done_spec[group] = Composite(entries, shape=(*batch, n), device=done_spec.device)
+        return done_spec
+
+
+def _group_sizes(env: EnvBase) -> dict[str, int]:
+    """Group -> number of agents, read from a (possibly batched) env's action spec."""
+    spec = env.full_action_spec
+    return {group: spec[group].shape[-1] for group in list(spec.keys())}
+
+
+def _check_discrete(env: EnvBase, source: str) -> None:
+    for group in _group_sizes(env):
+        spec: TensorSpec = env.full_action_spec[group, "action"]
+        if not isinstance(spec, Categorical):
+            raise ValueError(
+                f"{source}: group {group!r} has {type(spec).__name__} actions; Phalanx learners "
+                "need discrete actions (a gymnasium Discrete space)."
+            )
+
+
+def _pettingzoo_env(factory, *, device: torch.device | str, seed: int | None) -> EnvBase:
+    """One PettingZoo parallel env (built by ``factory()``) as a torchrl env with batch ``[]``."""
+    from torchrl.envs.libs.pettingzoo import PettingZooWrapper
+
+    with warnings.catch_warnings():
+        # torchrl 0.14 warns on every PettingZoo other than 1.24.3; DESIGN.md pins >= 1.27.
+        warnings.filterwarnings("ignore", message="PettingZoo in TorchRL is tested")
+        return PettingZooWrapper(
+            env=factory(),
+            use_mask=True,
+            done_on_any=False,
+            categorical_actions=True,
+            seed=seed,
+            device=device,
+        )
+
+
+def _batched(
+    factory, *, num_envs: int, parallel: bool, device: torch.device | str, seed: int | None
+) -> EnvBase:
+    make_one = functools.partial(_pettingzoo_env, factory, device=device, seed=seed)
+    batch_cls = ParallelEnv if parallel else SerialEnv
+    env = batch_cls(num_envs, make_one, device=device)
+    if seed is not None:
+        env.set_seed(seed)
+    return env
+
+
+def _with_group_map(env: TransformedEnv, batched: EnvBase) -> TransformedEnv:
+    """Give ``env`` the sub-envs' ``group_map`` (a batched env reports one per sub-env)."""
+    if batched.is_closed:
+        batched.start()
+    group_map = batched.group_map
+    env.group_map = dict(group_map[0] if isinstance(group_map, list) else group_map)
+    return env
+
+
+def _magent2_battle_factory(**kwargs):
+    battle_v4 = _require(
+        "magent2.environments.battle_v4",
+        needed_by="make_magent2_battle",
+        install='pip install "phalanx[magent2]"',
+    )
+    return battle_v4.parallel_env(**kwargs)
+
+
+def make_magent2_battle(
+    *,
+    map_size: int = 45,
+    num_envs: int = 1,
+    minimap_mode: bool = False,
+    max_cycles: int = 1000,
+    device: torch.device | str = "cpu",
+    seed: int | None = None,
+    parallel: bool = False,
+    **kwargs,
+) -> TransformedEnv:
+    """MAgent2 ``battle_v4`` through torchrl's ``PettingZooWrapper``.
+
+    Groups ``red`` and ``blue`` (MAgent2's ``red_i``/``blue_i``), ``n`` agents each (6 per team
+    at ``map_size=15``, 12 at 20, 162 at 45). MAgent2's view is 13x13 (view radius 6).
+
+    Keys (``B = num_envs``, ``C = 5`` planes, 7 more with ``minimap_mode``):
+        ``(group, "observation")`` float32 ``[B, n, C, 13, 13]`` (MAgent2's HxWxC, permuted);
+        ``(group, "action")`` int64 ``[B, n]`` in ``0..20``;
+        ``(group, "reward")`` ``[B, n, 1]``; ``(group, "done"|"terminated"|"truncated")``
+        ``[B, n, 1]``; ``(group, "alive")`` bool ``[B, n]`` (False once dead);
+        ``(group, "mask")`` bool ``[B, n]`` (torchrl's: still in ``env.agents``);
+        root ``done``/``terminated``/``truncated`` ``[B, 1]``: True when every agent is done
+        (``done_on_any=False``), i.e. at ``max_cycles`` or when MAgent2 ends the game.
+
+    Args:
+        map_size: side of the square map (>= 12).
+        num_envs: copies run in a torchrl ``SerialEnv`` (``ParallelEnv`` if ``parallel``).
+        minimap_mode: MAgent2's minimap planes.
+        max_cycles: steps before truncation.
+        device: torch device of the output tensors.
+        seed: seeds every copy (torchrl offsets the seed per copy).
+        parallel: run the copies in worker processes.
+        **kwargs: passed to ``battle_v4.parallel_env`` (reward arguments, ``extra_features``).
+    """
+    _check_positive(num_envs=num_envs, max_cycles=max_cycles, map_size=map_size)
+    if map_size < MAGENT2_MIN_MAP_SIZE:
+        raise ValueError(f"map_size must be >= {MAGENT2_MIN_MAP_SIZE} for MAgent2, got {map_size}.")
+    _require(
+        "magent2.environments.battle_v4",
+        needed_by="make_magent2_battle",
+        install='pip install "phalanx[magent2]"',
+    )
+    factory = functools.partial(
+        _magent2_battle_factory,
+        map_size=map_size,
+        minimap_mode=minimap_mode,
+        max_cycles=max_cycles,
+        **kwargs,
+    )
+    env = _batched(factory, num_envs=num_envs, parallel=parallel, device=device, seed=seed)
+    groups = list(_group_sizes(env))
+    if sorted(groups) != ["blue", "red"]:
+        raise ValueError(f"expected MAgent2 battle groups 'red' and 'blue', got {groups}.")
+    permute = PermuteTransform(
+        dims=[-1, -3, -2], in_keys=[(group, "observation") for group in groups]
+    )
+    return _with_group_map(
+        TransformedEnv(env, Compose(permute, AliveFlag(groups, from_terminated=True))), env
+    )
+
+
+def make_vmas(
+    *,
+    scenario: str,
+    num_envs: int,
+    device: torch.device | str = "cpu",
+    seed: int | None = None,
+    max_steps: int = 100,
+    **kwargs,
+) -> TransformedEnv:
+    """A VMAS scenario with discrete actions through torchrl's ``VmasEnv``.
+
+    Groups: VMAS's default grouping, usually one group ``agents`` (``agent_i``); scenarios with
+    differently named agents give one group per name prefix (see ``env.group_map``).
+
+    Keys (``B = num_envs``, ``D`` the scenario's observation size):
+        ``(group, "observation")`` float32 ``[B, n, D]``;
+        ``(group, "action")`` int64 ``[B, n]`` (VMAS's discrete actions, 5 for most scenarios);
+        ``(group, "reward")`` ``[B, n, 1]``; ``(group, "done"|"terminated"|"truncated")``
+        ``[B, n, 1]``, copies of the root flags (VMAS ends an episode for all agents at once);
+        ``(group, "alive")`` bool ``[B, n]``, always True; ``(group, "info", ...)`` VMAS's infos;
+        root ``done``/``terminated``/``truncated`` ``[B, 1]`` and ``step_count`` ``[B, 1]``:
+        ``truncated`` is set after ``max_steps`` steps (torchrl ``StepCounter``), ``terminated``
+        when the scenario itself ends.
+
+    Args:
+        scenario: VMAS scenario name (``"navigation"``, ``"balance"``...).
+        num_envs: vectorized copies.
+        device: torch device of the simulation and the output tensors.
+        seed: VMAS seed.
+        max_steps: steps before truncation.
+        **kwargs: scenario arguments (``n_agents=4``...).
+    """
+    _check_positive(num_envs=num_envs, max_steps=max_steps)
+    _require("vmas", needed_by="make_vmas", install='pip install "vmas==1.5.2"')
+    from torchrl.envs.libs.vmas import VmasEnv
+
+    if scenario not in VmasEnv.available_envs:
+        raise ValueError(
+            f"unknown VMAS scenario {scenario!r}; available: {', '.join(VmasEnv.available_envs)}."
+        )
+    env = VmasEnv(
+        scenario=scenario,
+        num_envs=num_envs,
+        continuous_actions=False,
+        categorical_actions=True,
+        max_steps=None,
+        seed=seed,
+        device=device,
+        **kwargs,
+    )
+    group_sizes = {group: len(agents) for group, agents in env.group_map.items()}
+    transforms = Compose(
+        StepCounter(max_steps=max_steps),
+        ExpandRootDone(group_sizes),
+        AliveFlag(list(group_sizes), from_terminated=False),
+    )
+    return TransformedEnv(env, transforms)
+
+
+def _load_callable(env_path: str):
+    module_name, sep, attribute = env_path.partition(":")
+    if not sep or not module_name or not attribute:
+        raise ValueError(f"env_path must look like 'package.module:callable', got {env_path!r}.")
+    module = _require(
+        module_name,
+        needed_by=f"make_pettingzoo({env_path!r})",
+        install=f"pip install {module_name.split('.')[0]}",
+    )
+    factory = getattr(module, attribute, None)
+    if not callable(factory):
+        raise ValueError(f"{env_path!r}: module {module_name!r} has no callable {attribute!r}.")
+    return factory
+
+
+def _parallel_factory(env_path: str, **kwargs):
+    pettingzoo = _require(
+        "pettingzoo", needed_by="make_pettingzoo", install='pip install "pettingzoo>=1.27"'
+    )
+    env = _load_callable(env_path)(**kwargs)
+    if not isinstance(env, pettingzoo.ParallelEnv):
+        raise ValueError(
+            f"{env_path!r} built a {type(env).__name__}, not a PettingZoo ParallelEnv "
+            "(for AEC envs pass their parallel_env callable)."
+        )
+    return env
+
+
+def make_pettingzoo(
+    *,
+    env_path: str,
+    num_envs: int = 1,
+    device: torch.device | str = "cpu",
+    seed: int | None = None,
+    channels_first: bool = False,
+    parallel: bool = False,
+    **kwargs,
+) -> TransformedEnv:
+    """Any PettingZoo ``ParallelEnv`` with discrete actions, through ``PettingZooWrapper``.
+
+    ``env_path`` is ``"package.module:callable"``; ``callable(**kwargs)`` must return a
+    ``ParallelEnv``, e.g. ``"pettingzoo.classic.rps_v2:parallel_env"``,
+    ``"magent2.environments.adversarial_pursuit_v4:parallel_env"`` or our own
+    ``"phalanx.envs.pettingzoo_api:battle_parallel_env"``.
+
+    Groups: torchrl's default grouping, agents ``<name>_<i>`` form group ``<name>``
+    (other names get a group each); see ``env.group_map``.
+
+    Keys (``B = num_envs``): ``(group, "observation")`` ``[B, n, *obs]`` as the env's space
+    gives it (image observations ``H x W x C`` become ``C x H x W`` with ``channels_first``;
+    Dict spaces stay nested, torchrl style); ``(group, "action")`` int64 ``[B, n]``;
+    ``(group, "reward")`` ``[B, n, 1]``; ``(group, "done"|"terminated"|"truncated")``
+    ``[B, n, 1]``; ``(group, "alive")`` bool ``[B, n]`` (False once the agent terminated);
+    ``(group, "mask")`` bool ``[B, n]``; ``(group, "action_mask")`` if the env gives one;
+    root ``done``/``terminated``/``truncated`` ``[B, 1]``, True when every agent is done.
+
+    Args:
+        env_path: import path of the env constructor.
+        num_envs: copies run in a torchrl ``SerialEnv`` (``ParallelEnv`` if ``parallel``).
+        device: torch device of the output tensors.
+        seed: seeds every copy.
+        channels_first: permute 3-D ``(group, "observation")`` from HxWxC to CxHxW.
+        parallel: run the copies in worker processes.
+        **kwargs: passed to the env constructor.
+    """
+    _check_positive(num_envs=num_envs)
+    factory = functools.partial(_parallel_factory, env_path, **kwargs)
+    env = _batched(factory, num_envs=num_envs, parallel=parallel, device=device, seed=seed)
+    _check_discrete(env, env_path)
+    groups = list(_group_sizes(env))
+    transforms = [AliveFlag(groups, from_terminated=True)]
+    if channels_first:
+        for group in groups:
+            shape = env.full_observation_spec[group, "observation"].shape
+            if len(shape) != 5:
+                raise ValueError(
+                    f"channels_first needs HxWxC observations; group {group!r} has "
+                    f"{tuple(shape[2:])}."
+                )
+        observation_keys = [(group, "observation") for group in groups]
+        transforms.insert(0, PermuteTransform(dims=[-1, -3, -2], in_keys=observation_keys))
+    return _with_group_map(TransformedEnv(env, Compose(*transforms)), env)
