@@ -547,6 +547,21 @@ class FormationEnv(GridEnvBase):
 
     # ----------------------------------------------------------------------------- views
 
+    @property
+    def positions(self) -> Tensor:
+        """(row, col) of every agent, ``[B, n_agents, 2]`` int64 (teams in group order)."""
+        return self._pos.clone()
+
+    @property
+    def agent_teams(self) -> Tensor:
+        """Team index of every agent, ``[n_agents]`` int64."""
+        return self._team.clone()
+
+    @property
+    def walls(self) -> Tensor:
+        """Walls and obstacles of every sub-env, ``[B, H, W]`` bool."""
+        return self._walls.view(self.num_envs, self.height, self.width).clone()
+
     def landmark_maps(self, env_index: int = 0) -> Tensor:
         """All landmarks of sub-env ``env_index`` per team, ``[T, H, W]`` bool (covered too)."""
         owner = self._owner[env_index].view(self.height, self.width)

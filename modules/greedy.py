@@ -1,0 +1,149 @@
+"""The ``greedy`` formation bot: a fixed yardstick that learns nothing.
+
+Per agent, from its own observation only (``(group, "observation")`` uint8
+``[*B, n, C, 2k+1, 2k+1]``, channel 0 walls, 1 own-team agents, 2 free own-team landmarks,
+then ``n_teams - 1`` planes of other teams' agents, as :class:`~phalanx.envs.formation.FormationEnv`
+lays them out; a history frame after them is ignored):
+
+1. standing on a free own landmark: stay (0), which commits;
+2. else, a free own landmark in view that no agent stands on: step toward the nearest one
+   (Manhattan distance; ties broken by a seeded draw), along the axis with the longer way
+   first, along the other one when the first step is blocked by a wall or an agent;
+3. else explore: keep the last move (read from ``(group, "features")[..., :5]``, the one-hot
+   last action) while it is not blocked, and turn to a random open direction when it is, with
+   probability ``turn_probability`` per step, or when no features are given.
+
+Writes ``(group, "action")`` int64 ``[*B, n]`` (0 stay, 1 up, 2 down, 3 left, 4 right).
+"""
+
+from __future__ import annotations
+
+import torch
+from tensordict import TensorDictBase
+from tensordict.nn import TensorDictModuleBase
+from torch import Tensor
+
+#: (d_row, d_col) of the four moves 1 up, 2 down, 3 left, 4 right.
+_STEPS = ((-1, 0), (1, 0), (0, -1), (0, 1))
+
+
+class GreedyFormationPolicy(TensorDictModuleBase):
+    """Walk to the nearest visible free landmark, commit on arrival, else explore.
+
+    Args:
+        group: the env group whose agents it drives (e.g. ``"team0"``).
+        view_radius: ``k`` of the observations (``[*B, n, C, 2k+1, 2k+1]``).
+        n_teams: teams in the env (tells which planes hold other teams' agents).
+        turn_probability: chance per step that an exploring agent picks a new direction.
+        seed: seed of the policy's own generator (ties and exploration).
+    """
+
+    def __init__(
+        self,
+        *,
+        group: str,
+        view_radius: int,
+        n_teams: int = 1,
+        turn_probability: float = 0.05,
+        seed: int | None = 0,
+    ) -> None:
+        super().__init__()
+        if view_radius < 1:
+            raise ValueError(f"GreedyFormationPolicy needs view_radius >= 1, got {view_radius}.")
+        if n_teams < 1:
+            raise ValueError(f"n_teams must be >= 1, got {n_teams}.")
+        self.group = group
+        self.view_radius = view_radius
+        self.n_teams = n_teams
+        self.turn_probability = float(turn_probability)
+        self.seed = 0 if seed is None else int(seed)
+        self.in_keys = [(group, "observation"), (group, "features")]
+        self.out_keys = [(group, "action")]
+        self._generators: dict[torch.device, torch.Generator] = {}
+        side = 2 * view_radius + 1
+        span = torch.arange(side) - view_radius
+        self.register_buffer("_d_row", span.view(-1, 1).expand(side, side).reshape(-1), False)
+        self.register_buffer("_d_col", span.view(1, -1).expand(side, side).reshape(-1), False)
+
+    @classmethod
+    def from_env(cls, env, group: str, seed: int | None = 0, **kwargs) -> GreedyFormationPolicy:
+        """Policy for ``group`` of a :class:`~phalanx.envs.formation.FormationEnv`-like env."""
+        return cls(
+            group=group,
+            view_radius=env.view_radius,
+            n_teams=getattr(env, "n_teams", 1),
+            seed=seed,
+            **kwargs,
+        )
+
+    def _generator(self, device: torch.device) -> torch.Generator:
+        if device not in self._generators:
+            self._generators[device] = torch.Generator(device=device).manual_seed(self.seed)
+        return self._generators[device]
+
+    def forward(self, tensordict: TensorDictBase) -> TensorDictBase:
+        obs = tensordict.get((self.group, "observation"))
+        side = 2 * self.view_radius + 1
+        channels = 2 + self.n_teams
+        if obs.dim() < 4 or obs.shape[-2:] != (side, side) or obs.shape[-3] < channels:
+            raise ValueError(
+                f"({self.group!r}, 'observation') must be [*B, n, C>={channels}, {side}, {side}] "
+                f"for view_radius={self.view_radius}, n_teams={self.n_teams}; got "
+                f"{tuple(obs.shape)}."
+            )
+        features = tensordict.get((self.group, "features"), None)
+        last = None if features is None else features[..., :5].argmax(-1).reshape(-1)
+        action = self.act(obs.reshape(-1, *obs.shape[-3:]), last)
+        tensordict.set((self.group, "action"), action.view(obs.shape[:-3]))
+        return tensordict
+
+    def act(self, obs: Tensor, last_action: Tensor | None = None) -> Tensor:
+        """Actions ``[m]`` for ``m`` flat observations ``[m, C, S, S]``."""
+        m, device = obs.shape[0], obs.device
+        generator = self._generator(device)
+        radius, side = self.view_radius, 2 * self.view_radius + 1
+        flat = obs[:, : 2 + self.n_teams].reshape(m, -1, side * side).bool()
+        walls, landmarks = flat[:, 0], flat[:, 2]
+        agents = flat[:, [1, *range(3, 2 + self.n_teams)]].any(1)
+        blocked = walls | agents
+        centre = radius * side + radius
+        on_landmark = landmarks[:, centre]
+        targets = landmarks & ~agents
+        noise = torch.rand(m, side * side, generator=generator, device=device)
+        distance = self._d_row.abs() + self._d_col.abs() + noise
+        distance = torch.where(targets, distance, torch.inf)
+        nearest = distance.argmin(1)
+        has_target = targets.any(1)
+        d_row, d_col = self._d_row[nearest], self._d_col[nearest]
+        vertical = torch.where(d_row < 0, 1, 2)
+        horizontal = torch.where(d_col < 0, 3, 4)
+        rows_first = d_row.abs() > d_col.abs()
+        first = torch.where(rows_first, vertical, horizontal)
+        second = torch.where(rows_first, horizontal, vertical)
+        second_useful = torch.where(rows_first, d_col != 0, d_row != 0)
+        neighbour = torch.tensor(
+            [(radius + dr) * side + radius + dc for dr, dc in _STEPS], device=device
+        )
+        open_step = ~blocked[:, neighbour]
+        first_open = open_step.gather(1, (first - 1).unsqueeze(1)).squeeze(1)
+        second_open = open_step.gather(1, (second - 1).unsqueeze(1)).squeeze(1) & second_useful
+        toward = torch.where(first_open, first, torch.where(second_open, second, 0))
+        explore = self._explore(open_step, last_action, generator)
+        action = torch.where(has_target & toward.ne(0), toward, explore)
+        return torch.where(on_landmark, 0, action)
+
+    def _explore(
+        self, open_step: Tensor, last_action: Tensor | None, generator: torch.Generator
+    ) -> Tensor:
+        m, device = open_step.shape[0], open_step.device
+        scores = torch.rand(m, 4, generator=generator, device=device)
+        scores = torch.where(open_step, scores, -1.0)
+        turn = scores.argmax(1) + 1
+        turn = torch.where(open_step.any(1), turn, 0)
+        if last_action is None:
+            return turn
+        moving = last_action.ge(1)
+        keep_open = open_step.gather(1, (last_action.clamp_min(1) - 1).unsqueeze(1)).squeeze(1)
+        keep = moving & keep_open
+        keep &= torch.rand(m, generator=generator, device=device) >= self.turn_probability
+        return torch.where(keep, last_action, turn)
