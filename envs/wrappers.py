@@ -157,6 +157,48 @@ def _group_sizes(env: EnvBase) -> dict[str, int]:
     return {group: spec[group].shape[-1] for group in list(spec.keys())}
 
 
+class FlattenDictObservation(Transform):
+    """Lifts the entries of a Dict observation one level up in each group.
+
+    ``(group, "observation", key)`` becomes ``(group, key)``, so a PettingZoo env whose agents
+    see ``Dict(observation=..., features=...)`` (ours, see :mod:`phalanx.envs.pettingzoo_api`)
+    gives the Phalanx keys ``(group, "observation")`` and ``(group, "features")``.
+
+    Args:
+        groups: the groups whose ``observation`` is a Composite.
+    """
+
+    def __init__(self, groups: list[str]) -> None:
+        super().__init__(in_keys=[], out_keys=[])
+        self.groups = list(groups)
+
+    def _call(self, next_tensordict: TensorDictBase) -> TensorDictBase:
+        for group in self.groups:
+            group_td = next_tensordict.get(group)
+            group_td.update(group_td.pop("observation"))
+        return next_tensordict
+
+    def _reset(
+        self, tensordict: TensorDictBase, tensordict_reset: TensorDictBase
+    ) -> TensorDictBase:
+        return self._call(tensordict_reset)
+
+    def transform_observation_spec(self, observation_spec: Composite) -> Composite:
+        for group in self.groups:
+            group_spec = observation_spec[group]
+            entries = group_spec["observation"]
+            del group_spec["observation"]
+            clashes = set(entries.keys()) & set(group_spec.keys())
+            if clashes:
+                raise ValueError(
+                    f"group {group!r}: Dict observation keys {sorted(clashes)} clash with "
+                    "the group's other entries."
+                )
+            for key in list(entries.keys()):
+                group_spec[key] = entries[key]
+        return observation_spec
+
+
 def _check_discrete(env: EnvBase, source: str) -> None:
     for group in _group_sizes(env):
         spec: TensorSpec = env.full_action_spec[group, "action"]
@@ -383,8 +425,10 @@ def make_pettingzoo(
     (other names get a group each); see ``env.group_map``.
 
     Keys (``B = num_envs``): ``(group, "observation")`` ``[B, n, *obs]`` as the env's space
-    gives it (image observations ``H x W x C`` become ``C x H x W`` with ``channels_first``;
-    Dict spaces stay nested, torchrl style); ``(group, "action")`` int64 ``[B, n]``;
+    gives it (image observations ``H x W x C`` become ``C x H x W`` with ``channels_first``);
+    a Dict space's entries are lifted to ``(group, key)`` (``Dict(observation, features)``
+    gives ``(group, "observation")`` and ``(group, "features")``, as our own envs);
+    ``(group, "action")`` int64 ``[B, n]``;
     ``(group, "reward")`` ``[B, n, 1]``; ``(group, "done"|"terminated"|"truncated")``
     ``[B, n, 1]``; ``(group, "alive")`` bool ``[B, n]`` (False once the agent terminated);
     ``(group, "mask")`` bool ``[B, n]``; ``(group, "action_mask")`` if the env gives one;
@@ -404,15 +448,19 @@ def make_pettingzoo(
     env = _batched(factory, num_envs=num_envs, parallel=parallel, device=device, seed=seed)
     _check_discrete(env, env_path)
     groups = list(_group_sizes(env))
-    transforms = [AliveFlag(groups, from_terminated=True)]
+    spec = env.full_observation_spec
+    nested = [group for group in groups if isinstance(spec[group, "observation"], Composite)]
+    transforms: list[Transform] = [FlattenDictObservation(nested)] if nested else []
     if channels_first:
         for group in groups:
-            shape = env.full_observation_spec[group, "observation"].shape
+            view = spec[group, "observation"]
+            shape = view["observation"].shape if group in nested else view.shape
             if len(shape) != 5:
                 raise ValueError(
                     f"channels_first needs HxWxC observations; group {group!r} has "
                     f"{tuple(shape[2:])}."
                 )
         observation_keys = [(group, "observation") for group in groups]
-        transforms.insert(0, PermuteTransform(dims=[-1, -3, -2], in_keys=observation_keys))
+        transforms.append(PermuteTransform(dims=[-1, -3, -2], in_keys=observation_keys))
+    transforms.append(AliveFlag(groups, from_terminated=True))
     return _with_group_map(TransformedEnv(env, Compose(*transforms)), env)
