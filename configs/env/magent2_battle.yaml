@@ -1,0 +1,7 @@
+defaults:
+  - magent2_battle_config
+  - _self_
+
+map_size: 45
+max_cycles: 300
+extra: {}

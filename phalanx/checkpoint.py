@@ -1,0 +1,71 @@
+"""``checkpoint.pt``: everything a run needs to continue exactly where it stopped.
+
+Contents: the resolved config (``config``), every group's learner state dict (``learners``:
+networks, optimizers, replay memories, schedules, as each learner saves them), the iteration and
+frame counters, the wall time so far, and the RNG states (torch, CUDA, numpy, Python, and the
+``generator`` of every Phalanx env). Restoring them at an iteration boundary (collectors reset
+the env at each iteration) makes a resumed CPU run reproduce the uninterrupted run's metrics.
+"""
+
+from __future__ import annotations
+
+import random
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import torch
+from torchrl.envs import EnvBase
+
+CHECKPOINT = "checkpoint.pt"
+
+
+def rng_state(envs: dict[str, EnvBase]) -> dict[str, Any]:
+    """The global RNG states and the state of each env's own ``generator``."""
+    state = {
+        "torch": torch.get_rng_state(),
+        "numpy": np.random.get_state(),
+        "python": random.getstate(),
+        "envs": {
+            name: env.generator.get_state()
+            for name, env in envs.items()
+            if isinstance(getattr(env, "generator", None), torch.Generator)
+        },
+    }
+    if torch.cuda.is_available():
+        state["cuda"] = torch.cuda.get_rng_state_all()
+    return state
+
+
+def set_rng_state(state: dict[str, Any], envs: dict[str, EnvBase]) -> None:
+    """Restore what :func:`rng_state` saved (envs missing from ``state`` are left alone)."""
+    torch.set_rng_state(state["torch"])
+    np.random.set_state(state["numpy"])
+    random.setstate(state["python"])
+    if "cuda" in state and torch.cuda.is_available():
+        torch.cuda.set_rng_state_all(state["cuda"])
+    for name, generator_state in state["envs"].items():
+        if name in envs:
+            envs[name].generator.set_state(generator_state)
+
+
+def save_checkpoint(path: Path, payload: dict[str, Any]) -> Path:
+    """Write ``payload`` atomically (a crash mid-write leaves the previous checkpoint)."""
+    path = Path(path)
+    tmp = path.with_suffix(".pt.tmp")
+    torch.save(payload, tmp)
+    tmp.replace(path)
+    return path
+
+
+def load_checkpoint(run_dir: str | Path) -> dict[str, Any]:
+    """The checkpoint of ``run_dir``; a missing directory or file is one clear ``ValueError``."""
+    run_dir = Path(run_dir)
+    if not run_dir.is_dir():
+        raise ValueError(f"run directory {str(run_dir)!r} does not exist.")
+    path = run_dir / CHECKPOINT
+    if not path.is_file():
+        raise ValueError(
+            f"run directory {str(run_dir)!r} has no {CHECKPOINT} (did the run start?)."
+        )
+    return torch.load(path, map_location="cpu", weights_only=False)

@@ -1,0 +1,171 @@
+"""The ``phalanx`` command: ``train``, ``evaluate`` and ``report``.
+
+::
+
+    phalanx train [overrides]                 Hydra: -m for multirun, hydra.run.dir=... honoured
+    phalanx train resume=<run_dir> [key=value]   continue a run from its checkpoint
+    phalanx evaluate <run_dir> [env.*=... episodes=N opponent=random|scripted|self|<run_dir>]
+    phalanx report <run_or_multirun_dir>
+
+Bad input (unknown key, wrong type, impossible size, missing run directory or package) stops
+with one line ``phalanx <command>: error: ...`` on stderr and exit code 2.
+"""
+
+from __future__ import annotations
+
+import json
+import sys
+from collections.abc import Callable, Sequence
+
+USAGE = __doc__.split("::", 1)[1].split("Bad input", 1)[0].strip("\n")
+EXIT_USAGE = 2
+
+
+class UsageError(ValueError):
+    """A command line that cannot run; its message is printed as one line."""
+
+
+def one_line(error: BaseException) -> str:
+    """A single sentence for ``error`` (Hydra/OmegaConf errors carry the detail in their cause)."""
+    parts = [str(error).strip()]
+    cause = error.__cause__ or error.__context__
+    if cause is not None and str(cause).strip() and str(cause).strip() not in parts[0]:
+        parts.append(str(cause).strip())
+    text = ": ".join(parts)
+    lines = [line.strip() for line in text.splitlines() if line.strip()]
+    lines = [line for line in lines if not line.startswith(("full_key:", "object_type", "Set the"))]
+    lines = [line for line in lines if not line.startswith("To append to your config")]
+    return " ".join(lines).rstrip(".") + "."
+
+
+def _errors() -> tuple[type[BaseException], ...]:
+    from hydra.errors import HydraException
+    from omegaconf.errors import OmegaConfBaseException
+
+    return (ValueError, ImportError, HydraException, OmegaConfBaseException, FileNotFoundError)
+
+
+def _split_resume(argv: Sequence[str]) -> tuple[str | None, list[str]]:
+    resume, rest = None, []
+    for arg in argv:
+        if arg.startswith("resume="):
+            resume = arg.split("=", 1)[1]
+        else:
+            rest.append(arg)
+    return resume, rest
+
+
+def _config_overrides(argv: Sequence[str]) -> list[list[str]]:
+    """Override lists to check before Hydra runs: one per value of each sweep (``-m``)."""
+    from hydra.core.override_parser.overrides_parser import OverridesParser
+
+    plain = [arg for arg in argv if not arg.startswith("-") and not arg.startswith("hydra")]
+    parsed = OverridesParser.create().parse_overrides(plain)
+    base = [o.input_line for o in parsed if not o.is_sweep_override()]
+    for override in parsed:
+        if override.is_sweep_override():
+            first = next(iter(override.sweep_string_iterator()))
+            base.append(f"{override.get_key_element()}={first}")
+    checks = [base]
+    for _index, override in enumerate(parsed):
+        if override.is_sweep_override():
+            for value in override.sweep_string_iterator():
+                key = override.get_key_element()
+                checks.append([o for o in base if not o.startswith(f"{key}=")] + [f"{key}={value}"])
+    return checks
+
+
+def check_overrides(argv: Sequence[str]) -> None:
+    """Compose (and validate) the config for ``argv``; raises the first error found."""
+    from omegaconf import OmegaConf
+
+    from phalanx.config import compose, validate
+
+    for overrides in _config_overrides(argv):
+        cfg = compose(overrides)
+        OmegaConf.resolve(cfg)
+        validate(cfg)
+
+
+def _train(argv: list[str]) -> int:
+    resume, rest = _split_resume(argv)
+    if resume is not None:
+        from phalanx.train import resume as resume_run
+
+        resume_run(resume, rest)
+        return 0
+    check_overrides(rest)
+    _hydra_train(rest)
+    return 0
+
+
+def _hydra_train(argv: list[str]) -> None:
+    """Run ``phalanx.train.train`` under ``hydra.main`` with ``argv`` as the command line."""
+    import hydra
+    from hydra.core.hydra_config import HydraConfig
+
+    from phalanx.config import register_configs
+    from phalanx.train import train
+
+    register_configs()
+
+    @hydra.main(config_path="pkg://phalanx.configs", config_name="config", version_base="1.3")
+    def task(cfg) -> None:
+        try:
+            train(cfg, HydraConfig.get().runtime.output_dir)
+        except _errors() as error:
+            print(f"phalanx train: error: {one_line(error)}", file=sys.stderr)
+            sys.exit(EXIT_USAGE)
+
+    saved_argv = sys.argv
+    sys.argv = ["phalanx-train", *argv]
+    try:
+        task()
+    finally:
+        sys.argv = saved_argv
+
+
+def _evaluate(argv: list[str]) -> int:
+    if not argv or argv[0].startswith("-") or "=" in argv[0]:
+        raise UsageError("phalanx evaluate needs a run directory first: phalanx evaluate <run_dir>")
+    from phalanx.evaluate import evaluate_run
+
+    fields = evaluate_run(argv[0], argv[1:])
+    print(json.dumps(fields))
+    return 0
+
+
+def _report(argv: list[str]) -> int:
+    if len(argv) != 1:
+        raise UsageError("phalanx report needs exactly one directory: phalanx report <dir>")
+    from phalanx.report import report
+
+    print(report(argv[0]).table)
+    return 0
+
+
+COMMANDS: dict[str, Callable[[list[str]], int]] = {
+    "train": _train,
+    "evaluate": _evaluate,
+    "report": _report,
+}
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Entry point of the ``phalanx`` console script and of ``python -m phalanx``."""
+    argv = list(sys.argv[1:] if argv is None else argv)
+    if not argv or argv[0] in ("-h", "--help", "help"):
+        print(f"usage:\n{USAGE}")
+        return 0 if argv else EXIT_USAGE
+    command, rest = argv[0], argv[1:]
+    if command not in COMMANDS:
+        print(
+            f"phalanx: error: unknown command {command!r}; use one of {sorted(COMMANDS)}.",
+            file=sys.stderr,
+        )
+        return EXIT_USAGE
+    try:
+        return COMMANDS[command](rest)
+    except _errors() as error:
+        print(f"phalanx {command}: error: {one_line(error)}", file=sys.stderr)
+        return EXIT_USAGE

@@ -1,0 +1,218 @@
+"""The root configuration of a Phalanx run, and the one loop that registers every schema.
+
+Structure (Hydra groups in ``configs/``; each YAML file holds values only)::
+
+    env:        an entry of phalanx.envs.configs.ENVS       (configs/env/<name>.yaml)
+    algo:       an entry of phalanx.losses.ALGOS            (configs/algo/<name>.yaml)
+    collector:  CollectionConfig  sub-envs and steps per iteration (torchrl Collector)
+    train:      TrainConfig       budget, checkpoints, memory clearing
+    eval:       EvalConfig        deterministic evaluation
+    logger:     LoggerConfig      csv / tensorboard / wandb / mlflow
+    seed, device, resume, opponent, threads
+
+``experiment=<name>`` presets (``configs/experiment/*.yaml``, ``# @package _global_``) set sizes
+and budgets; ``configs/experiment_env/<experiment>_<env>.yaml`` specializes a preset for one env
+(the Hydra "specializing configuration" pattern), so ``experiment=quick`` is right for both
+``env=formation`` and ``env=battle``.
+
+Every schema is stored in Hydra's ConfigStore by :func:`register_configs`, so an override with a
+typo (``env.heigth=3``) or a wrong type (``env.height=abc``) is an error, not a silent default.
+
+Python use::
+
+    from phalanx.config import compose
+    cfg = compose(["env=battle", "algo=ddqn", "train.total_frames=2000"])
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+from hydra.core.config_store import ConfigStore
+from omegaconf import MISSING, DictConfig, OmegaConf
+
+CONFIG_MODULE = "phalanx.configs"
+CONFIG_DIR = Path(__file__).resolve().parent.parent / "configs"
+
+
+@dataclass
+class CollectionConfig:
+    """How experience is gathered: one torchrl collector (``phalanx.collectors.make_collector``)
+    over a batched env, reset at each iteration (clean boundaries for exact resume). Replay
+    memories belong to each learner: ``algo.buffer``."""
+
+    num_envs: int = 8
+    """Sub-environments stepped together (the env's batch size B)."""
+    frames_per_batch: int | None = None
+    """Env steps (counted over the batch: B per step) per iteration; ``None`` = one full episode
+    per sub-env (``num_envs * max_steps``)."""
+
+
+@dataclass
+class TrainConfig:
+    """Training budget, checkpoints and the thesis's memory option."""
+
+    total_frames: int = 20_000
+    """Env steps to collect in all (counted over the batch, as torchrl collectors count)."""
+    checkpoint_every: int = 10
+    """Write ``checkpoint.pt`` every this many iterations (and always at the end)."""
+    stop_after_iterations: int | None = None
+    """End this invocation after this many iterations in all, checkpoint written (split a long job
+    into chunks; ``resume=<run_dir>`` continues it exactly)."""
+    clear_memory_each_episode: bool = False
+    """Empty every replay memory at each episode end (thesis Algorithm 1, line 35)."""
+    progress: bool = True
+    """Show a tqdm progress bar with frames/s."""
+
+
+@dataclass
+class EvalConfig:
+    """Deterministic evaluation (greedy actions) on a separate env."""
+
+    every: int = 5
+    """Evaluate every this many iterations (0 = only at the end)."""
+    episodes: int = 8
+    """Episodes per periodic evaluation."""
+    final_episodes: int = 16
+    """Episodes of the final evaluation written to ``summary.json``."""
+    num_envs: int | None = None
+    """Sub-envs of the evaluation env; ``None`` = as many as episodes (capped at 32)."""
+    gif: bool = True
+    """Write ``episode.gif`` of one deterministic episode at the end."""
+    gif_fps: int = 8
+    """Frames per second of the GIF."""
+    seed_offset: int = 10_000
+    """The evaluation env is seeded with ``seed + seed_offset`` before each evaluation, so every
+    evaluation of a run sees the same episodes."""
+
+
+@dataclass
+class LoggerConfig:
+    """Where metrics go besides ``metrics.csv`` (always written)."""
+
+    backend: str = "csv"
+    """torchrl logger: ``csv``, ``tensorboard``, ``wandb``, ``mlflow`` or ``none``."""
+    project: str = "phalanx"
+    """Project / experiment name for wandb and mlflow."""
+
+
+LOGGER_BACKENDS = ("csv", "tensorboard", "wandb", "mlflow", "none")
+DEVICES = ("auto", "cpu", "cuda")
+
+
+@dataclass
+class PhalanxConfig:
+    """Root config of ``phalanx train``."""
+
+    env: Any = MISSING
+    """Environment (Hydra group ``env``)."""
+    algo: Any = MISSING
+    """Learner of every learning group (Hydra group ``algo``)."""
+    collector: CollectionConfig = field(default_factory=CollectionConfig)
+    train: TrainConfig = field(default_factory=TrainConfig)
+    eval: EvalConfig = field(default_factory=EvalConfig)
+    logger: LoggerConfig = field(default_factory=LoggerConfig)
+    seed: int = 0
+    """Seed of torch, the training env and (plus ``eval.seed_offset``) the evaluation env."""
+    device: str = "auto"
+    """``cpu``, ``cuda`` or ``auto`` (cuda when available)."""
+    resume: str | None = None
+    """Run directory to continue from its ``checkpoint.pt`` (same metrics as an uninterrupted
+    run on CPU with a fixed seed)."""
+    opponent: str = "self"
+    """Two-team envs: the second team is ``self`` (its own learner, self-play), ``random``,
+    ``scripted`` (the hand-written bot) or a run directory (its trained team, frozen)."""
+    threads: int | None = None
+    """torch threads of this process; ``None`` = 1 inside a multirun (jobs may run side by side),
+    else torch's default."""
+
+
+def _registries() -> dict[str, dict[str, type]]:
+    from phalanx.envs.configs import ENVS
+    from phalanx.losses import ALGOS
+
+    return {"env": ENVS, "algo": ALGOS}
+
+
+def register_configs() -> None:
+    """Store the root schema and every entry of every registry in Hydra's ConfigStore.
+
+    Entry ``<name>`` of group ``<group>`` is stored as ``<group>/<name>_config``; the YAML file
+    ``configs/<group>/<name>.yaml`` starts with ``defaults: [<name>_config, _self_]``.
+    """
+    store = ConfigStore.instance()
+    store.store(name="phalanx_config", node=PhalanxConfig)
+    for group, registry in _registries().items():
+        for name, schema in registry.items():
+            store.store(group=group, name=f"{name}_config", node=schema)
+
+
+def compose(overrides: list[str] | tuple[str, ...] = ()) -> DictConfig:
+    """The composed root config for ``overrides`` (Hydra syntax), as ``phalanx train`` gets it."""
+    from hydra import compose as hydra_compose
+    from hydra import initialize_config_module
+    from hydra.core.global_hydra import GlobalHydra
+
+    register_configs()
+    if GlobalHydra.instance().is_initialized():
+        GlobalHydra.instance().clear()
+    with initialize_config_module(config_module=CONFIG_MODULE, version_base="1.3"):
+        return hydra_compose(config_name="config", overrides=list(overrides))
+
+
+def load(path: str | Path) -> DictConfig:
+    """A run's saved ``config.yaml`` merged into the schemas (types and keys checked again)."""
+    from phalanx.envs.configs import ENVS
+    from phalanx.losses import ALGOS
+
+    saved = OmegaConf.load(path)
+    env_name, algo_name = saved.get("env_name"), saved.get("algo_name")
+    if env_name not in ENVS or algo_name not in ALGOS:
+        raise ValueError(
+            f"{path} names env {env_name!r} and algo {algo_name!r}; known envs: "
+            f"{sorted(ENVS)}, algos: {sorted(ALGOS)}."
+        )
+    schema = OmegaConf.structured(PhalanxConfig)
+    schema.env = OmegaConf.structured(ENVS[env_name])
+    schema.algo = OmegaConf.structured(ALGOS[algo_name])
+    body = {key: value for key, value in saved.items() if key not in ("env_name", "algo_name")}
+    return OmegaConf.merge(schema, body)
+
+
+def to_saved(cfg: DictConfig, *, env_name: str, algo_name: str) -> DictConfig:
+    """The resolved config as written to ``<run_dir>/config.yaml`` (with the group choices)."""
+    resolved = OmegaConf.to_container(cfg, resolve=True)
+    return OmegaConf.create({"env_name": env_name, "algo_name": algo_name, **resolved})
+
+
+def schema_name(node: DictConfig, registry: dict[str, type]) -> str:
+    """The registry name of a composed group node (by its dataclass type)."""
+    object_type = OmegaConf.get_type(node)
+    for name, schema in registry.items():
+        if schema is object_type:
+            return name
+    raise ValueError(f"config node of type {object_type} is in no registry {sorted(registry)}.")
+
+
+def validate(cfg: DictConfig) -> None:
+    """Check the values the schemas cannot (choices, sizes); raises one clear ``ValueError``."""
+    if cfg.device not in DEVICES:
+        raise ValueError(f"device must be one of {DEVICES}, got {cfg.device!r}.")
+    if cfg.logger.backend not in LOGGER_BACKENDS:
+        raise ValueError(
+            f"logger.backend must be one of {LOGGER_BACKENDS}, got {cfg.logger.backend!r}."
+        )
+    for key in ("collector.num_envs", "train.total_frames", "eval.episodes", "eval.final_episodes"):
+        value = OmegaConf.select(cfg, key)
+        if value < 1:
+            raise ValueError(f"{key} must be a positive integer, got {value}.")
+    for key in ("collector.frames_per_batch", "eval.num_envs", "threads"):
+        value = OmegaConf.select(cfg, key)
+        if value is not None and value < 1:
+            raise ValueError(f"{key} must be a positive integer or null, got {value}.")
+    if cfg.eval.every < 0:
+        raise ValueError(f"eval.every must be >= 0, got {cfg.eval.every}.")
+    OmegaConf.to_object(cfg.env)
+    OmegaConf.to_object(cfg.algo)

@@ -1,0 +1,108 @@
+"""``phalanx evaluate <run_dir> [overrides]``: deterministic episodes of a trained run.
+
+The checkpoint's learners are rebuilt on the run's own training env (so the networks keep their
+trained sizes) and their greedy policies act on the evaluation env, which overrides may change:
+``env.height=40 env.width=40 env.shape=x env.n_agents=120 env.max_steps=200`` evaluates
+zero-shot on a larger grid, another shape and more agents (per-agent networks: agent ``i`` uses
+network ``i mod n_trained``; shared networks: the same network for all; joint networks need the
+trained agent count).
+
+Options besides ``env.*`` (and any other config key, checked against the schema):
+``episodes=N`` (default ``eval.final_episodes``), ``opponent=self|random|scripted|<run_dir>``
+(two-team envs; default the training opponent; ``self`` = the run's own second team, or a
+mirror of its first team when that one was a bot), ``gif=true`` (write ``eval.gif``).
+"""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+from typing import Any
+
+from omegaconf import DictConfig, OmegaConf
+
+from phalanx.checkpoint import load_checkpoint
+from phalanx.config import load, validate
+from phalanx.evaluation import env_task, run_episodes
+from phalanx.teams import build_learners, joint_policy
+
+OPTIONS = ("episodes", "opponent", "gif")
+
+
+def evaluation_config(
+    run_dir: str | Path, overrides: list[str] | tuple[str, ...] = ()
+) -> tuple[DictConfig, dict[str, Any]]:
+    """The run's saved config with ``overrides`` applied, and the evaluate-only options."""
+    cfg = load(Path(run_dir) / "config.yaml")
+    options: dict[str, Any] = {"episodes": cfg.eval.final_episodes, "opponent": cfg.opponent}
+    options["gif"] = False
+    for override in overrides:
+        key, sep, value = override.partition("=")
+        if not sep:
+            raise ValueError(f"evaluate overrides read key=value, got {override!r}.")
+        if key in OPTIONS:
+            options[key] = OmegaConf.from_dotlist([override])[key]
+        else:
+            cfg = OmegaConf.merge(cfg, OmegaConf.from_dotlist([override]))
+    cfg.opponent = str(options["opponent"])
+    if not isinstance(options["episodes"], int) or options["episodes"] < 1:
+        raise ValueError(f"episodes must be a positive integer, got {options['episodes']!r}.")
+    validate(cfg)
+    return cfg, options
+
+
+def _load_states(learners: dict, checkpoint: dict, *, opponent: str, task: str) -> None:
+    """Checkpoint states into the learners built from the run's algo (bots keep theirs)."""
+    states = checkpoint["learners"]
+    groups = list(learners)
+    for index, group in enumerate(groups):
+        if task == "battle" and index == 1 and opponent != "self":
+            continue
+        state = states.get(group) or {}
+        if not state and index > 0:
+            state = states[groups[0]]
+        learners[group].load_state_dict(state)
+
+
+def evaluate_run(run_dir: str | Path, overrides: list[str] | tuple[str, ...] = ()) -> dict:
+    """Evaluate the run in ``run_dir``; writes ``<run_dir>/eval.json`` and returns its fields."""
+    from phalanx.train import resolve_device, seed_everything
+
+    run_dir = Path(run_dir)
+    checkpoint = load_checkpoint(run_dir)
+    cfg, options = evaluation_config(run_dir, overrides)
+    device = resolve_device(cfg.device)
+    seed_everything(cfg.seed)
+    saved = load(run_dir / "config.yaml")
+    env_cfg = OmegaConf.to_object(cfg.env)
+    episodes = options["episodes"]
+    env = env_cfg.build(
+        num_envs=cfg.eval.num_envs or min(episodes, 32),
+        device=device,
+        seed=cfg.seed + cfg.eval.seed_offset,
+    )
+    source_env = OmegaConf.to_object(saved.env).build(num_envs=1, device=device, seed=cfg.seed)
+    algo_name = str(OmegaConf.load(run_dir / "config.yaml").algo_name)
+    learners = build_learners(
+        env,
+        algo_cfg=cfg.algo,
+        algo_name=algo_name,
+        opponent=cfg.opponent,
+        device=device,
+        seed=cfg.seed,
+        source_env=source_env,
+    )
+    _load_states(learners, checkpoint, opponent=cfg.opponent, task=env_task(env))
+    fields, frames = run_episodes(
+        env,
+        joint_policy(learners, explore=False),
+        episodes,
+        bool(options["gif"]),
+        max_steps=env_cfg.episode_limit,
+    )
+    if frames:
+        from phalanx.envs.render import save_gif
+
+        save_gif(frames, run_dir / "eval.gif", fps=cfg.eval.gif_fps)
+    (run_dir / "eval.json").write_text(json.dumps(fields, indent=2) + "\n")
+    return fields

@@ -1,0 +1,123 @@
+"""Run outputs: ``metrics.csv`` (one row per iteration), torchrl loggers, ``curves.png``.
+
+``metrics.csv`` is written here, not by torchrl's ``CSVLogger`` (which writes one file per
+scalar): one row per iteration, one column per metric, the union of all metrics seen so far
+(metrics not logged at an iteration, e.g. ``eval/...`` between evaluations, are empty).
+Every row is also sent to torchrl's logger chosen by ``logger.backend``.
+"""
+
+from __future__ import annotations
+
+import csv
+import importlib.util
+import math
+from pathlib import Path
+
+#: torchrl logger name -> the Python package it needs (and the extra that installs it).
+BACKEND_PACKAGES = {"tensorboard": "tensorboard", "wandb": "wandb", "mlflow": "mlflow"}
+#: x-axis and the curves of ``curves.png`` (the first present name of each tuple is drawn).
+CURVES = (
+    ("train/episode_return", "train/reward"),
+    ("eval/coverage", "eval/win_rate", "eval/return"),
+    ("train/td_loss",),
+)
+
+
+def make_torchrl_logger(backend: str, *, run_dir: Path, project: str, run_name: str):
+    """The torchrl logger for ``backend`` (``None`` for ``none``); missing packages: ImportError."""
+    if backend == "none":
+        return None
+    package = BACKEND_PACKAGES.get(backend)
+    if package is not None and importlib.util.find_spec(package) is None:
+        raise ImportError(
+            f"logger.backend={backend} needs the '{package}' package: "
+            f"pip install {package} (or pip install 'phalanx[loggers]')."
+        )
+    from torchrl.record.loggers import get_logger
+
+    kwargs = {"wandb_kwargs": {"project": project}} if backend == "wandb" else {}
+    return get_logger(
+        backend,
+        logger_name=str(run_dir / "logs"),
+        experiment_name=run_name,
+        **kwargs,
+    )
+
+
+class MetricsLog:
+    """Rows of scalar metrics, kept in memory and rewritten to ``metrics.csv`` at every row."""
+
+    def __init__(self, path: Path, *, logger=None, rows: list[dict[str, float]] | None = None):
+        self.path = Path(path)
+        self.logger = logger
+        self.rows: list[dict[str, float]] = list(rows or [])
+
+    @classmethod
+    def resume(cls, path: Path, *, iterations: int, logger=None) -> MetricsLog:
+        """The rows of an earlier invocation, up to the checkpointed ``iterations``."""
+        rows = [row for row in read_metrics(path) if row.get("iteration", 0) <= iterations]
+        return cls(path, logger=logger, rows=rows)
+
+    def append(self, row: dict[str, float]) -> None:
+        self.rows.append(dict(row))
+        self._write()
+        if self.logger is not None:
+            step = int(row.get("frames", len(self.rows)))
+            for name, value in row.items():
+                self.logger.log_scalar(name, float(value), step=step)
+
+    def _write(self) -> None:
+        columns = list(dict.fromkeys(name for row in self.rows for name in row))
+        tmp = self.path.with_suffix(".csv.tmp")
+        with open(tmp, "w", newline="") as handle:
+            writer = csv.DictWriter(handle, fieldnames=columns)
+            writer.writeheader()
+            writer.writerows(self.rows)
+        tmp.replace(self.path)
+
+
+def read_metrics(path: Path) -> list[dict[str, float]]:
+    """``metrics.csv`` as a list of rows (empty cells left out; all values float)."""
+    path = Path(path)
+    if not path.is_file():
+        return []
+    with open(path, newline="") as handle:
+        return [
+            {name: float(value) for name, value in row.items() if value not in ("", None)}
+            for row in csv.DictReader(handle)
+        ]
+
+
+def curve(rows: list[dict[str, float]], names: tuple[str, ...]) -> tuple[str, list, list] | None:
+    """``(name, frames, values)`` of the first of ``names`` present in ``rows``."""
+    for name in names:
+        points = [(row["frames"], row[name]) for row in rows if name in row and "frames" in row]
+        points = [(x, y) for x, y in points if not math.isnan(y)]
+        if points:
+            return name, [x for x, _ in points], [y for _, y in points]
+    return None
+
+
+def plot_curves(rows: list[dict[str, float]], path: Path, *, title: str = "") -> Path:
+    """``curves.png``: training return, the main eval metric and the TD loss against frames."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    figure, axes = plt.subplots(1, len(CURVES), figsize=(4.2 * len(CURVES), 3.4))
+    for axis, names in zip(axes, CURVES, strict=False):
+        found = curve(rows, names)
+        if found is None:
+            axis.set_title(f"{names[0]} (not logged)")
+            continue
+        name, frames, values = found
+        axis.plot(frames, values, marker="." if len(values) < 30 else None)
+        axis.set_title(name)
+        axis.set_xlabel("frames")
+        axis.grid(alpha=0.3)
+    figure.suptitle(title)
+    figure.tight_layout()
+    figure.savefig(path, dpi=100)
+    plt.close(figure)
+    return Path(path)

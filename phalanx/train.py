@@ -1,0 +1,417 @@
+"""The training loop of ``phalanx train``: collect, store, optimize, evaluate, log, checkpoint.
+
+Read it top to bottom: :func:`train` -> :func:`setup` (envs, learners, collector) ->
+:func:`run_loop` -> :func:`iteration` (one collector batch: :func:`store`, :func:`optimize`,
+:func:`episode_metrics`, :func:`evaluate`, log, checkpoint) -> :func:`finish` (final
+evaluation, ``episode.gif``, ``curves.png``, ``summary.json``).
+
+One iteration is one collector batch of ``collector.frames_per_batch`` env steps (counted over the
+batch of sub-envs, as torchrl counts); by default one full episode per sub-env. The collector
+resets the envs at each iteration, so a checkpoint taken between iterations (learners, counters,
+RNG states) lets ``resume`` continue to the same metrics as an uninterrupted run.
+
+Logged metrics (``metrics.csv``, one row per iteration; also sent to the torchrl logger):
+
+- ``iteration``, ``frames`` (env steps so far, over the batch);
+- ``train/reward`` (mean reward per agent and step of the scored teams), ``train/episodes``,
+  ``train/episode_return`` (per agent), ``train/coverage``, ``train/success_rate`` (formation),
+  ``train/win_rate``, ``train/alive_ratio`` (battle), at the episode ends of the batch;
+- the learners' metrics (``train/td_loss``, ``train/epsilon``...; with several trained groups
+  ``train/<group>/td_loss``);
+- ``eval/...`` every ``eval.every`` iterations: the fields of :mod:`phalanx.evaluation`;
+- ``perf/fps`` (env steps per second of the iteration), ``perf/agent_steps_per_s`` (agent
+  transitions per second), ``perf/time_env_collect``, ``perf/time_buffer``,
+  ``perf/time_learner``, ``perf/time_eval`` (seconds spent in this iteration),
+  ``perf/wall_time_s`` (so far).
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import random
+import time
+from dataclasses import dataclass
+from datetime import datetime
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import torch
+from omegaconf import DictConfig, OmegaConf
+from tensordict import TensorDictBase
+from torchrl.envs import EnvBase
+from tqdm import tqdm
+
+from phalanx.checkpoint import (
+    CHECKPOINT,
+    load_checkpoint,
+    rng_state,
+    save_checkpoint,
+    set_rng_state,
+)
+from phalanx.config import load, schema_name, to_saved, validate
+from phalanx.evaluation import env_task, final_metrics, run_episodes, scored_groups
+from phalanx.outputs import MetricsLog, make_torchrl_logger, plot_curves
+from phalanx.teams import build_learners, frozen_groups, joint_policy, trained_groups
+
+#: about the most frames kept in ``episode.gif`` (longer episodes are subsampled).
+GIF_FRAMES = 200
+_RENAMED = {"success": "success_rate", "win": "win_rate"}
+
+
+@dataclass
+class Run:
+    """Everything one training run holds."""
+
+    cfg: DictConfig
+    env_name: str
+    algo_name: str
+    run_dir: Path
+    env_cfg: Any
+    env: EnvBase
+    eval_env: EnvBase
+    learners: dict
+    trained: list[str]
+    eval_policy: Any
+    collector: Any
+    metrics: MetricsLog
+    frames_per_batch: int
+    iteration: int = 0
+    frames: int = 0
+    wall_time_s: float = 0.0
+
+
+def resolve_device(name: str) -> torch.device:
+    """``auto`` -> cuda when available, else cpu; ``cuda`` without a GPU is a clear error."""
+    if name == "auto":
+        return torch.device("cuda" if torch.cuda.is_available() else "cpu")
+    if name == "cuda" and not torch.cuda.is_available():
+        raise ValueError("device=cuda but no CUDA device is available; use device=cpu or auto.")
+    return torch.device(name)
+
+
+def set_threads(threads: int | None) -> None:
+    """torch threads of this process: ``threads``, or 1 inside a Hydra multirun when ``None``."""
+    if threads is None:
+        from hydra.core.hydra_config import HydraConfig
+        from hydra.types import RunMode
+
+        if HydraConfig.initialized() and HydraConfig.get().mode == RunMode.MULTIRUN:
+            threads = 1
+    if threads is not None:
+        torch.set_num_threads(threads)
+
+
+def seed_everything(seed: int) -> None:
+    torch.manual_seed(seed)
+    np.random.seed(seed % 2**32)
+    random.seed(seed)
+
+
+def default_run_dir(env_name: str, algo_name: str) -> Path:
+    stamp = datetime.now().strftime("%Y-%m-%d_%H-%M-%S-%f")
+    return Path("runs") / f"{env_name}-{algo_name}" / stamp
+
+
+def train(cfg: DictConfig, run_dir: str | Path | None = None) -> dict[str, Any]:
+    """Train with ``cfg`` (a composed root config) and return ``summary.json``'s content.
+
+    With ``cfg.resume`` set, the run in that directory continues with its saved config (pass
+    overrides to :func:`resume` to change e.g. ``train.total_frames``).
+    """
+    if cfg.resume is not None:
+        return resume(cfg.resume)
+    return run_loop(setup(cfg, run_dir))
+
+
+def resume(run_dir: str | Path, overrides: list[str] | tuple[str, ...] = ()) -> dict[str, Any]:
+    """Continue the run in ``run_dir`` from its checkpoint, its config updated by ``overrides``."""
+    checkpoint = load_checkpoint(run_dir)
+    cfg = resume_config(run_dir, overrides)
+    return run_loop(setup(cfg, Path(run_dir), checkpoint=checkpoint))
+
+
+def resume_config(run_dir: str | Path, overrides: list[str] | tuple[str, ...] = ()) -> DictConfig:
+    """The saved config of ``run_dir`` with ``key=value`` overrides (groups cannot change)."""
+    cfg = load(Path(run_dir) / "config.yaml")
+    for override in overrides:
+        key = override.split("=", 1)[0].lstrip("+")
+        if key in ("env", "algo", "experiment") or "=" not in override:
+            raise ValueError(
+                f"cannot apply {override!r} when resuming: only key=value overrides of single "
+                "values (e.g. train.total_frames=40000) can change."
+            )
+        cfg = OmegaConf.merge(cfg, OmegaConf.from_dotlist([override]))
+    cfg.resume = str(run_dir)
+    return cfg
+
+
+def setup(cfg: DictConfig, run_dir: str | Path | None, checkpoint: dict | None = None) -> Run:
+    """Build the envs, learners and collector of a run (restored from ``checkpoint`` if given)."""
+    from phalanx.collectors import make_collector
+    from phalanx.envs.configs import ENVS
+    from phalanx.losses import ALGOS
+
+    validate(cfg)
+    set_threads(cfg.threads)
+    device = resolve_device(cfg.device)
+    seed_everything(cfg.seed)
+    env_name, algo_name = schema_name(cfg.env, ENVS), schema_name(cfg.algo, ALGOS)
+    run_dir = Path(run_dir) if run_dir is not None else default_run_dir(env_name, algo_name)
+    run_dir.mkdir(parents=True, exist_ok=True)
+    env_cfg = OmegaConf.to_object(cfg.env)
+    env = env_cfg.build(num_envs=cfg.collector.num_envs, device=device, seed=cfg.seed)
+    eval_envs = cfg.eval.num_envs or min(max(cfg.eval.episodes, cfg.eval.final_episodes), 32)
+    eval_env = env_cfg.build(
+        num_envs=eval_envs, device=device, seed=cfg.seed + cfg.eval.seed_offset
+    )
+    learners = build_learners(
+        env,
+        algo_cfg=cfg.algo,
+        algo_name=algo_name,
+        opponent=cfg.opponent,
+        device=device,
+        seed=cfg.seed,
+    )
+    frozen = frozen_groups(env, cfg.opponent)
+    if checkpoint is not None:
+        for group, state in checkpoint["learners"].items():
+            learners[group].load_state_dict(state)
+    frames_per_batch = (
+        cfg.collector.frames_per_batch or cfg.collector.num_envs * env_cfg.episode_limit
+    )
+    done_frames = checkpoint["frames"] if checkpoint is not None else 0
+    collector = make_collector(
+        env=env,
+        policy=joint_policy(learners, explore=True, greedy=frozen),
+        frames_per_batch=frames_per_batch,
+        total_frames=max(cfg.train.total_frames - done_frames, frames_per_batch),
+        device=device,
+        reset_at_each_iter=True,
+    )
+    OmegaConf.save(to_saved(cfg, env_name=env_name, algo_name=algo_name), run_dir / "config.yaml")
+    logger = make_torchrl_logger(
+        cfg.logger.backend, run_dir=run_dir, project=cfg.logger.project, run_name=run_dir.name
+    )
+    run = Run(
+        cfg=cfg,
+        env_name=env_name,
+        algo_name=algo_name,
+        run_dir=run_dir,
+        env_cfg=env_cfg,
+        env=env,
+        eval_env=eval_env,
+        learners=learners,
+        trained=trained_groups(learners, frozen=frozen),
+        eval_policy=joint_policy(learners, explore=False),
+        collector=collector,
+        metrics=MetricsLog(run_dir / "metrics.csv", logger=logger),
+        frames_per_batch=frames_per_batch,
+    )
+    if checkpoint is not None:
+        _restore(run, checkpoint, logger)
+    return run
+
+
+def _restore(run: Run, checkpoint: dict, logger) -> None:
+    run.iteration = checkpoint["iteration"]
+    run.frames = checkpoint["frames"]
+    run.wall_time_s = checkpoint["wall_time_s"]
+    run.metrics = MetricsLog.resume(
+        run.run_dir / "metrics.csv", iterations=run.iteration, logger=logger
+    )
+    set_rng_state(checkpoint["rng"], {"train": run.env, "eval": run.eval_env})
+
+
+def run_loop(run: Run) -> dict[str, Any]:
+    """Iterate the collector until the frame budget (or ``train.stop_after_iterations``)."""
+    cfg = run.cfg
+    stop_after = cfg.train.stop_after_iterations
+    progress = tqdm(
+        total=cfg.train.total_frames,
+        initial=run.frames,
+        unit="frame",
+        unit_scale=True,
+        disable=not cfg.train.progress,
+        desc=f"{run.env_name}/{run.algo_name}",
+    )
+    batches = iter(run.collector)
+    try:
+        while run.frames < cfg.train.total_frames and (
+            stop_after is None or run.iteration < stop_after
+        ):
+            start = time.perf_counter()
+            batch = next(batches, None)
+            if batch is None:
+                break
+            row = iteration(run, batch, collect_time=time.perf_counter() - start)
+            progress.update(batch.numel())
+            progress.set_postfix(fps=f"{row['perf/fps']:.0f}", refresh=False)
+    finally:
+        progress.close()
+        run.collector.shutdown()
+    if (
+        stop_after is not None
+        and run.iteration >= stop_after
+        and run.frames < cfg.train.total_frames
+    ):
+        checkpoint(run)
+        return {"stopped_at_iteration": run.iteration, "frames": run.frames}
+    return finish(run)
+
+
+def iteration(run: Run, batch: TensorDictBase, *, collect_time: float) -> dict[str, float]:
+    """One batch: store it, optimize, evaluate when due, log one row, checkpoint when due."""
+    run.iteration += 1
+    run.frames += batch.numel()
+    times = {"env_collect": collect_time}
+    start = time.perf_counter()
+    store(run, batch)
+    times["buffer"] = time.perf_counter() - start
+    start = time.perf_counter()
+    row: dict[str, float] = {"iteration": run.iteration, "frames": run.frames}
+    row.update(optimize(run))
+    if run.cfg.train.clear_memory_each_episode and bool(batch.get(("next", "done")).any()):
+        clear_memories(run)
+    times["learner"] = time.perf_counter() - start
+    start = time.perf_counter()
+    row.update(episode_metrics(batch, run.env))
+    every = run.cfg.eval.every
+    if every and run.iteration % every == 0:
+        row.update(evaluate(run, run.cfg.eval.episodes)[0])
+    times["eval"] = time.perf_counter() - start
+    row.update(perf_metrics(run, batch.numel(), times))
+    run.metrics.append(row)
+    if run.iteration % run.cfg.train.checkpoint_every == 0:
+        checkpoint(run)
+    return row
+
+
+def store(run: Run, batch: TensorDictBase) -> None:
+    """Every trained learner takes the batch into its replay memory."""
+    for group in run.trained:
+        run.learners[group].extend(batch)
+
+
+def optimize(run: Run) -> dict[str, float]:
+    """``learner.update`` of every trained group (names ``train/<group>/...`` when several)."""
+    metrics: dict[str, float] = {}
+    for group in run.trained:
+        for name, value in run.learners[group].update(run.frames).items():
+            if len(run.trained) > 1:
+                name = name.replace("train/", f"train/{group}/", 1)
+            metrics[name] = float(value)
+    return metrics
+
+
+def clear_memories(run: Run) -> None:
+    """Empty the replay memories (thesis Algorithm 1: at each episode end)."""
+    for group in run.trained:
+        learner = run.learners[group]
+        if not hasattr(learner, "clear_memory"):
+            raise ValueError(
+                f"train.clear_memory_each_episode=true but algo={run.algo_name} "
+                "has no memory to clear."
+            )
+        learner.clear_memory()
+
+
+def episode_metrics(batch: TensorDictBase, env: EnvBase) -> dict[str, float]:
+    """``train/...`` metrics of a ``[B, T]`` batch: reward, and the episodes that ended in it."""
+    groups = scored_groups(env)
+    n_agents = sum(len(env.group_map[group]) for group in groups)
+    nxt = batch.get("next")
+    steps, length = batch.batch_size[0], batch.batch_size[1]
+    reward = sum(nxt.get((g, "reward")).reshape(steps, length, -1).sum(-1) for g in groups)
+    done = nxt.get("done").reshape(steps, length)
+    row = {"train/reward": float(reward.sum()) / (reward.numel() * n_agents)}
+    running = torch.zeros(steps, device=reward.device)
+    returns = []
+    for t in range(length):
+        running = running + reward[:, t]
+        returns.append(running[done[:, t]])
+        running = torch.where(done[:, t], torch.zeros_like(running), running)
+    ended = torch.cat(returns)
+    row["train/episodes"] = float(ended.numel())
+    if ended.numel():
+        row["train/episode_return"] = float(ended.mean()) / n_agents
+        for name, value in final_metrics(env_task(env), nxt[done], list(env.group_map)).items():
+            row[f"train/{_RENAMED.get(name, name)}"] = float(value.float().mean())
+    return row
+
+
+def evaluate(
+    run: Run, episodes: int, *, record_frames: bool = False
+) -> tuple[dict[str, float], list]:
+    """Deterministic episodes on the evaluation env, reseeded so every evaluation is alike.
+
+    Returns the ``eval/...`` metrics and the frames of one episode (when ``record_frames``).
+    """
+    cfg = run.cfg
+    run.eval_env.set_seed(cfg.seed + cfg.eval.seed_offset)
+    fields, frames = run_episodes(
+        run.eval_env,
+        run.eval_policy,
+        episodes,
+        record_frames,
+        max_steps=run.env_cfg.episode_limit,
+        frame_every=max(1, math.ceil(run.env_cfg.episode_limit / GIF_FRAMES)),
+    )
+    return {f"eval/{name}": value for name, value in fields.items() if name != "episodes"}, frames
+
+
+def perf_metrics(run: Run, frames: int, times: dict[str, float]) -> dict[str, float]:
+    total = sum(times.values())
+    run.wall_time_s += total
+    agents = sum(len(agents) for agents in run.env.group_map.values())
+    fps = frames / max(total, 1e-9)
+    row = {"perf/fps": fps, "perf/agent_steps_per_s": fps * agents}
+    row.update({f"perf/time_{name}": value for name, value in times.items()})
+    row["perf/wall_time_s"] = run.wall_time_s
+    return row
+
+
+def checkpoint(run: Run) -> Path:
+    """Write ``checkpoint.pt`` (see :mod:`phalanx.checkpoint`)."""
+    saved = to_saved(run.cfg, env_name=run.env_name, algo_name=run.algo_name)
+    payload = {
+        "config": OmegaConf.to_container(saved),
+        "learners": {group: learner.state_dict() for group, learner in run.learners.items()},
+        "iteration": run.iteration,
+        "frames": run.frames,
+        "wall_time_s": run.wall_time_s,
+        "rng": rng_state({"train": run.env, "eval": run.eval_env}),
+    }
+    return save_checkpoint(run.run_dir / CHECKPOINT, payload)
+
+
+def finish(run: Run) -> dict[str, Any]:
+    """Final evaluation, ``episode.gif``, ``curves.png``, ``summary.json``; prints the paths."""
+    cfg = run.cfg
+    checkpoint(run)
+    metrics, frames = evaluate(run, cfg.eval.final_episodes, record_frames=cfg.eval.gif)
+    outputs = {}
+    if cfg.eval.gif and frames:
+        from phalanx.envs.render import save_gif
+
+        outputs["GIF"] = run.run_dir / "episode.gif"
+        save_gif(frames, outputs["GIF"], fps=cfg.eval.gif_fps)
+    outputs["Curves"] = plot_curves(
+        run.metrics.rows, run.run_dir / "curves.png", title=f"{run.env_name} / {run.algo_name}"
+    )
+    summary = {
+        "env": run.env_name,
+        "algo": run.algo_name,
+        "seed": cfg.seed,
+        "opponent": cfg.opponent,
+        "frames": run.frames,
+        "iterations": run.iteration,
+        "wall_time_s": run.wall_time_s,
+        "eval": {name.removeprefix("eval/"): value for name, value in metrics.items()},
+    }
+    outputs["Summary"] = run.run_dir / "summary.json"
+    outputs["Summary"].write_text(json.dumps(summary, indent=2) + "\n")
+    for label, path in outputs.items():
+        print(f"{label + ':':9s}{Path(path)}")
+    return summary
