@@ -274,6 +274,10 @@ class FormationEnv(GridEnvBase):
 
     def _check_room(self, walls: Tensor, total: int, n_agents: int, spawn: Tensor | None) -> None:
         open_cells = int((~walls).sum())
+        if n_agents > open_cells - self.n_obstacles:
+            raise ValueError(
+                f"n_agents={n_agents} is more than the {open_cells - self.n_obstacles} free cells."
+            )
         if total > open_cells:
             raise ValueError(f"{total} landmarks do not fit in {open_cells} free cells.")
         spare = open_cells - total - (0 if spawn is None else spawn.shape[0])
@@ -281,10 +285,6 @@ class FormationEnv(GridEnvBase):
             raise ValueError(
                 f"obstacle_density={self.obstacle_density} asks for {self.n_obstacles} obstacles, "
                 f"but only {spare} cells are neither wall, landmark nor agent spawn."
-            )
-        if n_agents > open_cells - self.n_obstacles:
-            raise ValueError(
-                f"n_agents={n_agents} is more than the {open_cells - self.n_obstacles} free cells."
             )
 
     # ----------------------------------------------------------------------------- set-up
@@ -551,6 +551,11 @@ class FormationEnv(GridEnvBase):
     def positions(self) -> Tensor:
         """(row, col) of every agent, ``[B, n_agents, 2]`` int64 (teams in group order)."""
         return self._pos.clone()
+
+    @property
+    def step_count(self) -> Tensor:
+        """Steps taken in the current episode of every sub-env, ``[B]`` int64."""
+        return self._steps.clone()
 
     @property
     def agent_teams(self) -> Tensor:
