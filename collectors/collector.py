@@ -1,0 +1,65 @@
+"""The torchrl collector over a batched Phalanx env."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import torch
+from tensordict.nn import TensorDictModuleBase
+from torchrl.collectors import Collector
+from torchrl.envs import CatFrames, EnvBase
+
+
+@dataclass
+class CollectorConfig:
+    """How experience is gathered."""
+
+    frames_per_batch: int = 1_000
+    """Env batch elements per collector batch (``num_envs * steps``; not agent steps)."""
+    total_frames: int = 1_000_000
+    """Env frames of the whole run (-1: endless)."""
+    reset_at_each_iter: bool = False
+    """Reset the envs at the start of every batch."""
+
+
+def make_collector(
+    *,
+    env: EnvBase,
+    policy: TensorDictModuleBase,
+    frames_per_batch: int,
+    total_frames: int,
+    device: torch.device | str = "cpu",
+    reset_at_each_iter: bool = False,
+) -> Collector:
+    """A torchrl :class:`~torchrl.collectors.Collector` stepping ``env`` with ``policy``.
+
+    ``frames_per_batch`` counts env batch elements: with ``env.batch_size = [B]`` each batch is
+    ``[B, frames_per_batch // B]`` (T steps of every sub-env), with ``next`` entries and the
+    groups nested as ``(group, key)`` ``[B, T, n, ...]``. Partial resets follow the root
+    ``done``. The policy is trusted as given (no env transforms are appended for it).
+    """
+    num_envs = env.batch_size.numel() if env.batch_size else 1
+    if frames_per_batch < num_envs or frames_per_batch % num_envs:
+        raise ValueError(
+            f"frames_per_batch must be a positive multiple of the env batch size {num_envs}, got "
+            f"{frames_per_batch}."
+        )
+    return Collector(
+        env,
+        policy,
+        frames_per_batch=frames_per_batch,
+        total_frames=total_frames,
+        device=device,
+        reset_at_each_iter=reset_at_each_iter,
+        auto_register_policy_transforms=False,
+        trust_policy=True,
+    )
+
+
+def history_transform(*, groups: list[str], n_frames: int = 2) -> CatFrames:
+    """A :class:`~torchrl.envs.CatFrames` that stacks the last ``n_frames`` views of every group
+    along the channel dim (``o_t, o_{t-1}``: CTDT's and MAPF-DQN's two-frame input); append it to
+    the env with ``TransformedEnv(env, history_transform(groups=list(env.group_map)))``."""
+    if n_frames < 1:
+        raise ValueError(f"n_frames must be a positive integer, got {n_frames}.")
+    return CatFrames(N=n_frames, dim=-3, in_keys=[(group, "observation") for group in groups])

@@ -1,0 +1,305 @@
+"""Algorithm configs (Hydra group ``algo``): each ``@dataclass`` builds a :class:`GroupLearner`.
+
+Defaults follow the thesis where it gives them: chapters 3-4 (Huber loss, Adam, hard target
+update every tau steps, piecewise-linear epsilon 1 -> 0.01, proportional prioritized replay for
+CTDT) and chapter 5 for MAPF-DQN (lr 1e-4, gamma 0.9, batch 128, target every 10,000 steps,
+epsilon linear 0.5 -> 0.01, memory 1e6). Chapters 3-4 give no learning rate or discount: we use
+1e-4 and 0.99 there. The ``quick`` CPU preset overrides sizes and intervals.
+"""
+
+from __future__ import annotations
+
+import inspect
+from dataclasses import dataclass, field
+from typing import ClassVar
+
+import torch
+from phalanx.collectors.buffer import BufferConfig
+from phalanx.collectors.schedules import ExplorationConfig
+from phalanx.losses.learner import FixedPolicyLearner, GroupLearner, QLearner
+from phalanx.modules.qnet import TRUNKS, MultiAgentQNet
+from phalanx.modules.random_policy import RandomGroupPolicy
+from torchrl.data import Categorical
+from torchrl.envs import EnvBase
+
+
+def group_dims(env: EnvBase, group: str) -> dict[str, int]:
+    """``n_agents``, ``in_channels``, ``view_size``, ``n_features``, ``n_actions`` of a group."""
+    if group not in env.group_map:
+        raise ValueError(f"group {group!r} is not in the env's groups {list(env.group_map)}.")
+    n_agents, channels, height, width = env.full_observation_spec[group, "observation"].shape[-4:]
+    if height != width:
+        raise ValueError(f"views must be square, got {height}x{width} for group {group!r}.")
+    return {
+        "n_agents": n_agents,
+        "in_channels": channels,
+        "view_size": height,
+        "n_features": env.full_observation_spec[group, "features"].shape[-1],
+        "n_actions": env.full_action_spec[group, "action"].space.n,
+    }
+
+
+def supports_q_learning(env: EnvBase) -> bool:
+    """Every group has views ``[.., n, C, S, S]``, features and one discrete action per agent."""
+    for group in env.group_map:
+        observation = env.full_observation_spec.get(group, None)
+        action = env.full_action_spec.get((group, "action"), None)
+        if observation is None or not isinstance(action, Categorical):
+            return False
+        keys = observation.keys()
+        if "observation" not in keys or "features" not in keys:
+            return False
+        if len(observation["observation"].shape) - len(env.batch_size) != 4:
+            return False
+    return True
+
+
+def _seeded_net(seed: int, **kwargs) -> MultiAgentQNet:
+    with torch.random.fork_rng(devices=[]):
+        torch.manual_seed(seed)
+        return MultiAgentQNet(**kwargs)
+
+
+@dataclass
+class DQNConfig:
+    """DQN (thesis ch. 2-3) for one team, ``shared`` or ``joint`` network."""
+
+    name: ClassVar[str] = "dqn"
+    MODES: ClassVar[tuple[str, ...]] = ("shared", "joint")
+
+    mode: str = "shared"
+    """``shared``: one net on each agent's own view (parameter sharing); ``joint``: the team's
+    views stacked as channels, every agent's Q-values out (thesis ch. 3 "tensorized")."""
+    trunk: str = "mlp"
+    """``mlp`` (flattened view) or ``cnn`` (3x3 convolutions, stride 1, padding 1)."""
+    hidden_sizes: list[int] = field(default_factory=lambda: [256, 256])
+    """Widths of the fully connected layers."""
+    channels: list[int] = field(default_factory=lambda: [32, 32])
+    """Convolution channels (``cnn`` trunk)."""
+    double_dqn: bool = False
+    """Double-DQN target: argmax by the online net, value by the target net (eq. 3.4)."""
+    dueling: bool = False
+    """Dueling head V + A - mean A (eq. 2.14)."""
+    lr: float = 1e-4
+    """Adam learning rate."""
+    gamma: float = 0.99
+    """Discount factor."""
+    target_update_interval: int = 10_000
+    """tau: optimizer steps between hard target updates."""
+    updates_per_batch: int = 1
+    """Optimizer steps per collector batch."""
+    learning_starts: int = 1_000
+    """Transitions in memory before the first optimizer step."""
+    max_grad_norm: float = 10.0
+    """Gradient-norm clip (<= 0: none)."""
+    buffer: BufferConfig = field(default_factory=lambda: BufferConfig(kind="uniform"))
+    """Replay memory (Algorithm 1 samples uniformly)."""
+    exploration: ExplorationConfig = field(default_factory=ExplorationConfig)
+    """Epsilon-greedy schedule (figure 3.4: piecewise linear 1 -> 0.01)."""
+
+    def supports_env(self, env: EnvBase) -> bool:
+        """Views, features and discrete actions in every group."""
+        return supports_q_learning(env)
+
+    def _check(self) -> None:
+        if self.mode not in self.MODES:
+            raise ValueError(f"{self.name} mode must be one of {self.MODES}, got {self.mode!r}.")
+        if self.trunk not in TRUNKS:
+            raise ValueError(f"{self.name} trunk must be one of {TRUNKS}, got {self.trunk!r}.")
+
+    def _net(self, env: EnvBase, group: str, device, seed: int, share_params: bool):
+        return _seeded_net(
+            seed,
+            **group_dims(env, group),
+            share_params=share_params,
+            centralized=self.mode == "joint",
+            trunk=self.trunk,
+            hidden_sizes=self.hidden_sizes,
+            channels=self.channels,
+            dueling=self.dueling,
+            device=device,
+        )
+
+    def _learner(self, env, group, device, seed, net, layout) -> QLearner:
+        return QLearner(
+            env=env,
+            group=group,
+            net=net,
+            layout=layout,
+            double_dqn=self.double_dqn,
+            gamma=self.gamma,
+            lr=self.lr,
+            target_update_interval=self.target_update_interval,
+            updates_per_batch=self.updates_per_batch,
+            learning_starts=self.learning_starts,
+            max_grad_norm=self.max_grad_norm,
+            buffer=self.buffer,
+            epsilon=self.exploration.build(),
+            eval_epsilon=self.exploration.eval_epsilon,
+            seed=seed,
+            device=device,
+        )
+
+    def build(
+        self, *, env: EnvBase, group: str, device: torch.device | str = "cpu", seed: int = 0
+    ) -> GroupLearner:
+        """The learner of ``group`` (networks initialised from ``seed``)."""
+        self._check()
+        net = self._net(env, group, device, seed, share_params=True)
+        layout = "team" if self.mode == "joint" else "agent"
+        return self._learner(env, group, device, seed, net, layout)
+
+
+@dataclass
+class DDQNConfig(DQNConfig):
+    """Double DQN (eq. 3.4)."""
+
+    name: ClassVar[str] = "ddqn"
+    double_dqn: bool = True
+
+
+@dataclass
+class DuelingDQNConfig(DQNConfig):
+    """Dueling DQN (eq. 2.14)."""
+
+    name: ClassVar[str] = "dueling_dqn"
+    dueling: bool = True
+
+
+@dataclass
+class DuelingDDQNConfig(DQNConfig):
+    """Dueling double DQN (the thesis's best battle learner, ch. 4)."""
+
+    name: ClassVar[str] = "dueling_ddqn"
+    double_dqn: bool = True
+    dueling: bool = True
+
+
+@dataclass
+class CTDTConfig(DQNConfig):
+    """CTDT (thesis ch. 4): a joint per-team CNN over the stacked views (plus features with
+    ``a_{t-1}`` and ids; ``o_{t-1}`` via :func:`phalanx.collectors.history_transform`), trained
+    with proportional prioritized replay; test phase with :func:`phalanx.modules.decentralize`.
+    ``double_dqn``/``dueling`` pick any of the four DQN variants."""
+
+    name: ClassVar[str] = "ctdt"
+    MODES: ClassVar[tuple[str, ...]] = ("joint",)
+
+    mode: str = "joint"
+    trunk: str = "cnn"
+    double_dqn: bool = True
+    buffer: BufferConfig = field(default_factory=lambda: BufferConfig(kind="prioritized"))
+    finetune_lr: float = 1e-3
+    """Adam learning rate of the decentralized head fine-tuning (section 4.4.2)."""
+
+
+@dataclass
+class MAPFDQNConfig(DQNConfig):
+    """MAPF-DQN (thesis ch. 5): one network per agent (stacked, vmapped), one central
+    prioritized memory of the team's agent transitions, each agent training on its own
+    minibatch, target = the mean of the agents' weights (eq. 5.1) every tau steps, double
+    target of eq. 5.2. With more agents than trained, agent ``i`` uses network ``i mod n``."""
+
+    name: ClassVar[str] = "mapf_dqn"
+    MODES: ClassVar[tuple[str, ...]] = ("per_agent",)
+
+    mode: str = "per_agent"
+    double_dqn: bool = True
+    gamma: float = 0.9
+    buffer: BufferConfig = field(default_factory=lambda: BufferConfig(kind="prioritized"))
+    exploration: ExplorationConfig = field(
+        default_factory=lambda: ExplorationConfig(kind="linear", values=[0.5, 0.01])
+    )
+
+    def build(
+        self, *, env: EnvBase, group: str, device: torch.device | str = "cpu", seed: int = 0
+    ) -> GroupLearner:
+        self._check()
+        net = self._net(env, group, device, seed, share_params=False)
+        return self._learner(env, group, device, seed, net, "agent")
+
+
+@dataclass
+class RandomConfig:
+    """Uniform random actions (trains nothing)."""
+
+    name: ClassVar[str] = "random"
+
+    def supports_env(self, env: EnvBase) -> bool:
+        return all(
+            isinstance(env.full_action_spec.get((group, "action"), None), Categorical)
+            for group in env.group_map
+        )
+
+    def build(
+        self, *, env: EnvBase, group: str, device: torch.device | str = "cpu", seed: int = 0
+    ) -> GroupLearner:
+        return FixedPolicyLearner(group=group, module=RandomGroupPolicy(env=env, group=group))
+
+
+def _flag_of(env: EnvBase) -> str | None:
+    for group in env.group_map:
+        keys = env.full_observation_spec[group].keys()
+        for flag in ("committed", "alive"):
+            if flag in keys:
+                return flag
+    return None
+
+
+def _bot(policy_class: type, env: EnvBase, group: str) -> FixedPolicyLearner:
+    kwargs = {"group": group}
+    if "view_radius" in inspect.signature(policy_class).parameters:
+        kwargs["view_radius"] = group_dims(env, group)["view_size"] // 2
+    return FixedPolicyLearner(group=group, module=policy_class(**kwargs))
+
+
+@dataclass
+class GreedyConfig:
+    """The formation bot :class:`phalanx.modules.greedy.GreedyFormationPolicy` (trains nothing)."""
+
+    name: ClassVar[str] = "greedy"
+
+    def supports_env(self, env: EnvBase) -> bool:
+        return supports_q_learning(env) and _flag_of(env) == "committed"
+
+    def build(
+        self, *, env: EnvBase, group: str, device: torch.device | str = "cpu", seed: int = 0
+    ) -> GroupLearner:
+        from phalanx.modules.greedy import GreedyFormationPolicy
+
+        return _bot(GreedyFormationPolicy, env, group)
+
+
+@dataclass
+class ScriptedConfig:
+    """The battle bot :class:`phalanx.modules.scripted.ScriptedBattlePolicy` (trains nothing)."""
+
+    name: ClassVar[str] = "scripted"
+
+    def supports_env(self, env: EnvBase) -> bool:
+        if not supports_q_learning(env) or _flag_of(env) != "alive":
+            return False
+        return all(group_dims(env, group)["n_actions"] == 7 for group in env.group_map)
+
+    def build(
+        self, *, env: EnvBase, group: str, device: torch.device | str = "cpu", seed: int = 0
+    ) -> GroupLearner:
+        from phalanx.modules.scripted import ScriptedBattlePolicy
+
+        return _bot(ScriptedBattlePolicy, env, group)
+
+
+ALGOS: dict[str, type] = {
+    config.name: config
+    for config in (
+        DQNConfig,
+        DDQNConfig,
+        DuelingDQNConfig,
+        DuelingDDQNConfig,
+        CTDTConfig,
+        MAPFDQNConfig,
+        RandomConfig,
+        GreedyConfig,
+        ScriptedConfig,
+    )
+}

@@ -1,0 +1,58 @@
+"""Wrap a team Q-network into a torchrl policy for one group of a multi-agent env."""
+
+from __future__ import annotations
+
+from tensordict.nn import TensorDictModule, TensorDictModuleBase, TensorDictSequential
+from torch import nn
+from torchrl.data import Composite
+from torchrl.envs import EnvBase
+from torchrl.modules import EGreedyModule, QValueModule
+
+
+def group_action_spec(env: EnvBase, group: str) -> Composite:
+    """``Composite({group: ...})`` of the group's unbatched action spec (the torchrl 0.14 pitfall:
+    a grouped ``QValueModule`` needs the spec nested under the group)."""
+    if group not in env.full_action_spec_unbatched:
+        raise ValueError(f"group {group!r} is not in the env's groups {list(env.group_map)}.")
+    return Composite({group: env.full_action_spec_unbatched[group]})
+
+
+def make_q_actor(
+    *,
+    net: nn.Module,
+    env: EnvBase,
+    group: str,
+    epsilon: float | None = None,
+    in_keys: tuple[str, ...] = ("observation", "features"),
+) -> TensorDictSequential:
+    """Greedy (``epsilon=None``) or epsilon-greedy policy of one group.
+
+    Reads ``(group, key)`` for ``key in in_keys`` (``(*B, n, C, H, W)`` and ``(*B, n, F)``),
+    writes ``(group, "action_value")`` ``(*B, n, n_actions)``, ``(group, "action")`` ``(*B, n)``
+    and ``(group, "chosen_action_value")``. Exploration draws, for each agent independently, a
+    uniform random action with probability ``epsilon`` (:class:`~torchrl.modules.EGreedyModule`,
+    whose ``eps`` buffer the learner sets from its schedule; it acts only under the RANDOM
+    exploration type, the collectors' default).
+    """
+    spec = group_action_spec(env, group)
+    modules: list[TensorDictModuleBase] = [
+        TensorDictModule(
+            net, in_keys=[(group, key) for key in in_keys], out_keys=[(group, "action_value")]
+        ),
+        QValueModule(
+            action_value_key=(group, "action_value"),
+            out_keys=[(group, "action"), (group, "action_value"), (group, "chosen_action_value")],
+            spec=spec,
+        ),
+    ]
+    if epsilon is not None:
+        modules.append(
+            EGreedyModule(
+                spec=spec,
+                eps_init=float(epsilon),
+                eps_end=0.0,
+                annealing_num_steps=1,
+                action_key=(group, "action"),
+            )
+        )
+    return TensorDictSequential(*modules)

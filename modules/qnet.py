@@ -1,0 +1,249 @@
+"""Q-networks over local views: one agent's net, the dueling head, the multi-agent wrapper.
+
+Every network here reads the observation planes as ``(*B, n_agents, C, H, W)`` uint8 (cast to
+float inside) and the feature vector as ``(*B, n_agents, F)``, and writes the Q-values
+``(*B, n_agents, n_actions)``. :class:`MultiAgentQNet` follows torchrl's
+:class:`~torchrl.modules.MultiAgentMLP`/:class:`~torchrl.modules.MultiAgentConvNet`:
+
+============================  ===================================================================
+``share_params``, ``centralized``  meaning
+============================  ===================================================================
+``True``, ``False``           ``shared`` mode: one net applied to each agent's own view (parameter
+                              sharing); any number of agents.
+``False``, ``False``          per-agent nets (MAPF-DQN): parameters stacked with
+                              ``TensorDict.from_modules`` and vmapped over the agent dim. With more
+                              agents than trained, agent ``i`` uses network ``i mod n_agents``.
+``True``, ``True``            ``joint`` mode (thesis ch. 3 "tensorized" input): the ``n`` views are
+                              stacked as channels, one net outputs every agent's Q-values; needs
+                              exactly ``n_agents`` agents.
+============================  ===================================================================
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+
+import torch
+from torch import nn
+from torchrl.modules.models.multiagent import MultiAgentNetBase
+
+TRUNKS = ("mlp", "cnn")
+
+
+class DuelingHead(nn.Module):
+    """Dueling head (thesis eq. 2.14): ``Q = V + A - mean_a A``, per agent slot.
+
+    Args:
+        in_features: size of the body's output.
+        n_actions: actions per agent ``|A|``.
+        n_slots: number of agents whose Q-values the head writes (``n`` in joint mode, else 1).
+
+    Input ``(*, in_features)``, output ``(*, n_slots * n_actions)``.
+    """
+
+    def __init__(self, *, in_features: int, n_actions: int, n_slots: int = 1) -> None:
+        super().__init__()
+        self.n_actions = n_actions
+        self.n_slots = n_slots
+        self.value = nn.Linear(in_features, n_slots)
+        self.advantage = nn.Linear(in_features, n_slots * n_actions)
+
+    def forward(self, hidden: torch.Tensor) -> torch.Tensor:
+        value = self.value(hidden).unsqueeze(-1)
+        advantage = self.advantage(hidden).unflatten(-1, (self.n_slots, self.n_actions))
+        q_values = value + advantage - advantage.mean(-1, keepdim=True)
+        return q_values.flatten(-2)
+
+
+def make_head(*, in_features: int, n_actions: int, n_slots: int = 1, dueling: bool) -> nn.Module:
+    """The last layer: a linear layer or a :class:`DuelingHead`, ``n_slots * n_actions`` outputs."""
+    if dueling:
+        return DuelingHead(in_features=in_features, n_actions=n_actions, n_slots=n_slots)
+    return nn.Linear(in_features, n_slots * n_actions)
+
+
+class QNet(nn.Module):
+    """One network: a trunk over the view planes, the features joined, an MLP body, a head.
+
+    Args:
+        in_channels: planes ``C`` of the view.
+        view_size: side ``S = 2k+1`` of the square view.
+        n_features: length ``F`` of the feature vector.
+        n_actions: actions per slot.
+        n_slots: Q-value groups the head writes (agents, in joint mode).
+        trunk: ``"mlp"`` (flattened view, thesis ch. 5) or ``"cnn"`` (3x3 convolutions, stride 1,
+            padding 1, so views as small as 3x3 keep their size).
+        hidden_sizes: widths of the fully connected layers after the trunk.
+        channels: output channels of each convolution (``cnn`` only).
+        dueling: dueling head (eq. 2.14) instead of a linear one.
+
+    Input ``(*, C, S, S)`` float and ``(*, F)``, output ``(*, n_slots * n_actions)``.
+    """
+
+    def __init__(
+        self,
+        *,
+        in_channels: int,
+        view_size: int,
+        n_features: int,
+        n_actions: int,
+        n_slots: int = 1,
+        trunk: str = "mlp",
+        hidden_sizes: Sequence[int] = (256, 256),
+        channels: Sequence[int] = (32, 32),
+        dueling: bool = False,
+        device: torch.device | str | None = None,
+    ) -> None:
+        super().__init__()
+        if trunk not in TRUNKS:
+            raise ValueError(f"trunk must be one of {TRUNKS}, got {trunk!r}.")
+        if not hidden_sizes:
+            raise ValueError("hidden_sizes must name at least one layer, got an empty list.")
+        self.view_shape = (in_channels, view_size, view_size)
+        if trunk == "cnn":
+            layers, last = [], in_channels
+            for width in channels:
+                layers += [nn.Conv2d(last, width, 3, stride=1, padding=1), nn.ReLU()]
+                last = width
+            self.trunk = nn.Sequential(*layers, nn.Flatten(-3))
+            trunk_out = last * view_size * view_size
+        else:
+            self.trunk = nn.Flatten(-3)
+            trunk_out = in_channels * view_size * view_size
+        body, last = [], trunk_out + n_features
+        for width in hidden_sizes:
+            body += [nn.Linear(last, width), nn.ReLU()]
+            last = width
+        self.body = nn.Sequential(*body)
+        self.head = make_head(
+            in_features=last, n_actions=n_actions, n_slots=n_slots, dueling=dueling
+        )
+        if device is not None:
+            self.to(device)
+
+    def features_of(self, view: torch.Tensor, features: torch.Tensor) -> torch.Tensor:
+        """Everything but the head: ``(*, C, S, S)``, ``(*, F)`` -> ``(*, hidden_sizes[-1])``."""
+        batch = view.shape[:-3]
+        flat_view = view.reshape(-1, *view.shape[-3:])
+        encoded = self.trunk(flat_view).reshape(*batch, -1)
+        return self.body(torch.cat([encoded, features], -1))
+
+    def forward(self, view: torch.Tensor, features: torch.Tensor) -> torch.Tensor:
+        return self.head(self.features_of(view, features))
+
+
+def check_inputs(observation: torch.Tensor, features: torch.Tensor, view_shape: tuple) -> None:
+    """Raise a ValueError unless the inputs are ``(*B, n_agents, C, H, W)`` and ``(*B, n, F)``."""
+    if (
+        observation.ndim < 4
+        or tuple(observation.shape[-3:]) != tuple(view_shape)
+        or features.shape[:-1] != observation.shape[:-3]
+    ):
+        raise ValueError(
+            "expected observation (*B, n_agents, C, H, W) with (C, H, W) = "
+            f"{tuple(view_shape)} and features (*B, n_agents, F), got observation "
+            f"{tuple(observation.shape)} and features {tuple(features.shape)}."
+        )
+
+
+class MultiAgentQNet(MultiAgentNetBase):
+    """Q-values of a team: ``(*B, n_agents, C, H, W)`` uint8 + ``(*B, n_agents, F)`` ->
+    ``(*B, n_agents, n_actions)``.
+
+    Args:
+        n_agents: agents the parameters are built for (per-agent nets, joint input size).
+        in_channels, view_size, n_features, n_actions: one agent's view planes, view side,
+            feature length and action count.
+        share_params: one network for all agents (``True``) or one per agent (``False``).
+        centralized: joint input (the agents' views stacked as channels, every agent's Q-values
+            out); requires ``share_params=True`` and exactly ``n_agents`` agents.
+        trunk, hidden_sizes, channels, dueling: see :class:`QNet`.
+        device: where the parameters live.
+
+    With ``share_params=False`` and more agents than ``n_agents`` (evaluation on a larger team),
+    agent ``i`` uses network ``i mod n_agents``; with fewer, the first networks are used.
+    """
+
+    def __init__(
+        self,
+        *,
+        n_agents: int,
+        in_channels: int,
+        view_size: int,
+        n_features: int,
+        n_actions: int,
+        share_params: bool,
+        centralized: bool,
+        trunk: str = "mlp",
+        hidden_sizes: Sequence[int] = (256, 256),
+        channels: Sequence[int] = (32, 32),
+        dueling: bool = False,
+        device: torch.device | str | None = None,
+    ) -> None:
+        if n_agents < 1:
+            raise ValueError(f"n_agents must be a positive integer, got {n_agents}.")
+        if centralized and not share_params:
+            raise ValueError(
+                "centralized=True needs share_params=True (one joint network per team), got "
+                "share_params=False."
+            )
+        self.view_shape = (in_channels, view_size, view_size)
+        self.n_actions = n_actions
+        slots = n_agents if centralized else 1
+        super().__init__(
+            n_agents=n_agents,
+            centralized=centralized,
+            share_params=share_params,
+            agent_dim=-2,
+            device=device,
+            in_channels=in_channels * slots,
+            view_size=view_size,
+            n_features=n_features * slots,
+            n_actions=n_actions,
+            n_slots=slots,
+            trunk=trunk,
+            hidden_sizes=tuple(hidden_sizes),
+            channels=tuple(channels),
+            dueling=dueling,
+        )
+
+    def _build_single_net(self, *, device, **kwargs) -> QNet:
+        return QNet(device=device, **kwargs)
+
+    def _pre_forward_check(self, inputs):
+        return inputs
+
+    def forward(self, observation: torch.Tensor, features: torch.Tensor) -> torch.Tensor:
+        check_inputs(observation, features, self.view_shape)
+        view = observation.to(features.dtype)
+        n_agents = view.shape[-4]
+        if self.centralized:
+            return self._forward_joint(view, features)
+        if self.share_params:
+            with self.params.to_module(self._empty_net, preserve_module_state=False):
+                return self._empty_net(view, features)
+        agent_dim = view.ndim - 4
+        params = self.params
+        if n_agents != self.n_agents:
+            index = torch.arange(n_agents, device=view.device) % self.n_agents
+            params = params[index]
+        return self.vmap_func_module(
+            self._empty_net,
+            in_dims=(0, agent_dim, agent_dim),
+            out_dims=(agent_dim,),
+            randomness=self.vmap_randomness,
+        )(params, view, features)
+
+    def _forward_joint(self, view: torch.Tensor, features: torch.Tensor) -> torch.Tensor:
+        n_agents = view.shape[-4]
+        if n_agents != self.n_agents:
+            raise ValueError(
+                f"a centralized (joint) network is built for exactly n_agents={self.n_agents}, got "
+                f"observation (*B, n_agents, C, H, W) = {tuple(view.shape)}; use decentralize() "
+                "for other team sizes."
+            )
+        joint_view = view.flatten(-4, -3)
+        joint_features = features.flatten(-2)
+        with self.params.to_module(self._empty_net, preserve_module_state=False):
+            q_values = self._empty_net(joint_view, joint_features)
+        return q_values.unflatten(-1, (n_agents, self.n_actions))

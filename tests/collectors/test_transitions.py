@@ -1,0 +1,91 @@
+"""Collector batches to replay transitions: inactive agents are dropped, agent ends are terminal."""
+
+import pytest
+import torch
+from phalanx.collectors import agent_transitions, make_collector, team_transitions
+from phalanx.envs.battle import BattleEnv
+from phalanx.modules import RandomGroupPolicy
+from tensordict import TensorDict
+
+
+def group_entries(flag_key, flag, reward=None):
+    steps, n = flag.shape
+    entries = {
+        "observation": torch.arange(steps * n, dtype=torch.uint8)
+        .reshape(steps, n, 1, 1, 1)
+        .expand(steps, n, 1, 3, 3)
+        .clone(),
+        "features": torch.arange(steps * n, dtype=torch.float).reshape(steps, n, 1),
+        flag_key: flag,
+        "done": torch.zeros(steps, n, 1, dtype=torch.bool),
+        "terminated": torch.zeros(steps, n, 1, dtype=torch.bool),
+    }
+    if reward is not None:
+        entries["reward"] = reward
+    return TensorDict(entries, batch_size=[steps, n])
+
+
+def formation_batch():
+    """3 steps, 3 agents: agent 1 commits during step 0, agent 2 is committed throughout."""
+    committed = torch.tensor([[False, False, True], [False, True, True], [False, True, True]])
+    next_committed = torch.tensor([[False, True, True], [False, True, True], [True, True, True]])
+    current = group_entries("committed", committed)
+    current.set("action", torch.arange(9).reshape(3, 3))
+    following = group_entries("committed", next_committed, reward=torch.ones(3, 3, 1))
+    batch = TensorDict({"team0": current, "next": {"team0": following}}, batch_size=[3])
+    return batch.reshape(1, 3)
+
+
+def test_agent_transitions_drop_inactive_rows_and_end_on_commit():
+    rows = agent_transitions(formation_batch(), "team0")
+    # active at the start: step 0 agents 0, 1; step 1 agent 0; step 2 agent 0
+    assert rows.batch_size == (4,)
+    assert rows["agent_index"].tolist() == [0, 1, 0, 0]
+    assert rows["action"].tolist() == [0, 1, 3, 6]
+    assert rows["observation"].shape == (4, 1, 3, 3)
+    assert rows["observation"].dtype == torch.uint8
+    assert rows["features"].squeeze(-1).tolist() == [0, 1, 3, 6]
+    assert rows["next", "terminated"].squeeze(-1).tolist() == [False, True, False, True]
+    assert rows["next", "done"].squeeze(-1).tolist() == [False, True, False, True]
+    assert rows["next", "reward"].shape == (4, 1)
+
+
+def test_team_transitions_keep_steps_with_a_mask():
+    team = team_transitions(formation_batch(), "team0")
+    assert team.batch_size == (3,)
+    assert team["team0", "mask"].tolist() == [
+        [True, True, False],
+        [True, False, False],
+        [True, False, False],
+    ]
+    assert team["next", "team0", "terminated"].shape == (3, 3, 1)
+    assert team["next", "team0", "terminated"][0].squeeze(-1).tolist() == [False, True, True]
+
+
+def test_alive_flag_and_all_inactive_steps():
+    alive = torch.tensor([[True, False], [False, False]])
+    current = group_entries("alive", alive)
+    current.set("action", torch.zeros(2, 2, dtype=torch.long))
+    following = group_entries("alive", torch.zeros(2, 2, dtype=torch.bool), torch.ones(2, 2, 1))
+    batch = TensorDict({"red": current, "next": {"red": following}}, batch_size=[2])
+    assert team_transitions(batch, "red").batch_size == (1,)
+    rows = agent_transitions(batch, "red")
+    assert rows.batch_size == (1,) and rows["next", "terminated"].item()
+
+
+def test_collector_batches_count_env_frames():
+    env = BattleEnv(num_envs=2, height=8, width=8, n_per_team=2, view_radius=1, max_steps=5, seed=0)
+    policy = RandomGroupPolicy(env=env, group="red")
+    blue = RandomGroupPolicy(env=env, group="blue")
+    collector = make_collector(
+        env=env, policy=lambda td: blue(policy(td)), frames_per_batch=8, total_frames=16
+    )
+    batches = list(collector)
+    assert len(batches) == 2
+    assert batches[0].batch_size == (2, 4)
+    assert batches[0]["red", "observation"].shape == (2, 4, 2, 8, 3, 3)
+    rows = agent_transitions(batches[0], "red")
+    assert 0 < rows.numel() <= 16
+    collector.shutdown()
+    with pytest.raises(ValueError, match="multiple of the env batch size 2"):
+        make_collector(env=env, policy=policy, frames_per_batch=7, total_frames=14)

@@ -1,0 +1,148 @@
+"""Q-networks: dueling head, shared / per-agent / joint shapes, extra agents, decentralization."""
+
+import pytest
+import torch
+from phalanx.modules import (
+    DuelingHead,
+    HeadFineTuner,
+    MultiAgentQNet,
+    decentralize,
+)
+from tensordict import TensorDict
+
+CHANNELS, SIDE, FEATURES, ACTIONS = 3, 5, 4, 5
+
+
+def make_net(n_agents=3, share_params=True, centralized=False, trunk="mlp", dueling=False):
+    return MultiAgentQNet(
+        n_agents=n_agents,
+        in_channels=CHANNELS,
+        view_size=SIDE,
+        n_features=FEATURES,
+        n_actions=ACTIONS,
+        share_params=share_params,
+        centralized=centralized,
+        trunk=trunk,
+        hidden_sizes=(16,),
+        channels=(4,),
+        dueling=dueling,
+    )
+
+
+def inputs(batch, n_agents):
+    observation = torch.randint(0, 2, (batch, n_agents, CHANNELS, SIDE, SIDE), dtype=torch.uint8)
+    return observation, torch.randn(batch, n_agents, FEATURES)
+
+
+def test_dueling_head_is_value_plus_centred_advantage():
+    head = DuelingHead(in_features=6, n_actions=4, n_slots=2)
+    hidden = torch.randn(3, 6)
+    value = head.value(hidden).reshape(3, 2, 1)
+    advantage = head.advantage(hidden).reshape(3, 2, 4)
+    expected = value + advantage - advantage.mean(-1, keepdim=True)
+    torch.testing.assert_close(head(hidden), expected.reshape(3, 8))
+    per_slot = head(hidden).reshape(3, 2, 4)
+    torch.testing.assert_close(per_slot.mean(-1, keepdim=True), value)
+
+
+@pytest.mark.parametrize("trunk", ["mlp", "cnn"])
+@pytest.mark.parametrize("dueling", [False, True])
+@pytest.mark.parametrize("share_params,centralized", [(True, False), (False, False), (True, True)])
+def test_output_shape(trunk, dueling, share_params, centralized):
+    net = make_net(share_params=share_params, centralized=centralized, trunk=trunk, dueling=dueling)
+    observation, features = inputs(2, 3)
+    assert net(observation, features).shape == (2, 3, ACTIONS)
+    assert net(observation[0], features[0]).shape == (3, ACTIONS)
+
+
+def test_shared_net_is_the_same_function_for_every_agent():
+    net = make_net(share_params=True)
+    observation, features = inputs(2, 3)
+    observation[:, 1], features[:, 1] = observation[:, 0], features[:, 0]
+    q_values = net(observation, features)
+    torch.testing.assert_close(q_values[:, 0], q_values[:, 1])
+
+
+def test_per_agent_params_differ_and_are_vmapped():
+    net = make_net(share_params=False)
+    weight = net.params["body", "0", "weight"]
+    assert weight.shape[0] == 3
+    assert not torch.allclose(weight[0], weight[1])
+    observation, features = inputs(2, 3)
+    observation[:, 1], features[:, 1] = observation[:, 0], features[:, 0]
+    q_values = net(observation, features)
+    assert not torch.allclose(q_values[:, 0], q_values[:, 1])
+    single = net.get_stateful_net()
+    for agent in range(3):
+        with net.params[agent].to_module(single):
+            expected = single(observation[:, agent].float(), features[:, agent])
+        torch.testing.assert_close(q_values[:, agent], expected)
+
+
+def test_more_eval_agents_than_trained_use_network_i_mod_n():
+    net = make_net(n_agents=3, share_params=False)
+    observation, features = inputs(2, 7)
+    observation[:, 3:6], features[:, 3:6] = observation[:, 0:3], features[:, 0:3]
+    observation[:, 6], features[:, 6] = observation[:, 0], features[:, 0]
+    q_values = net(observation, features)
+    assert q_values.shape == (2, 7, ACTIONS)
+    torch.testing.assert_close(q_values[:, 3:6], q_values[:, 0:3])
+    torch.testing.assert_close(q_values[:, 6], q_values[:, 0])
+
+
+def test_joint_net_reads_every_agent_view():
+    net = make_net(centralized=True)
+    observation, features = inputs(1, 3)
+    before = net(observation, features)
+    features[:, 2] += 1.0
+    after = net(observation, features)
+    assert not torch.allclose(before[:, 0], after[:, 0])
+
+
+def test_joint_net_needs_its_team_size():
+    net = make_net(n_agents=3, centralized=True)
+    with pytest.raises(ValueError, match="n_agents=3"):
+        net(*inputs(2, 4))
+
+
+def test_wrong_input_shape_names_the_contract():
+    net = make_net()
+    observation, features = inputs(2, 3)
+    with pytest.raises(ValueError, match=r"\(\*B, n_agents, C, H, W\)"):
+        net(observation[..., :4], features)
+    with pytest.raises(ValueError, match="centralized=True needs share_params=True"):
+        make_net(share_params=False, centralized=True)
+    with pytest.raises(ValueError, match="trunk"):
+        make_net(trunk="rnn")
+
+
+@pytest.mark.parametrize("dueling", [False, True])
+def test_decentralize_freezes_body_and_finetunes_a_fresh_head(dueling):
+    joint = make_net(centralized=True, trunk="cnn", dueling=dueling)
+    joint_state = TensorDict.from_module(joint).clone()
+    student = decentralize(joint, n_actions=7)
+    assert student(*inputs(2, 5)).shape == (2, 5, 7)
+    trainable = {name for name, p in student.named_parameters() if p.requires_grad}
+    assert trainable and all(name.startswith("net.head.") for name in trainable)
+    student = decentralize(joint)
+    tuner = HeadFineTuner(student=student, teacher=joint, lr=1e-2)
+    observation, features = inputs(16, 3)
+    body_before = TensorDict.from_module(student.net.body).clone()
+    active = torch.ones(16, 3, dtype=torch.bool)
+    active[:, 2] = False
+    losses = [tuner.step(observation, features, active) for _ in range(60)]
+    assert losses[-1] < 0.5 * losses[0]
+    assert (TensorDict.from_module(student.net.body) == body_before).all()
+    assert (TensorDict.from_module(joint) == joint_state).all()
+
+
+def test_decentralized_agent_sees_only_its_own_view():
+    joint = make_net(centralized=True)
+    student = decentralize(joint)
+    observation, features = inputs(1, 3)
+    before = student(observation, features)
+    features[:, 2] += 1.0
+    observation[:, 2] = 1 - observation[:, 2]
+    after = student(observation, features)
+    torch.testing.assert_close(before[:, :2], after[:, :2])
+    assert not torch.allclose(before[:, 2], after[:, 2])
