@@ -7,6 +7,7 @@ Each factory returns a torchrl env whose groups carry what the Phalanx learners 
 key                         shape                               notes
 ==========================  ==================================  ==================================
 ``(group, "observation")``  ``[B, n, C, H, W]`` or ``[B, n, D]``  float; images channel-first
+``(group, "features")``     ``[B, n, F]`` float32               the env's, else the agent id
 ``(group, "action")``       ``[B, n]`` int64                    discrete (categorical) actions
 ``(group, "reward")``       ``[B, n, 1]`` float32
 ``(group, "done")`` etc.    ``[B, n, 1]`` bool                  also ``terminated``/``truncated``
@@ -32,7 +33,7 @@ from types import ModuleType
 
 import torch
 from tensordict import TensorDictBase
-from torchrl.data import Categorical, Composite, TensorSpec
+from torchrl.data import Bounded, Categorical, Composite, TensorSpec
 from torchrl.envs import (
     Compose,
     EnvBase,
@@ -102,6 +103,47 @@ class AliveFlag(Transform):
             group_spec = observation_spec[group]
             group_spec["alive"] = Categorical(
                 2, shape=group_spec.shape, dtype=torch.bool, device=group_spec.device
+            )
+        return observation_spec
+
+
+class AgentIdFeatures(Transform):
+    """Adds ``(group, "features")`` float32 ``[*B, n, 1]``: the agent id ``i / (n - 1)``.
+
+    External envs have no per-agent feature vector; this one (the last feature of BattleEnv
+    too) tells apart agents that share a network, and gives every group the ``features`` key
+    the Phalanx Q-networks read.
+
+    Args:
+        group_sizes: group -> number of agents ``n``.
+    """
+
+    def __init__(self, group_sizes: Mapping[str, int]) -> None:
+        super().__init__(in_keys=[], out_keys=[(group, "features") for group in group_sizes])
+        self.group_sizes = dict(group_sizes)
+
+    def _call(self, next_tensordict: TensorDictBase) -> TensorDictBase:
+        for group, n in self.group_sizes.items():
+            shape = next_tensordict.get(group).batch_size
+            ids = torch.arange(n, dtype=torch.float32, device=next_tensordict.device)
+            ids = ids / max(n - 1, 1)
+            next_tensordict.set((group, "features"), ids.expand(shape).unsqueeze(-1).clone())
+        return next_tensordict
+
+    def _reset(
+        self, tensordict: TensorDictBase, tensordict_reset: TensorDictBase
+    ) -> TensorDictBase:
+        return self._call(tensordict_reset)
+
+    def transform_observation_spec(self, observation_spec: Composite) -> Composite:
+        for group in self.group_sizes:
+            group_spec = observation_spec[group]
+            group_spec["features"] = Bounded(
+                0.0,
+                1.0,
+                shape=(*group_spec.shape, 1),
+                dtype=torch.float32,
+                device=group_spec.device,
             )
         return observation_spec
 
@@ -199,6 +241,13 @@ class FlattenDictObservation(Transform):
         return observation_spec
 
 
+def _entries_after_flatten(group_spec: Composite, flatten: bool) -> set[str]:
+    entries = set(group_spec.keys())
+    if flatten:
+        entries |= set(group_spec["observation"].keys())
+    return entries
+
+
 def _check_discrete(env: EnvBase, source: str) -> None:
     for group in _group_sizes(env):
         spec: TensorSpec = env.full_action_spec[group, "action"]
@@ -273,6 +322,7 @@ def make_magent2_battle(
 
     Keys (``B = num_envs``, ``C = 5`` planes, 7 more with ``minimap_mode``):
         ``(group, "observation")`` float32 ``[B, n, C, 13, 13]`` (MAgent2's HxWxC, permuted);
+        ``(group, "features")`` float32 ``[B, n, 1]``: agent id ``i / (n - 1)``;
         ``(group, "action")`` int64 ``[B, n]`` in ``0..20``;
         ``(group, "reward")`` ``[B, n, 1]``; ``(group, "done"|"terminated"|"truncated")``
         ``[B, n, 1]``; ``(group, "alive")`` bool ``[B, n]`` (False once dead);
@@ -313,7 +363,15 @@ def make_magent2_battle(
         dims=[-1, -3, -2], in_keys=[(group, "observation") for group in groups]
     )
     return _with_group_map(
-        TransformedEnv(env, Compose(permute, AliveFlag(groups, from_terminated=True))), env
+        TransformedEnv(
+            env,
+            Compose(
+                permute,
+                AgentIdFeatures(_group_sizes(env)),
+                AliveFlag(groups, from_terminated=True),
+            ),
+        ),
+        env,
     )
 
 
@@ -333,6 +391,7 @@ def make_vmas(
 
     Keys (``B = num_envs``, ``D`` the scenario's observation size):
         ``(group, "observation")`` float32 ``[B, n, D]``;
+        ``(group, "features")`` float32 ``[B, n, 1]``: agent id ``i / (n - 1)``;
         ``(group, "action")`` int64 ``[B, n]`` (VMAS's discrete actions, 5 for most scenarios);
         ``(group, "reward")`` ``[B, n, 1]``; ``(group, "done"|"terminated"|"truncated")``
         ``[B, n, 1]``, copies of the root flags (VMAS ends an episode for all agents at once);
@@ -371,6 +430,7 @@ def make_vmas(
     transforms = Compose(
         StepCounter(max_steps=max_steps),
         ExpandRootDone(group_sizes),
+        AgentIdFeatures(group_sizes),
         AliveFlag(list(group_sizes), from_terminated=False),
     )
     return TransformedEnv(env, transforms)
@@ -428,6 +488,7 @@ def make_pettingzoo(
     gives it (image observations ``H x W x C`` become ``C x H x W`` with ``channels_first``);
     a Dict space's entries are lifted to ``(group, key)`` (``Dict(observation, features)``
     gives ``(group, "observation")`` and ``(group, "features")``, as our own envs);
+    ``(group, "features")`` float32 ``[B, n, 1]`` agent id ``i / (n - 1)`` if the env has none;
     ``(group, "action")`` int64 ``[B, n]``;
     ``(group, "reward")`` ``[B, n, 1]``; ``(group, "done"|"terminated"|"truncated")``
     ``[B, n, 1]``; ``(group, "alive")`` bool ``[B, n]`` (False once the agent terminated);
@@ -462,5 +523,12 @@ def make_pettingzoo(
                 )
         observation_keys = [(group, "observation") for group in groups]
         transforms.append(PermuteTransform(dims=[-1, -3, -2], in_keys=observation_keys))
+    featureless = {
+        group: n
+        for group, n in _group_sizes(env).items()
+        if "features" not in _entries_after_flatten(spec[group], group in nested)
+    }
+    if featureless:
+        transforms.append(AgentIdFeatures(featureless))
     transforms.append(AliveFlag(groups, from_terminated=True))
     return _with_group_map(TransformedEnv(env, Compose(*transforms)), env)

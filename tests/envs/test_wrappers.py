@@ -6,6 +6,7 @@ import pytest
 import torch
 from phalanx.envs import wrappers
 from phalanx.envs.wrappers import (
+    AgentIdFeatures,
     AliveFlag,
     make_magent2_battle,
     make_pettingzoo,
@@ -37,6 +38,8 @@ def assert_contract(env, td, group: str, n: int, batch: int = 2) -> None:
         assert following.get(key).shape == (batch, 1)
     alive = following.get((group, "alive"))
     assert alive.shape == (batch, n) and alive.dtype == torch.bool
+    features = td.get((group, "features"))
+    assert features.shape[:2] == (batch, n) and features.dtype == torch.float32
 
 
 def test_alive_flag_reads_terminated_not_truncated():
@@ -46,6 +49,20 @@ def test_alive_flag_reads_terminated_not_truncated():
         {"red": TensorDict({"terminated": terminated}, batch_size=(1, 3))}, batch_size=(1,)
     )
     assert flag._call(next_td).get(("red", "alive")).tolist() == [[False, True, True]]
+
+
+def test_agent_id_features_tell_agents_apart():
+    features = AgentIdFeatures({"red": 3, "solo": 1})
+    next_td = TensorDict(
+        {
+            "red": TensorDict({}, batch_size=(2, 3)),
+            "solo": TensorDict({}, batch_size=(2, 1)),
+        },
+        batch_size=(2,),
+    )
+    out = features._call(next_td)
+    assert out.get(("red", "features")).squeeze(-1).tolist() == [[0.0, 0.5, 1.0]] * 2
+    assert out.get(("solo", "features")).tolist() == [[[0.0]]] * 2
 
 
 # ----------------------------------------------------------------------------- MAgent2
