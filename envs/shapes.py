@@ -92,39 +92,62 @@ def _outline(filled: Tensor, stroke: int) -> Tensor:
     return filled & near
 
 
+def _unit_grid(height: int, width: int, margin: float) -> tuple[Tensor, Tensor, float]:
+    """Cell centres in box units ``(u [1, W], v [H, 1], half)``: u right, v down, the centred
+    square drawing box spans [-1, 1] and ``half`` cells is one unit. Shapes drawn in these
+    units are exactly as symmetric as their geometry, on any grid size."""
+    half = max((min(height, width) * (1 - 2 * margin) - 1) / 2, 0.5)
+    u = (torch.arange(width, dtype=torch.float64) - (width - 1) / 2).view(1, -1) / half
+    v = (torch.arange(height, dtype=torch.float64) - (height - 1) / 2).view(-1, 1) / half
+    return u, v, half
+
+
+def _polylines_distance(u: Tensor, v: Tensor, polylines: list[list[tuple[float, float]]]) -> Tensor:
+    """``[H, W]`` distance (box units) from every cell centre to the nearest polyline."""
+    starts = torch.tensor([p for line in polylines for p in line[:-1]], dtype=torch.float64)
+    ends = torch.tensor([p for line in polylines for p in line[1:]], dtype=torch.float64)
+    u0, v0 = starts[:, :1, None], starts[:, 1:, None]
+    du, dv = ends[:, :1, None] - u0, ends[:, 1:, None] - v0
+    along = (((u - u0) * du + (v - v0) * dv) / (du**2 + dv**2).clamp_min(1e-12)).clamp(0, 1)
+    return ((u - u0 - along * du) ** 2 + (v - v0 - along * dv) ** 2).sqrt().amin(0)
+
+
+def _circle_distance(u: Tensor, v: Tensor, centre: tuple[float, float], radius: float) -> Tensor:
+    """``[H, W]`` distance (box units) from every cell centre to a circle."""
+    return (((u - centre[0]) ** 2 + (v - centre[1]) ** 2).sqrt() - radius).abs()
+
+
+def _within(distance: Tensor, half: float, stroke: float) -> Tensor:
+    """Cells whose centre lies within half a stroke (cells) of a line (ties included)."""
+    return distance * half <= stroke / 2 + 1e-6
+
+
+def _rectangle(left: float, top: float, right: float, bottom: float) -> list[tuple[float, float]]:
+    return [(left, top), (right, top), (right, bottom), (left, bottom), (left, top)]
+
+
 def _draw_x(height: int, width: int, stroke: int) -> Tensor:
-    image, draw = _canvas(height, width)
-    left, top, side_x, side_y = _box(height, width)
-    right, bottom = left + side_x - 1, top + side_y - 1
-    draw.line([(left, top), (right, bottom)], fill=1, width=stroke)
-    draw.line([(left, bottom), (right, top)], fill=1, width=stroke)
-    return _to_mask(image)
+    u, v, half = _unit_grid(height, width, 0.08)
+    diagonals = [[(-1.0, -1.0), (1.0, 1.0)], [(-1.0, 1.0), (1.0, -1.0)]]
+    return _within(_polylines_distance(u, v, diagonals), half, stroke)
 
 
 def _draw_o(height: int, width: int, stroke: int) -> Tensor:
-    image, draw = _canvas(height, width)
-    left, top, side_x, side_y = _box(height, width)
-    draw.ellipse([left, top, left + side_x - 1, top + side_y - 1], outline=1, width=stroke)
-    return _to_mask(image)
+    u, v, half = _unit_grid(height, width, 0.08)
+    return _within(_circle_distance(u, v, (0.0, 0.0), 1.0), half, stroke)
 
 
 def _draw_house(height: int, width: int, stroke: int) -> Tensor:
-    image, draw = _canvas(height, width)
-    left, top, side_x, side_y = _box(height, width)
-    right, bottom = left + side_x - 1, top + side_y - 1
-    eaves = top + 0.42 * side_y
-    wall_left, wall_right = left + 0.12 * side_x, right - 0.12 * side_x
-    draw.rectangle([wall_left, eaves, wall_right, bottom], outline=1, width=stroke)
-    roof = [(left, eaves), ((left + right) / 2, top), (right, eaves)]
-    draw.line(roof, fill=1, width=stroke, joint="curve")
-    draw.line([(left, eaves), (right, eaves)], fill=1, width=stroke)
-    door_left, door_right = left + 0.42 * side_x, left + 0.58 * side_x
-    draw.rectangle([door_left, top + 0.70 * side_y, door_right, bottom], outline=1, width=stroke)
-    window = [left + 0.24 * side_x, top + 0.55 * side_y, left + 0.36 * side_x]
-    draw.rectangle([*window, top + 0.67 * side_y], outline=1, width=stroke)
-    mirrored = [right - 0.36 * side_x, top + 0.55 * side_y, right - 0.24 * side_x]
-    draw.rectangle([*mirrored, top + 0.67 * side_y], outline=1, width=stroke)
-    return _to_mask(image)
+    u, v, half = _unit_grid(height, width, 0.08)
+    eaves = -0.16
+    lines = [
+        [(-1.0, eaves), (0.0, -1.0), (1.0, eaves), (-1.0, eaves)],
+        [(-0.76, eaves), (-0.76, 1.0), (0.76, 1.0), (0.76, eaves)],
+        [(-0.16, 1.0), (-0.16, 0.4), (0.16, 0.4), (0.16, 1.0)],
+        _rectangle(-0.52, 0.1, -0.28, 0.34),
+        _rectangle(0.28, 0.1, 0.52, 0.34),
+    ]
+    return _within(_polylines_distance(u, v, lines), half, stroke)
 
 
 def _fit_points(points: np.ndarray, height: int, width: int, margin: float) -> np.ndarray:
@@ -150,31 +173,20 @@ def _draw_dolphin(height: int, width: int, stroke: int) -> Tensor:
 
 
 def _draw_mandala(height: int, width: int, stroke: int) -> Tensor:
-    image, draw = _canvas(height, width)
-    left, top, side_x, side_y = _box(height, width, margin=0.04)
-    centre_x, centre_y = left + (side_x - 1) / 2, top + (side_y - 1) / 2
-    radius = (side_x - 1) / 2
-
-    def ring(r: float) -> None:
-        draw.ellipse(
-            [centre_x - r, centre_y - r, centre_x + r, centre_y + r], outline=1, width=stroke
-        )
-
-    for fraction in (1.0, 0.62, 0.2):
-        ring(fraction * radius)
+    u, v, half = _unit_grid(height, width, 0.04)
+    mask = torch.zeros(height, width, dtype=torch.bool)
+    for radius in (1.0, 0.62, 0.2):
+        mask |= _within(_circle_distance(u, v, (0.0, 0.0), radius), half, stroke)
     petals = 8
+    dot_radius = max(0.07, 0.5 / half)
     for index in range(petals):
         angle = 2 * math.pi * index / petals
-        petal_x = centre_x + 0.41 * radius * math.cos(angle)
-        petal_y = centre_y + 0.41 * radius * math.sin(angle)
-        petal_r = 0.21 * radius
-        box = [petal_x - petal_r, petal_y - petal_r, petal_x + petal_r, petal_y + petal_r]
-        draw.ellipse(box, outline=1, width=stroke)
-        outer_x = centre_x + 0.81 * radius * math.cos(angle + math.pi / petals)
-        outer_y = centre_y + 0.81 * radius * math.sin(angle + math.pi / petals)
-        dot_r = max(0.5, 0.07 * radius)
-        draw.ellipse([outer_x - dot_r, outer_y - dot_r, outer_x + dot_r, outer_y + dot_r], fill=1)
-    return _to_mask(image)
+        petal = (0.41 * math.cos(angle), 0.41 * math.sin(angle))
+        mask |= _within(_circle_distance(u, v, petal, 0.21), half, stroke)
+        dot_angle = angle + math.pi / petals
+        dot = (0.81 * math.cos(dot_angle), 0.81 * math.sin(dot_angle))
+        mask |= _circle_distance(u, v, dot, 0.0) <= dot_radius + 1e-6
+    return mask
 
 
 _DRAWERS = {
@@ -192,7 +204,8 @@ def named_shape(name: str, height: int, width: int, stroke: int | None = None) -
     Args:
         name: "x" (two thick diagonals), "o" (a ring), "house" (outline with roof, door and
             windows), "dolphin" (silhouette outline with an eye), "mandala" (rings, petals
-            and dots).
+            and dots). All but the dolphin are drawn as distance fields around cell centres,
+            so they keep their mirror symmetries on every grid size.
         stroke: line width in cells (default :func:`stroke_width`).
 
     Returns:
