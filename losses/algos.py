@@ -237,19 +237,19 @@ class RandomConfig:
         return FixedPolicyLearner(group=group, module=RandomGroupPolicy(env=env, group=group))
 
 
-def _flag_of(env: EnvBase) -> str | None:
-    for group in env.group_map:
-        keys = env.full_observation_spec[group].keys()
-        for flag in ("committed", "alive"):
-            if flag in keys:
-                return flag
-    return None
+def _unwrapped(env: EnvBase) -> EnvBase:
+    while hasattr(env, "base_env"):
+        env = env.base_env
+    return env
 
 
-def _bot(policy_class: type, env: EnvBase, group: str) -> FixedPolicyLearner:
+def _bot(policy_class: type, env: EnvBase, group: str, seed: int) -> FixedPolicyLearner:
+    parameters = inspect.signature(policy_class).parameters
     kwargs = {"group": group}
-    if "view_radius" in inspect.signature(policy_class).parameters:
+    if "view_radius" in parameters:
         kwargs["view_radius"] = group_dims(env, group)["view_size"] // 2
+    if "seed" in parameters:
+        kwargs["seed"] = seed
     return FixedPolicyLearner(group=group, module=policy_class(**kwargs))
 
 
@@ -260,14 +260,17 @@ class GreedyConfig:
     name: ClassVar[str] = "greedy"
 
     def supports_env(self, env: EnvBase) -> bool:
-        return supports_q_learning(env) and _flag_of(env) == "committed"
+        """FormationEnv (the bot reads its observation channels)."""
+        from phalanx.envs.formation import FormationEnv
+
+        return isinstance(_unwrapped(env), FormationEnv)
 
     def build(
         self, *, env: EnvBase, group: str, device: torch.device | str = "cpu", seed: int = 0
     ) -> GroupLearner:
         from phalanx.modules.greedy import GreedyFormationPolicy
 
-        return _bot(GreedyFormationPolicy, env, group)
+        return _bot(GreedyFormationPolicy, env, group, seed)
 
 
 @dataclass
@@ -277,16 +280,17 @@ class ScriptedConfig:
     name: ClassVar[str] = "scripted"
 
     def supports_env(self, env: EnvBase) -> bool:
-        if not supports_q_learning(env) or _flag_of(env) != "alive":
-            return False
-        return all(group_dims(env, group)["n_actions"] == 7 for group in env.group_map)
+        """BattleEnv (the bot reads its observation channels and features)."""
+        from phalanx.envs.battle import BattleEnv
+
+        return isinstance(_unwrapped(env), BattleEnv)
 
     def build(
         self, *, env: EnvBase, group: str, device: torch.device | str = "cpu", seed: int = 0
     ) -> GroupLearner:
         from phalanx.modules.scripted import ScriptedBattlePolicy
 
-        return _bot(ScriptedBattlePolicy, env, group)
+        return _bot(ScriptedBattlePolicy, env, group, seed)
 
 
 ALGOS: dict[str, type] = {

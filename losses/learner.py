@@ -86,10 +86,17 @@ class FixedPolicyLearner(GroupLearner):
         return None
 
     def state_dict(self) -> dict[str, Any]:
-        return {}
+        """The bot's random generators (the bots keep one per device in ``_generators``)."""
+        generators = getattr(self.module, "_generators", {})
+        return {"generators": {str(device): g.get_state() for device, g in generators.items()}}
 
     def load_state_dict(self, state_dict: dict[str, Any]) -> None:
-        return None
+        generators = getattr(self.module, "_generators", None)
+        if generators is None:
+            return
+        for device, state in state_dict.get("generators", {}).items():
+            generator = self.module._generator(torch.device(device))
+            generator.set_state(state)
 
 
 class AgentMeanHardUpdate(HardUpdate):
@@ -328,6 +335,7 @@ class QLearner(GroupLearner):
             "buffer": self.buffer.state_dict(),
             "target_updater": self.target_updater.state_dict(),
             "n_updates": self.n_updates,
+            "epsilon": self.explore_actor[-1].eps.clone(),
             "generator": self.generator.get_state(),
         }
 
@@ -337,4 +345,5 @@ class QLearner(GroupLearner):
         self.buffer.load_state_dict(state_dict["buffer"])
         self.target_updater.load_state_dict(state_dict["target_updater"])
         self.n_updates = int(state_dict["n_updates"])
+        self.explore_actor[-1].eps.copy_(state_dict["epsilon"])
         self.generator.set_state(state_dict["generator"])

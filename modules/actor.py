@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from tensordict.nn import TensorDictModule, TensorDictModuleBase, TensorDictSequential
 from torch import nn
-from torchrl.data import Composite
+from torchrl.data import Categorical, Composite
 from torchrl.envs import EnvBase
 from torchrl.modules import EGreedyModule, QValueModule
 
@@ -15,6 +15,18 @@ def group_action_spec(env: EnvBase, group: str) -> Composite:
     if group not in env.full_action_spec_unbatched:
         raise ValueError(f"group {group!r} is not in the env's groups {list(env.group_map)}.")
     return Composite({group: env.full_action_spec_unbatched[group]})
+
+
+def agent_action_spec(env: EnvBase, group: str) -> Composite:
+    """``Composite({group: {"action": Categorical(n_actions)}})`` for ONE agent, so that random
+    actions expand to any team size (evaluation with more agents than trained)."""
+    action = group_action_spec(env, group)[group, "action"]
+    if not isinstance(action, Categorical):
+        raise ValueError(
+            f"group {group!r} needs a discrete (Categorical) action spec, got {type(action).__name__}."
+        )
+    single = Categorical(action.space.n, shape=(), dtype=action.dtype, device=action.device)
+    return Composite({group: Composite(action=single)})
 
 
 def make_q_actor(
@@ -48,7 +60,7 @@ def make_q_actor(
     if epsilon is not None:
         modules.append(
             EGreedyModule(
-                spec=spec,
+                spec=agent_action_spec(env, group),
                 eps_init=float(epsilon),
                 eps_end=0.0,
                 annealing_num_steps=1,
