@@ -13,6 +13,7 @@ from phalanx.losses.algos import (
     ScriptedConfig,
     group_dims,
 )
+from phalanx.losses.ctdt import decentralized_actor
 from phalanx.losses.learner import AgentMeanHardUpdate, FixedPolicyLearner, GroupLearner, QLearner
 
 __all__ = [
@@ -30,5 +31,6 @@ __all__ = [
     "QLearner",
     "RandomConfig",
     "ScriptedConfig",
+    "decentralized_actor",
     "group_dims",
 ]

@@ -24,10 +24,15 @@ from torchrl.envs import EnvBase
 
 
 def group_dims(env: EnvBase, group: str) -> dict[str, int]:
-    """``n_agents``, ``in_channels``, ``view_size``, ``n_features``, ``n_actions`` of a group."""
+    """``n_agents``, ``in_channels``, ``view_size``, ``n_features``, ``n_actions`` of a group
+    (a vector observation ``[B, n, D]`` counts as ``D`` channels of 1x1 views)."""
     if group not in env.group_map:
         raise ValueError(f"group {group!r} is not in the env's groups {list(env.group_map)}.")
-    n_agents, channels, height, width = env.full_observation_spec[group, "observation"].shape[-4:]
+    observation = env.full_observation_spec[group, "observation"].shape[len(env.batch_size) :]
+    if len(observation) == 2:
+        n_agents, channels, height, width = *observation, 1, 1
+    else:
+        n_agents, channels, height, width = observation
     if height != width:
         raise ValueError(f"views must be square, got {height}x{width} for group {group!r}.")
     return {
@@ -40,7 +45,8 @@ def group_dims(env: EnvBase, group: str) -> dict[str, int]:
 
 
 def supports_q_learning(env: EnvBase) -> bool:
-    """Every group has views ``[.., n, C, S, S]``, features and one discrete action per agent."""
+    """Every group has views ``[.., n, C, S, S]`` or vectors ``[.., n, D]``, features and one
+    discrete action per agent."""
     for group in env.group_map:
         observation = env.full_observation_spec.get(group, None)
         action = env.full_action_spec.get((group, "action"), None)
@@ -49,7 +55,7 @@ def supports_q_learning(env: EnvBase) -> bool:
         keys = observation.keys()
         if "observation" not in keys or "features" not in keys:
             return False
-        if len(observation["observation"].shape) - len(env.batch_size) != 4:
+        if len(observation["observation"].shape) - len(env.batch_size) not in (2, 4):
             return False
     return True
 

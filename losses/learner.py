@@ -8,7 +8,8 @@ target, optimizer, replay memory with priorities, counters, the sampling generat
 The global torch RNG (epsilon-greedy draws, env resets) is the loop's to save.
 
 Metrics of :class:`QLearner.update`: ``train/td_loss`` (Huber loss of the last minibatch),
-``train/td_error`` (mean |delta|), ``train/q_mean`` (mean Q of the taken actions),
+``train/td_error`` (mean |delta|), ``train/q_mean`` (mean Q of the taken actions, on the
+first 16 rows of the minibatch),
 ``train/grad_norm``, ``train/epsilon``, ``train/beta`` (prioritized memories),
 ``train/buffer_size``, ``train/updates`` (optimizer steps so far).
 """
@@ -31,6 +32,8 @@ from torchrl.modules import QValueModule
 from torchrl.objectives import DQNLoss, HardUpdate
 
 LAYOUTS = ("agent", "team")
+#: rows of each minibatch on which ``train/q_mean`` is measured (it costs a forward pass).
+Q_PROBE_ROWS = 16
 
 
 class GroupLearner(abc.ABC):
@@ -201,7 +204,9 @@ class QLearner(GroupLearner):
             self.target_updater.init_()
         if self.per_agent:
             self.target_updater.refresh()
-        self.optimizer = torch.optim.Adam(self.loss.parameters(), lr=lr)
+        self.optimizer = torch.optim.Adam(
+            self.loss.parameters(), lr=lr, fused=self.device.type in ("cpu", "cuda")
+        )
         self.generator = torch.Generator()
         self.generator.manual_seed(int(seed))
         self.sample_size = buffer.batch_size * (net.n_agents if self.per_agent else 1)
@@ -319,6 +324,8 @@ class QLearner(GroupLearner):
 
     @torch.no_grad()
     def _q_mean(self, sample: TensorDictBase) -> float:
+        """Mean Q of the taken actions over the first rows of the minibatch (a cheap probe)."""
+        sample = sample[:Q_PROBE_ROWS]
         if self.layout == "agent":
             q_values = self.net(sample.get("observation"), sample.get("features"))
             chosen = q_values.gather(-1, sample.get("action").unsqueeze(-1))

@@ -23,7 +23,8 @@ def agent_action_spec(env: EnvBase, group: str) -> Composite:
     action = group_action_spec(env, group)[group, "action"]
     if not isinstance(action, Categorical):
         raise ValueError(
-            f"group {group!r} needs a discrete (Categorical) action spec, got {type(action).__name__}."
+            f"group {group!r} needs a discrete (Categorical) action spec, got "
+            f"{type(action).__name__}."
         )
     single = Categorical(action.space.n, shape=(), dtype=action.dtype, device=action.device)
     return Composite({group: Composite(action=single)})

@@ -17,7 +17,7 @@ from __future__ import annotations
 import copy
 
 import torch
-from phalanx.modules.qnet import DuelingHead, MultiAgentQNet, QNet, check_inputs, make_head
+from phalanx.modules.qnet import DuelingHead, MultiAgentQNet, QNet, as_planes, make_head
 from torch import nn
 
 
@@ -52,7 +52,7 @@ class DecentralizedQNet(nn.Module):
         self.view_shape = joint.view_shape
 
     def forward(self, observation: torch.Tensor, features: torch.Tensor) -> torch.Tensor:
-        check_inputs(observation, features, self.view_shape)
+        observation = as_planes(observation, features, self.view_shape)
         n_agents = observation.shape[-4]
         slot = torch.arange(n_agents, device=observation.device) % self.n_trained
         one_hot = nn.functional.one_hot(slot, self.n_trained).to(features.dtype)

@@ -132,8 +132,18 @@ class QNet(nn.Module):
         return self.head(self.features_of(view, features))
 
 
-def check_inputs(observation: torch.Tensor, features: torch.Tensor, view_shape: tuple) -> None:
-    """Raise a ValueError unless the inputs are ``(*B, n_agents, C, H, W)`` and ``(*B, n, F)``."""
+def as_planes(observation: torch.Tensor, features: torch.Tensor, view_shape: tuple) -> torch.Tensor:
+    """The observation as ``(*B, n_agents, C, H, W)``; raises a ValueError for other shapes.
+
+    A vector observation ``(*B, n_agents, D)`` (VMAS, PettingZoo wrappers) is read as ``D``
+    planes of size 1x1 when the net was built with ``view_size=1`` and ``in_channels=D``.
+    """
+    if (
+        tuple(view_shape[1:]) == (1, 1)
+        and observation.shape[:-1] == features.shape[:-1]
+        and observation.shape[-1] == view_shape[0]
+    ):
+        observation = observation[..., None, None]
     if (
         observation.ndim < 4
         or tuple(observation.shape[-3:]) != tuple(view_shape)
@@ -144,6 +154,7 @@ def check_inputs(observation: torch.Tensor, features: torch.Tensor, view_shape: 
             f"{tuple(view_shape)} and features (*B, n_agents, F), got observation "
             f"{tuple(observation.shape)} and features {tuple(features.shape)}."
         )
+    return observation
 
 
 class MultiAgentQNet(MultiAgentNetBase):
@@ -160,6 +171,7 @@ class MultiAgentQNet(MultiAgentNetBase):
         trunk, hidden_sizes, channels, dueling: see :class:`QNet`.
         device: where the parameters live.
 
+    A vector observation ``(*B, n_agents, D)`` is accepted with ``in_channels=D, view_size=1``.
     With ``share_params=False`` and more agents than ``n_agents`` (evaluation on a larger team),
     agent ``i`` uses network ``i mod n_agents``; with fewer, the first networks are used.
     """
@@ -214,8 +226,7 @@ class MultiAgentQNet(MultiAgentNetBase):
         return inputs
 
     def forward(self, observation: torch.Tensor, features: torch.Tensor) -> torch.Tensor:
-        check_inputs(observation, features, self.view_shape)
-        view = observation.to(features.dtype)
+        view = as_planes(observation, features, self.view_shape).to(features.dtype)
         n_agents = view.shape[-4]
         if self.centralized:
             return self._forward_joint(view, features)

@@ -6,7 +6,7 @@ import dataclasses
 import pytest
 import torch
 from phalanx.collectors import make_collector
-from phalanx.losses import ALGOS
+from phalanx.losses import ALGOS, decentralized_actor
 
 TINY = {"hidden_sizes": [8], "channels": [4], "learning_starts": 1, "lr": 1e-2}
 
@@ -185,3 +185,16 @@ def test_masked_agents_contribute_nothing(corridor_env):
     mask[:, 1] = True
     poisoned.set(("team0", "mask"), mask)
     assert loss_and_grads(poisoned)[0] > 1e3 * loss
+
+
+def test_ctdt_decentralized_actor_runs_on_a_larger_team(make_corridor):
+    env = make_corridor(num_envs=2, n_agents=2)
+    learner = tiny_learner("ctdt", env)
+    fill(learner, env)
+    big = make_corridor(num_envs=3, n_agents=5)
+    actor = decentralized_actor(learner, env=big, steps=5)
+    td = actor(big.reset())
+    assert td["team0", "action"].shape == (3, 5)
+    assert td["team0", "action_value"].shape == (3, 5, 5)
+    with pytest.raises(ValueError, match="joint"):
+        decentralized_actor(tiny_learner("dqn", env), env=big)

@@ -146,3 +146,21 @@ def test_decentralized_agent_sees_only_its_own_view():
     after = student(observation, features)
     torch.testing.assert_close(before[:, :2], after[:, :2])
     assert not torch.allclose(before[:, 2], after[:, 2])
+
+
+@pytest.mark.parametrize("share_params,centralized", [(True, False), (False, False), (True, True)])
+def test_vector_observations_are_one_by_one_planes(share_params, centralized):
+    net = MultiAgentQNet(
+        n_agents=2,
+        in_channels=6,
+        view_size=1,
+        n_features=1,
+        n_actions=ACTIONS,
+        share_params=share_params,
+        centralized=centralized,
+        hidden_sizes=(8,),
+    )
+    vector, features = torch.randn(4, 2, 6), torch.randn(4, 2, 1)
+    q_values = net(vector, features)
+    assert q_values.shape == (4, 2, ACTIONS)
+    torch.testing.assert_close(q_values, net(vector[..., None, None], features))

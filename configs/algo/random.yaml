@@ -1,0 +1,4 @@
+# Uniform random actions (trains nothing).
+defaults:
+  - random_config
+  - _self_
