@@ -108,20 +108,16 @@ def split_evenly(total: int, parts: int) -> list[int]:
 def split_landmarks(landmarks: Tensor, counts: list[int]) -> Tensor:
     """Owner team per cell, ``[b, H*W]`` int64 (-1: no landmark), from ``[b, H, W]`` masks.
 
-    Landmarks are taken in column-major order and cut into runs of ``counts`` (one per team).
+    Landmarks are taken in column-major order (left to right, then top to bottom) and cut into
+    runs of ``counts`` (one per team; they must add up to each mask's landmark count).
     """
     batch, height, width = landmarks.shape
-    cells = height * width
-    device = landmarks.device
-    cell = torch.arange(cells, device=device)
-    column_major = (cell % width) * height + cell // width
-    key = torch.where(landmarks.reshape(batch, cells), column_major, cells + column_major)
-    order = key.argsort(dim=1)
-    teams = torch.arange(len(counts), device=device)
-    by_rank = torch.full((cells,), -1, dtype=torch.int64, device=device)
-    by_rank[: sum(counts)] = teams.repeat_interleave(torch.tensor(counts, device=device))
-    owner = torch.empty(batch, cells, dtype=torch.int64, device=device)
-    return owner.scatter_(1, order, by_rank.expand(batch, cells))
+    column_major = landmarks.transpose(1, 2).reshape(batch, -1)
+    rank = column_major.cumsum(1) - 1
+    ends = torch.tensor(counts, device=landmarks.device).cumsum(0)
+    team = torch.bucketize(rank, ends, right=True)
+    owner = torch.where(column_major, team, -1)
+    return owner.view(batch, width, height).transpose(1, 2).reshape(batch, -1)
 
 
 class FormationEnv(GridEnvBase):
@@ -504,7 +500,8 @@ class FormationEnv(GridEnvBase):
     ) -> TensorDictBase:
         batch, n = self.num_envs, self.n_agents
         committed = self._committed
-        landmarks_seen = obs[:, :, 2].sum((-1, -2), dtype=torch.float32) / obs[0, 0, 0].numel()
+        window = obs[:, :, 2].reshape(batch, n, -1)
+        landmarks_seen = window.sum(-1, dtype=torch.int32).float() / window.shape[-1]
         scale = torch.tensor([self.height, self.width], device=self.device, dtype=torch.float32)
         features = torch.cat(
             [

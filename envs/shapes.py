@@ -329,39 +329,52 @@ def load_shape(shape: str | os.PathLike | Tensor, height: int, width: int) -> Te
     return center_mask(mask, height, width, source=source)
 
 
-def _grid_coords(height: int, width: int, device: torch.device) -> tuple[Tensor, Tensor]:
-    rows = torch.arange(height, device=device, dtype=torch.float32).view(-1, 1)
-    cols = torch.arange(width, device=device, dtype=torch.float32).view(1, -1)
-    return rows.expand(height, width).reshape(-1), cols.expand(height, width).reshape(-1)
-
-
-def _blob_scores(rows: Tensor, cols: Tensor, size: tuple[int, int], budget: Tensor, rand) -> Tensor:
-    """``[b, HW]`` max over ``[b, K]`` rotated ellipses of ``1 - distance / radius``."""
-    (height, width), batch, slots = size, budget.shape[0], 6
+def _active_slots(batch: int, slots: int, rand) -> Tensor:
+    """``[b, K]`` bool: a random number (at least one) of the ``K`` component slots in use."""
     active = rand(batch, slots) < rand(batch, 1).clamp_min(1 / slots)
     active[:, 0] = True
+    return active
+
+
+def _blob_scores(
+    rows: Tensor, cols: Tensor, scores: Tensor, budget: Tensor, rand, slots: int = 6
+) -> None:
+    """Raise ``scores`` ``[b, H, W]`` to ``1 - (d / r)^2`` of up to ``slots`` rotated ellipses.
+
+    ``d / r`` is the ellipse's normalised distance, written as a quadratic form of the row
+    and column offsets so that each slot costs a few broadcast passes over the grid.
+    """
+    batch, height, width = scores.shape
+    active = _active_slots(batch, slots, rand)
     size = (0.5 + rand(batch, slots)) * active
     area = budget.view(-1, 1) * size**2 / (size**2).sum(1, keepdim=True)
-    radius = (area / math.pi).sqrt().clamp_min(0.5).unsqueeze(-1)
-    centre_r = (rand(batch, slots) * height).unsqueeze(-1)
-    centre_c = (rand(batch, slots) * width).unsqueeze(-1)
-    angle = (rand(batch, slots) * math.pi).unsqueeze(-1)
-    stretch = (0.5 + 1.5 * rand(batch, slots)).sqrt().unsqueeze(-1)
-    d_r, d_c = rows - centre_r, cols - centre_c
-    along = d_r * angle.cos() + d_c * angle.sin()
-    across = d_c * angle.cos() - d_r * angle.sin()
-    distance = ((along / stretch) ** 2 + (across * stretch) ** 2).sqrt()
-    score = 1 - distance / radius
-    return torch.where(active.unsqueeze(-1), score, -math.inf).amax(1)
+    radius2 = (area / math.pi).clamp_min(0.25)
+    centre_r, centre_c = rand(batch, slots) * height, rand(batch, slots) * width
+    angle = rand(batch, slots) * math.pi
+    stretch2 = 0.5 + 1.5 * rand(batch, slots)
+    cos2, sin2, cross = angle.cos() ** 2, angle.sin() ** 2, angle.cos() * angle.sin()
+    coef_rr = (cos2 / stretch2 + sin2 * stretch2) / radius2
+    coef_cc = (sin2 / stretch2 + cos2 * stretch2) / radius2
+    coef_rc = 2 * cross * (1 / stretch2 - stretch2) / radius2
+    for slot in range(slots):
+        d_r = rows - centre_r[:, slot].view(-1, 1, 1)
+        d_c = cols - centre_c[:, slot].view(-1, 1, 1)
+        form = coef_rr[:, slot].view(-1, 1, 1) * d_r**2 + coef_cc[:, slot].view(-1, 1, 1) * d_c**2
+        form += (coef_rc[:, slot].view(-1, 1, 1) * d_r) * d_c
+        form = torch.where(active[:, slot].view(-1, 1, 1), 1 - form, -math.inf)
+        torch.maximum(scores, form, out=scores)
 
 
 def _stroke_scores(
-    rows: Tensor, cols: Tensor, size: tuple[int, int], budget: Tensor, rand
-) -> Tensor:
-    """``[b, HW]`` max over ``[b, K]`` two-segment strokes of ``1 - distance / half_width``."""
-    (height, width), batch, slots = size, budget.shape[0], 6
-    active = rand(batch, slots) < rand(batch, 1).clamp_min(1 / slots)
-    active[:, 0] = True
+    rows: Tensor, cols: Tensor, scores: Tensor, budget: Tensor, rand, slots: int = 6
+) -> None:
+    """Raise ``scores`` ``[b, H, W]`` to ``1 - (d / w)^2`` of up to ``slots`` strokes.
+
+    A stroke is a two-segment polyline of half-width ``w`` in {0.75, 1.25, 1.75, 2.25} cells
+    (1 to 4 cells wide); ``d`` is the distance to the nearer segment.
+    """
+    batch, height, width = scores.shape
+    active = _active_slots(batch, slots, rand)
     half_width = 0.75 + (rand(batch, slots) * 4).floor() * 0.5
     weight = (0.5 + rand(batch, slots)) * active
     area = budget.view(-1, 1) * weight / weight.sum(1, keepdim=True)
@@ -371,23 +384,25 @@ def _stroke_scores(
     bend = angle + (rand(batch, slots) - 0.5) * 2.5
     mid_r, mid_c = start_r + 0.5 * length * angle.sin(), start_c + 0.5 * length * angle.cos()
     end_r, end_c = mid_r + 0.5 * length * bend.sin(), mid_c + 0.5 * length * bend.cos()
-    distance = torch.minimum(
-        _segment_distance(rows, cols, start_r, start_c, mid_r, mid_c),
-        _segment_distance(rows, cols, mid_r, mid_c, end_r, end_c),
-    )
-    score = 1 - distance / half_width.unsqueeze(-1)
-    return torch.where(active.unsqueeze(-1), score, -math.inf).amax(1)
+    for slot in range(slots):
+        ends = [t[:, slot].view(-1, 1, 1) for t in (start_r, start_c, mid_r, mid_c, end_r, end_c)]
+        distance2 = torch.minimum(
+            _segment_distance2(rows, cols, *ends[:4]), _segment_distance2(rows, cols, *ends[2:])
+        )
+        inside = 1 - distance2 / half_width[:, slot].view(-1, 1, 1) ** 2
+        inside = torch.where(active[:, slot].view(-1, 1, 1), inside, -math.inf)
+        torch.maximum(scores, inside, out=scores)
 
 
-def _segment_distance(
+def _segment_distance2(
     rows: Tensor, cols: Tensor, r0: Tensor, c0: Tensor, r1: Tensor, c1: Tensor
 ) -> Tensor:
-    """``[b, K, HW]`` distance of every cell centre to segments ``[b, K]``."""
-    r0, c0, r1, c1 = (t.unsqueeze(-1) for t in (r0, c0, r1, c1))
+    """``[b, H, W]`` squared distance of every cell centre to one segment (ends ``[b, 1, 1]``)."""
     seg_r, seg_c = r1 - r0, c1 - c0
     length2 = (seg_r**2 + seg_c**2).clamp_min(1e-6)
-    t = (((rows - r0) * seg_r + (cols - c0) * seg_c) / length2).clamp(0, 1)
-    return ((rows - r0 - t * seg_r) ** 2 + (cols - c0 - t * seg_c) ** 2).sqrt()
+    d_r, d_c = rows - r0, cols - c0
+    along = ((d_r * (seg_r / length2)) + d_c * (seg_c / length2)).clamp_(0, 1)
+    return (d_r - along * seg_r) ** 2 + (d_c - along * seg_c) ** 2
 
 
 def random_landmarks(
@@ -424,15 +439,16 @@ def random_landmarks(
     def rand(*size: int) -> Tensor:
         return torch.rand(size, generator=generator, device=device)
 
-    rows, cols = _grid_coords(height, width, device)
+    rows = torch.arange(height, device=device, dtype=torch.float32).view(1, -1, 1)
+    cols = torch.arange(width, device=device, dtype=torch.float32).view(1, 1, -1)
     point_share = 0.25 * rand(num)
     blob_share = (1 - point_share) * rand(num)
     stroke_share = 1 - point_share - blob_share
     # Overlaps eat area: aim the components ~15 % over their share and let top-k trim.
-    scores = torch.maximum(
-        _blob_scores(rows, cols, (height, width), 1.15 * count * blob_share, rand),
-        _stroke_scores(rows, cols, (height, width), 1.15 * count * stroke_share, rand),
-    )
+    scores = torch.full((num, height, width), -math.inf, device=device)
+    _blob_scores(rows, cols, scores, 1.15 * count * blob_share, rand)
+    _stroke_scores(rows, cols, scores, 1.15 * count * stroke_share, rand)
+    scores = scores.view(num, cells)
     points = rand(num, cells) < (point_share * count / cells).view(-1, 1)
     scores = torch.where(points, 2.0, scores) + 1e-3 * rand(num, cells)
     if blocked is not None:
