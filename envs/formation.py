@@ -162,15 +162,7 @@ class FormationEnv(GridEnvBase):
         device: torch.device | str = "cpu",
         seed: int | None = None,
     ) -> None:
-        if not isinstance(n_teams, int) or not 1 <= n_teams <= MAX_TEAMS:
-            raise ValueError(f"n_teams must be an integer in 1..{MAX_TEAMS}, got {n_teams!r}.")
-        _check_positive_int("max_steps", max_steps)
-        if not 0.0 <= obstacle_density < 1.0:
-            raise ValueError(f"obstacle_density must be in [0, 1), got {obstacle_density}.")
-        if not 0.0 <= success_threshold <= 1.0:
-            raise ValueError(f"success_threshold must be in [0, 1], got {success_threshold}.")
-        if not math.isfinite(team_reward):
-            raise ValueError(f"team_reward must be a finite number, got {team_reward}.")
+        _check_options(n_teams, max_steps, obstacle_density, success_threshold, team_reward)
         walls, landmarks, spawn = self._parse_world(layout, height, width, shape, n_teams)
         self.height, self.width = walls.shape
         self.n_teams = n_teams
@@ -181,30 +173,16 @@ class FormationEnv(GridEnvBase):
         self.obstacle_density = float(obstacle_density)
         self.random_shape = landmarks is None
         cells = self.height * self.width
-        if self.random_shape:
-            total = n_landmarks if n_landmarks is not None else n_agents
-            total = max(1, round(RANDOM_DENSITY * cells)) if total is None else total
-            _check_positive_int("n_landmarks", total)
-        else:
-            if n_landmarks is not None:
-                raise ValueError(
-                    f"n_landmarks={n_landmarks} only applies to shape='random' without 'L' "
-                    "cells in the layout."
-                )
-            landmarks = landmarks & ~walls
-            total = int(landmarks.sum())
-            if total == 0:
-                raise ValueError("every landmark of the shape lies under a wall.")
-        landmark_counts = split_evenly(total, n_teams)
         if spawn is not None:
             if n_agents is not None and n_agents != spawn.shape[0]:
                 raise ValueError(
                     f"n_agents={n_agents} differs from the layout's {spawn.shape[0]} agents."
                 )
             n_agents = spawn.shape[0]
-        elif n_agents is None:
-            n_agents = total
+        landmarks, total = _count_landmarks(landmarks, walls, n_landmarks, n_agents)
+        n_agents = total if n_agents is None else n_agents
         _check_positive_int("n_agents", n_agents)
+        landmark_counts = split_evenly(total, n_teams)
         agent_counts = split_evenly(n_agents, n_teams)
         if min(landmark_counts) == 0 or min(agent_counts) == 0:
             raise ValueError(
@@ -415,7 +393,7 @@ class FormationEnv(GridEnvBase):
             others = all_others - (one.to(torch.int64) << (1 + 2 * teams + owner.clamp_min(0)))
             bits = bits | torch.where(has, others, 0).to(dtype)
         agents = self._agent_bit.expand(envs.numel(), -1)
-        bits = bits.scatter_reduce(1, spawn, agents, reduce="sum")
+        bits = bits.scatter(1, spawn, bits.gather(1, spawn) | agents)  # spawn cells are distinct
         radius = self.view_radius
         padded = self._packed.view(self.num_envs, self.height + 2 * radius, self._padded_width)
         interior = padded[:, radius : radius + self.height, radius : radius + self.width]
@@ -582,6 +560,43 @@ class FormationEnv(GridEnvBase):
             teams=self._team.cpu().numpy(),
             committed=self._committed[env_index].cpu().numpy(),
         )
+
+
+def _check_options(
+    n_teams: int, max_steps: int, obstacle_density: float, success_threshold: float, team_reward
+) -> None:
+    if isinstance(n_teams, bool) or not isinstance(n_teams, (int, np.integer)):
+        raise ValueError(f"n_teams must be an integer in 1..{MAX_TEAMS}, got {n_teams!r}.")
+    if not 1 <= n_teams <= MAX_TEAMS:
+        raise ValueError(f"n_teams must be an integer in 1..{MAX_TEAMS}, got {n_teams!r}.")
+    _check_positive_int("max_steps", max_steps)
+    if not 0.0 <= obstacle_density < 1.0:
+        raise ValueError(f"obstacle_density must be in [0, 1), got {obstacle_density}.")
+    if not 0.0 <= success_threshold <= 1.0:
+        raise ValueError(f"success_threshold must be in [0, 1], got {success_threshold}.")
+    if not math.isfinite(team_reward):
+        raise ValueError(f"team_reward must be a finite number, got {team_reward}.")
+
+
+def _count_landmarks(
+    landmarks: Tensor | None, walls: Tensor, n_landmarks: int | None, n_agents: int | None
+) -> tuple[Tensor | None, int]:
+    """Landmarks off the walls and their number; a random shape gets ``n_landmarks``, else
+    ``n_agents``, else ~3.1 % of the cells."""
+    if landmarks is None:
+        total = n_landmarks if n_landmarks is not None else n_agents
+        total = max(1, round(RANDOM_DENSITY * walls.numel())) if total is None else total
+        _check_positive_int("n_landmarks", total)
+        return None, total
+    if n_landmarks is not None:
+        raise ValueError(
+            f"n_landmarks={n_landmarks} only applies to shape='random' without 'L' cells in "
+            "the layout."
+        )
+    landmarks = landmarks & ~walls
+    if not landmarks.any():
+        raise ValueError("every landmark of the shape lies under a wall.")
+    return landmarks, int(landmarks.sum())
 
 
 def _check_positive_int(name: str, value) -> None:

@@ -110,11 +110,12 @@ class GreedyFormationPolicy(TensorDictModuleBase):
         on_landmark = landmarks[:, centre]
         targets = landmarks & ~agents
         noise = torch.rand(m, side * side, generator=generator, device=device)
-        distance = self._d_row.abs() + self._d_col.abs() + noise
+        d_row_of, d_col_of = self._d_row.to(device), self._d_col.to(device)
+        distance = d_row_of.abs() + d_col_of.abs() + noise
         distance = torch.where(targets, distance, torch.inf)
         nearest = distance.argmin(1)
         has_target = targets.any(1)
-        d_row, d_col = self._d_row[nearest], self._d_col[nearest]
+        d_row, d_col = d_row_of[nearest], d_col_of[nearest]
         vertical = torch.where(d_row < 0, 1, 2)
         horizontal = torch.where(d_col < 0, 3, 4)
         rows_first = d_row.abs() > d_col.abs()

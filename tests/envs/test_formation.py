@@ -412,3 +412,31 @@ def test_render_draws_the_sub_env():
     assert frame.shape[0] * 3 == frame.shape[1] * 2
     act(env, td, [DOWN])
     assert not (env.render() == frame).all()
+
+
+def test_layout_without_landmarks_takes_them_from_shape():
+    layout = "A.#.\n....\n#..A"
+    env = make(layout)
+    env.reset()
+    maps = env.landmark_maps(0)[0]
+    assert maps.sum() == 2 and not (maps & env.walls[0]).any()
+    shape = torch.tensor([[1, 1], [0, 1]])
+    env = make(layout, shape=shape)
+    env.reset()
+    assert env.landmark_maps(0)[0].nonzero().tolist() == [[0, 1], [1, 2]]  # (0, 2) is a wall
+    with pytest.raises(ValueError, match="not both"):
+        make("AL.", shape="x")
+
+
+def test_obstacles_are_redrawn_at_each_reset_off_landmarks():
+    env = FormationEnv(
+        num_envs=2, height=10, width=10, n_landmarks=12, n_agents=8, view_radius=1,
+        max_steps=5, obstacle_density=0.2, seed=0,
+    )  # fmt: skip
+    env.reset()
+    first = env.walls
+    assert first.view(2, -1).sum(1).tolist() == [20, 20]
+    for index in range(2):
+        assert not (env.landmark_maps(index)[0] & first[index]).any()
+    env.reset()
+    assert not torch.equal(env.walls, first)
