@@ -62,4 +62,9 @@ def history_transform(*, groups: list[str], n_frames: int = 2) -> CatFrames:
     the env with ``TransformedEnv(env, history_transform(groups=list(env.group_map)))``."""
     if n_frames < 1:
         raise ValueError(f"n_frames must be a positive integer, got {n_frames}.")
-    return CatFrames(N=n_frames, dim=-3, in_keys=[(group, "observation") for group in groups])
+    return CatFrames(
+        N=n_frames,
+        dim=-3,
+        in_keys=[(group, "observation") for group in groups],
+        reset_key="_reset",
+    )

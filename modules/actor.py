@@ -59,6 +59,7 @@ def make_q_actor(
         ),
     ]
     if epsilon is not None:
+        parameter = next(net.parameters(), None)
         modules.append(
             EGreedyModule(
                 spec=agent_action_spec(env, group),
@@ -66,6 +67,7 @@ def make_q_actor(
                 eps_end=0.0,
                 annealing_num_steps=1,
                 action_key=(group, "action"),
+                device=env.device if parameter is None else parameter.device,
             )
         )
     return TensorDictSequential(*modules)

@@ -2,10 +2,16 @@
 
 import pytest
 import torch
-from phalanx.collectors import agent_transitions, make_collector, team_transitions
+from phalanx.collectors import (
+    agent_transitions,
+    history_transform,
+    make_collector,
+    team_transitions,
+)
 from phalanx.envs.battle import BattleEnv
 from phalanx.modules import RandomGroupPolicy
 from tensordict import TensorDict
+from torchrl.envs import TransformedEnv
 
 
 def group_entries(flag_key, flag, reward=None):
@@ -89,3 +95,19 @@ def test_collector_batches_count_env_frames():
     collector.shutdown()
     with pytest.raises(ValueError, match="multiple of the env batch size 2"):
         make_collector(env=env, policy=policy, frames_per_batch=7, total_frames=14)
+
+
+def test_history_transform_stacks_previous_frame_as_channels():
+    base = BattleEnv(
+        num_envs=2, height=8, width=8, n_per_team=2, view_radius=1, max_steps=4, seed=0
+    )
+    env = TransformedEnv(base, history_transform(groups=list(base.group_map)))
+    assert env.full_observation_spec["red", "observation"].shape == (2, 2, 16, 3, 3)
+    rollout = env.rollout(3, break_when_any_done=False)
+    views = rollout["red", "observation"]
+    # channels 0..7 hold o_{t-1}, 8..15 hold o_t; at reset both are the first frame
+    assert torch.equal(views[:, 0, :, :8], views[:, 0, :, 8:])
+    assert torch.equal(views[:, 1, :, :8], views[:, 0, :, 8:])
+    assert torch.equal(views[:, 2, :, :8], views[:, 1, :, 8:])
+    with pytest.raises(ValueError, match="n_frames"):
+        history_transform(groups=["red"], n_frames=0)

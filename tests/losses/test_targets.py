@@ -198,3 +198,22 @@ def test_ctdt_decentralized_actor_runs_on_a_larger_team(make_corridor):
     assert td["team0", "action_value"].shape == (3, 5, 5)
     with pytest.raises(ValueError, match="joint"):
         decentralized_actor(tiny_learner("dqn", env), env=big)
+
+
+def test_hard_update_copies_online_every_tau_steps(corridor_env):
+    learner = tiny_learner("ddqn", corridor_env, target_update_interval=3)
+    online = learner.loss.value_network_params.data
+    target = learner.loss.target_value_network_params.data
+    fill(learner, corridor_env)
+    for step in range(1, 7):
+        learner._optimizer_step()
+        assert (target == online).all() == (step % 3 == 0)
+
+
+def test_bad_learner_settings_are_clear_errors(corridor_env):
+    with pytest.raises(ValueError, match="'tensorized'"):
+        tiny_learner("dqn", corridor_env, mode="tensorized")
+    with pytest.raises(ValueError, match="'rnn'"):
+        tiny_learner("ddqn", corridor_env, trunk="rnn")
+    with pytest.raises(ValueError, match="'team9'"):
+        ALGOS["dqn"]().build(env=corridor_env, group="team9")
