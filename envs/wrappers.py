@@ -277,21 +277,25 @@ def _pettingzoo_env(factory, *, device: torch.device | str, seed: int | None) ->
 
 def _batched(
     factory, *, num_envs: int, parallel: bool, device: torch.device | str, seed: int | None
-) -> EnvBase:
+) -> tuple[EnvBase, dict[str, list[str]]]:
+    """``num_envs`` copies in a Serial/ParallelEnv, and the copies' ``group_map``.
+
+    One copy is built here first: its errors surface in this process (not in a worker), and
+    it tells the group map, which a batched env only reports per copy.
+    """
     make_one = functools.partial(_pettingzoo_env, factory, device=device, seed=seed)
+    probe = make_one()
+    group_map = {group: list(agents) for group, agents in probe.group_map.items()}
+    probe.close()
     batch_cls = ParallelEnv if parallel else SerialEnv
     env = batch_cls(num_envs, make_one, device=device)
     if seed is not None:
         env.set_seed(seed)
-    return env
+    return env, group_map
 
 
-def _with_group_map(env: TransformedEnv, batched: EnvBase) -> TransformedEnv:
-    """Give ``env`` the sub-envs' ``group_map`` (a batched env reports one per sub-env)."""
-    if batched.is_closed:
-        batched.start()
-    group_map = batched.group_map
-    env.group_map = dict(group_map[0] if isinstance(group_map, list) else group_map)
+def _with_group_map(env: TransformedEnv, group_map: dict[str, list[str]]) -> TransformedEnv:
+    env.group_map = group_map
     return env
 
 
@@ -355,7 +359,9 @@ def make_magent2_battle(
         max_cycles=max_cycles,
         **kwargs,
     )
-    env = _batched(factory, num_envs=num_envs, parallel=parallel, device=device, seed=seed)
+    env, group_map = _batched(
+        factory, num_envs=num_envs, parallel=parallel, device=device, seed=seed
+    )
     groups = list(_group_sizes(env))
     if sorted(groups) != ["blue", "red"]:
         raise ValueError(f"expected MAgent2 battle groups 'red' and 'blue', got {groups}.")
@@ -371,7 +377,7 @@ def make_magent2_battle(
                 AliveFlag(groups, from_terminated=True),
             ),
         ),
-        env,
+        group_map,
     )
 
 
@@ -392,7 +398,7 @@ def make_vmas(
     Keys (``B = num_envs``, ``D`` the scenario's observation size):
         ``(group, "observation")`` float32 ``[B, n, D]``;
         ``(group, "features")`` float32 ``[B, n, 1]``: agent id ``i / (n - 1)``;
-        ``(group, "action")`` int64 ``[B, n]`` (VMAS's discrete actions, 5 for most scenarios);
+        ``(group, "action")`` int64 ``[B, n]``, VMAS's discrete actions (9 in ``navigation``);
         ``(group, "reward")`` ``[B, n, 1]``; ``(group, "done"|"terminated"|"truncated")``
         ``[B, n, 1]``, copies of the root flags (VMAS ends an episode for all agents at once);
         ``(group, "alive")`` bool ``[B, n]``, always True; ``(group, "info", ...)`` VMAS's infos;
@@ -506,7 +512,9 @@ def make_pettingzoo(
     """
     _check_positive(num_envs=num_envs)
     factory = functools.partial(_parallel_factory, env_path, **kwargs)
-    env = _batched(factory, num_envs=num_envs, parallel=parallel, device=device, seed=seed)
+    env, group_map = _batched(
+        factory, num_envs=num_envs, parallel=parallel, device=device, seed=seed
+    )
     _check_discrete(env, env_path)
     groups = list(_group_sizes(env))
     spec = env.full_observation_spec
@@ -531,4 +539,4 @@ def make_pettingzoo(
     if featureless:
         transforms.append(AgentIdFeatures(featureless))
     transforms.append(AliveFlag(groups, from_terminated=True))
-    return _with_group_map(TransformedEnv(env, Compose(*transforms)), env)
+    return _with_group_map(TransformedEnv(env, Compose(*transforms)), group_map)
