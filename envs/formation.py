@@ -300,6 +300,11 @@ class FormationEnv(GridEnvBase):
             other_bits = all_others - (1 << (1 + 2 * teams + self._team))
             landmark_bits = landmark_bits | other_bits.to(self._pack_dtype)
         self._commit_keep = ~landmark_bits
+        self._keep_all = ~torch.zeros_like(landmark_bits)
+        self._own_landmark_shift = self._landmark_shift.to(self._pack_dtype)
+        self._grid_scale = torch.tensor(
+            [self.height, self.width], device=device, dtype=torch.float32
+        )
         self._padded_width = self.width + 2 * radius
         span = torch.arange(side, device=device)
         self._window = (span.view(-1, 1) * self._padded_width + span.view(1, -1)).view(
@@ -406,7 +411,7 @@ class FormationEnv(GridEnvBase):
         pos, committed = self._pos, self._committed
         cell = self._padded_cell(pos)
         here = self._packed.gather(1, cell)
-        on_free_own = (here >> self._landmark_shift.to(here.dtype)) & 1
+        on_free_own = (here >> self._own_landmark_shift) & 1
         commit = ~committed & action.eq(0) & on_free_own.bool()
         movable = ~committed & ~commit
         new_pos, _ = resolve_moves(
@@ -416,7 +421,7 @@ class FormationEnv(GridEnvBase):
         new_cell = self._padded_cell(new_pos)
         packed = self._packed
         packed.scatter_(1, cell, packed.gather(1, cell) & ~self._agent_bit)
-        kept = torch.where(commit, self._commit_keep, ~torch.zeros_like(self._commit_keep))
+        kept = torch.where(commit, self._commit_keep, self._keep_all)
         packed.scatter_(1, new_cell, (packed.gather(1, new_cell) | self._agent_bit) & kept)
         now_committed = committed | commit
         reward = torch.where(now_committed, 0.0, STEP_REWARD)
@@ -480,12 +485,11 @@ class FormationEnv(GridEnvBase):
         committed = self._committed
         window = obs[:, :, 2].reshape(batch, n, -1)
         landmarks_seen = window.sum(-1, dtype=torch.int32).float() / window.shape[-1]
-        scale = torch.tensor([self.height, self.width], device=self.device, dtype=torch.float32)
         features = torch.cat(
             [
                 torch.nn.functional.one_hot(self._last_action, 5).float(),
                 self._last_reward.unsqueeze(-1),
-                self._pos.float() / scale,
+                self._pos.float() / self._grid_scale,
                 landmarks_seen.unsqueeze(-1),
             ],
             dim=-1,
