@@ -281,7 +281,8 @@ def _batched(
     """``num_envs`` copies in a Serial/ParallelEnv, and the copies' ``group_map``.
 
     One copy is built here first: its errors surface in this process (not in a worker), and
-    it tells the group map, which a batched env only reports per copy.
+    it tells the group map, which a batched env only reports per copy. The copies are started
+    at once (worker processes with ``parallel``).
     """
     make_one = functools.partial(_pettingzoo_env, factory, device=device, seed=seed)
     probe = make_one()
@@ -289,6 +290,9 @@ def _batched(
     probe.close()
     batch_cls = ParallelEnv if parallel else SerialEnv
     env = batch_cls(num_envs, make_one, device=device)
+    # Started now: before that, any unknown attribute (``hasattr(env, "base_env")``) recurses
+    # forever inside torchrl's BatchedEnvBase.__getattr__.
+    env.start()
     if seed is not None:
         env.set_seed(seed)
     return env, group_map

@@ -189,6 +189,12 @@ def test_pettingzoo_specs_and_contract():
     assert td.shape[-1] == 3  # rock-paper-scissors ends after max_cycles for both players
 
 
+def test_unseeded_batched_env_answers_attribute_queries():
+    # an unstarted torchrl SerialEnv recurses forever on hasattr(); the wrapper starts it
+    env = make_pettingzoo(env_path=RPS, num_envs=2)
+    assert not hasattr(env.base_env, "base_env")
+
+
 def test_pettingzoo_channels_first_on_a_magent2_env():
     pytest.importorskip("magent2")
     env = make_pettingzoo(
