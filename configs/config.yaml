@@ -1,11 +1,13 @@
 # Root config of `phalanx train`: schema `phalanx_config` (phalanx/config.py), then the groups.
-# `experiment_env/<experiment>_<env>.yaml` (optional) specializes a preset for one env.
+# `experiment_env/<experiment>_<env>.yaml` and `experiment_algo/<experiment>_<algo>.yaml`
+# (both optional) specialize a preset for one env and one algorithm.
 defaults:
   - phalanx_config
   - env: formation
   - algo: mapf_dqn
   - experiment: quick
   - optional experiment_env: ${experiment}_${env}
+  - optional experiment_algo: ${experiment}_${algo}
   - _self_
 
 hydra:

@@ -180,8 +180,12 @@ class MAgent2BattleConfig(EnvConfig):
     """Side of the square map (MAgent2 places about ``map_size**2 * 0.04`` agents per team)."""
     max_cycles: int = 300
     """Steps before truncation."""
+    minimap_mode: bool = False
+    """MAgent2's minimap planes (7 more observation channels)."""
+    parallel: bool = False
+    """Run the ``num_envs`` copies in worker processes instead of one after the other."""
     extra: dict[str, Any] = field(default_factory=dict)
-    """More keyword arguments for ``battle_v4.parallel_env`` (e.g. ``minimap_mode``)."""
+    """More keyword arguments for ``battle_v4.parallel_env`` (reward arguments...)."""
 
     def __post_init__(self) -> None:
         _positive(self, "map_size", "max_cycles")
@@ -197,6 +201,8 @@ class MAgent2BattleConfig(EnvConfig):
             map_size=self.map_size,
             num_envs=num_envs,
             max_cycles=self.max_cycles,
+            minimap_mode=self.minimap_mode,
+            parallel=self.parallel,
             device=device,
             seed=seed,
             **dict(self.extra),
@@ -239,11 +245,18 @@ class VmasConfig(EnvConfig):
 class PettingZooConfig(EnvConfig):
     """Any PettingZoo parallel env, by import path ``"module:callable"``."""
 
-    env_path: str = "pettingzoo.mpe:simple_spread_v3"
-    """``"module:callable"`` returning a ``ParallelEnv``."""
+    env_path: str = "phalanx.envs.pettingzoo_api:battle_parallel_env"
+    """``"module:callable"`` returning a ``ParallelEnv`` (default: our BattleEnv through
+    PettingZoo; e.g. ``magent2.environments.adversarial_pursuit_v4:parallel_env``)."""
     max_steps: int = 100
     """Most steps per episode (evaluation bound; pass the env's own limit in ``extra``)."""
-    extra: dict[str, Any] = field(default_factory=dict)
+    channels_first: bool = True
+    """Image observations ``H x W x C`` become ``C x H x W`` (what the Q-networks read)."""
+    parallel: bool = False
+    """Run the ``num_envs`` copies in worker processes instead of one after the other."""
+    extra: dict[str, Any] = field(
+        default_factory=lambda: {"height": 12, "width": 12, "n_per_team": 4, "view_radius": 3}
+    )
     """Keyword arguments for the callable."""
 
     def __post_init__(self) -> None:
@@ -257,12 +270,15 @@ class PettingZooConfig(EnvConfig):
     def build(self, *, num_envs: int, device: torch.device | str, seed: int) -> EnvBase:
         from phalanx.envs.wrappers import make_pettingzoo
 
-        if num_envs != 1:
-            raise ValueError(
-                f"env=pettingzoo runs one environment per process, got num_envs={num_envs}; "
-                "set collector.num_envs=1 and eval.num_envs=1."
-            )
-        return make_pettingzoo(env_path=self.env_path, device=device, seed=seed, **dict(self.extra))
+        return make_pettingzoo(
+            env_path=self.env_path,
+            num_envs=num_envs,
+            channels_first=self.channels_first,
+            parallel=self.parallel,
+            device=device,
+            seed=seed,
+            **dict(self.extra),
+        )
 
 
 #: Hydra ``env`` name -> config class (``configs/env/<name>.yaml`` holds its values).

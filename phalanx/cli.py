@@ -25,6 +25,15 @@ class UsageError(ValueError):
     """A command line that cannot run; its message is printed as one line."""
 
 
+def _hydra_hints(text: str) -> str:
+    """Shorter Hydra messages: no search path listing, no schema names, a hint for typos."""
+    text = text.split("Config search path:", 1)[0]
+    text = " ".join(word for word in text.split(" ") if not word.endswith("_config"))
+    if text.startswith("Could not override"):
+        text = text.rstrip(".") + " (no such key: check its spelling in `phalanx train --cfg job`)"
+    return text
+
+
 def one_line(error: BaseException) -> str:
     """A single sentence for ``error`` (Hydra/OmegaConf errors carry the detail in their cause)."""
     parts = [str(error).strip()]
@@ -35,7 +44,7 @@ def one_line(error: BaseException) -> str:
     lines = [line.strip() for line in text.splitlines() if line.strip()]
     lines = [line for line in lines if not line.startswith(("full_key:", "object_type", "Set the"))]
     lines = [line for line in lines if not line.startswith("To append to your config")]
-    return " ".join(lines).rstrip(".") + "."
+    return _hydra_hints(" ".join(lines)).strip().rstrip(".") + "."
 
 
 def _errors() -> tuple[type[BaseException], ...]:
@@ -59,7 +68,7 @@ def _config_overrides(argv: Sequence[str]) -> list[list[str]]:
     """Override lists to check before Hydra runs: one per value of each sweep (``-m``)."""
     from hydra.core.override_parser.overrides_parser import OverridesParser
 
-    plain = [arg for arg in argv if not arg.startswith("-") and not arg.startswith("hydra")]
+    plain = [arg for arg in argv if not arg.startswith("-")]
     parsed = OverridesParser.create().parse_overrides(plain)
     base = [o.input_line for o in parsed if not o.is_sweep_override()]
     for override in parsed:
@@ -76,15 +85,18 @@ def _config_overrides(argv: Sequence[str]) -> list[list[str]]:
 
 
 def check_overrides(argv: Sequence[str]) -> None:
-    """Compose (and validate) the config for ``argv``; raises the first error found."""
+    """Compose and validate the config for ``argv`` and build its envs once (one sub-env), so
+    impossible sizes stop here with one sentence; raises the first error found."""
     from omegaconf import OmegaConf
 
-    from phalanx.config import compose, validate
+    from phalanx.config import compose, eval_env_config, validate
 
     for overrides in _config_overrides(argv):
         cfg = compose(overrides)
         OmegaConf.resolve(cfg)
         validate(cfg)
+        for env_cfg in (OmegaConf.to_object(cfg.env), eval_env_config(cfg)):
+            env_cfg.build(num_envs=1, device="cpu", seed=0).close()
 
 
 def _train(argv: list[str]) -> int:

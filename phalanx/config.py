@@ -11,9 +11,11 @@ Structure (Hydra groups in ``configs/``; each YAML file holds values only)::
     seed, device, resume, opponent, threads
 
 ``experiment=<name>`` presets (``configs/experiment/*.yaml``, ``# @package _global_``) set sizes
-and budgets; ``configs/experiment_env/<experiment>_<env>.yaml`` specializes a preset for one env
-(the Hydra "specializing configuration" pattern), so ``experiment=quick`` is right for both
-``env=formation`` and ``env=battle``.
+and budgets; ``configs/experiment_env/<experiment>_<env>.yaml`` and
+``configs/experiment_algo/<experiment>_<algo>.yaml`` specialize a preset for one env and one
+algorithm (Hydra's "specializing configuration" pattern, both optional), so ``experiment=quick``
+is right for ``env=formation`` and ``env=battle``, and for learners and bots alike (a bot has no
+``algo.lr`` to set).
 
 Every schema is stored in Hydra's ConfigStore by :func:`register_configs`, so an override with a
 typo (``env.heigth=3``) or a wrong type (``env.height=abc``) is an error, not a silent default.
@@ -86,6 +88,9 @@ class EvalConfig:
     seed_offset: int = 10_000
     """The evaluation env is seeded with ``seed + seed_offset`` before each evaluation, so every
     evaluation of a run sees the same episodes."""
+    env: dict[str, Any] = field(default_factory=dict)
+    """Env fields changed for the evaluation env only: zero-shot evaluation on another grid,
+    shape or team size, e.g. ``{height: 40, width: 40, shape: x, n_agents: 120}``."""
 
 
 @dataclass
@@ -136,12 +141,19 @@ def _registries() -> dict[str, dict[str, type]]:
     return {"env": ENVS, "algo": ALGOS}
 
 
+def _fraction_of(total: int, share: float) -> int:
+    """``${frac:${train.total_frames},0.5}`` in YAML: an integer share of another value."""
+    return int(float(total) * float(share))
+
+
 def register_configs() -> None:
     """Store the root schema and every entry of every registry in Hydra's ConfigStore.
 
     Entry ``<name>`` of group ``<group>`` is stored as ``<group>/<name>_config``; the YAML file
-    ``configs/<group>/<name>.yaml`` starts with ``defaults: [<name>_config, _self_]``.
+    ``configs/<group>/<name>.yaml`` starts with ``defaults: [<name>_config, _self_]``. Also
+    registers the ``frac`` resolver the presets use (``${frac:${train.total_frames},0.5}``).
     """
+    OmegaConf.register_new_resolver("frac", _fraction_of, replace=True)
     store = ConfigStore.instance()
     store.store(name="phalanx_config", node=PhalanxConfig)
     for group, registry in _registries().items():
@@ -215,4 +227,10 @@ def validate(cfg: DictConfig) -> None:
     if cfg.eval.every < 0:
         raise ValueError(f"eval.every must be >= 0, got {cfg.eval.every}.")
     OmegaConf.to_object(cfg.env)
+    eval_env_config(cfg)
     OmegaConf.to_object(cfg.algo)
+
+
+def eval_env_config(cfg: DictConfig):
+    """The env config of the evaluation env: ``env`` with ``eval.env`` changes applied."""
+    return OmegaConf.to_object(OmegaConf.merge(cfg.env, cfg.eval.env))

@@ -54,7 +54,7 @@ def evaluation_config(
 def _load_states(learners: dict, checkpoint: dict, *, opponent: str, task: str) -> None:
     """Checkpoint states into the learners built from the run's algo (bots keep theirs)."""
     states = checkpoint["learners"]
-    groups = list(learners)
+    groups = list(learners)  # built in ordered_groups order: the scored team first
     for index, group in enumerate(groups):
         if task == "battle" and index == 1 and opponent != "self":
             continue

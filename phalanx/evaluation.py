@@ -34,14 +34,19 @@ def env_task(env: EnvBase) -> str:
     """``"formation"``, ``"battle"`` or ``"generic"``, from the env's keys."""
     if "coverage" in env.observation_spec:
         return "formation"
-    if tuple(env.group_map) == BATTLE_GROUPS:
+    if set(env.group_map) == set(BATTLE_GROUPS):
         return "battle"
     return "generic"
 
 
+def ordered_groups(env: EnvBase) -> list[str]:
+    """The env's groups, ``red`` then ``blue`` for two-team envs (the first one is scored)."""
+    return list(BATTLE_GROUPS) if env_task(env) == "battle" else list(env.group_map)
+
+
 def scored_groups(env: EnvBase) -> list[str]:
-    """Groups whose return is reported: the first team in battle, every group otherwise."""
-    groups = list(env.group_map)
+    """Groups whose return is reported: ``red`` in battle, every group otherwise."""
+    groups = ordered_groups(env)
     return groups[:1] if env_task(env) == "battle" else groups
 
 
@@ -97,7 +102,7 @@ def _play_round(
         ends = nxt.get("done").reshape(batch) & ~done
         if record_every and not done[0] and (step % record_every == 0 or ends[0]):
             frames.append(env.render(0))
-        for name, value in final_metrics(task, nxt, list(env.group_map)).items():
+        for name, value in final_metrics(task, nxt, ordered_groups(env)).items():
             final[name] = torch.where(done, final[name], value) if name in final else value
         done |= ends
         if bool(done.all()):

@@ -1,7 +1,7 @@
 """Which learner drives each group of an env, and the one policy that acts for all of them.
 
 - Formation and generic envs: every group gets its own learner built from ``algo``.
-- Two-team envs (``red``/``blue``): the first team learns with ``algo``; the second is chosen by
+- Two-team envs (``red``/``blue``): ``red`` learns with ``algo``; the second is chosen by
   ``opponent``: ``self`` (its own learner from ``algo``, its own network, memory and optimizer:
   self-play as chapter 4), ``random`` or ``scripted`` (the ``algo`` entries of those names,
   which learn nothing), or the path of an earlier run directory (that run's first team, loaded
@@ -18,7 +18,7 @@ from tensordict.nn import TensorDictModuleBase, TensorDictSequential
 from torchrl.envs import EnvBase
 
 from phalanx.checkpoint import load_checkpoint
-from phalanx.evaluation import env_task
+from phalanx.evaluation import env_task, ordered_groups
 
 BUILTIN_OPPONENTS = ("self", "random", "scripted")
 
@@ -89,7 +89,7 @@ def build_learners(
     source_env = env if source_env is None else source_env
     _check_supported(algo, source_env, algo_name)
     learners = {}
-    for index, group in enumerate(env.group_map):
+    for index, group in enumerate(ordered_groups(env)):
         group_seed = seed + 1000 * index
         if env_task(env) == "battle" and index == 1 and opponent != "self":
             learners[group] = _opponent(
@@ -105,7 +105,7 @@ def build_learners(
 def frozen_groups(env: EnvBase, opponent: str) -> tuple[str, ...]:
     """The second team when it is an earlier run (it acts greedily and never trains)."""
     if env_task(env) == "battle" and opponent not in BUILTIN_OPPONENTS:
-        return (list(env.group_map)[1],)
+        return (ordered_groups(env)[1],)
     return ()
 
 

@@ -50,8 +50,14 @@ from phalanx.checkpoint import (
     save_checkpoint,
     set_rng_state,
 )
-from phalanx.config import load, schema_name, to_saved, validate
-from phalanx.evaluation import env_task, final_metrics, run_episodes, scored_groups
+from phalanx.config import eval_env_config, load, schema_name, to_saved, validate
+from phalanx.evaluation import (
+    env_task,
+    final_metrics,
+    ordered_groups,
+    run_episodes,
+    scored_groups,
+)
 from phalanx.outputs import MetricsLog, make_torchrl_logger, plot_curves
 from phalanx.teams import build_learners, frozen_groups, joint_policy, trained_groups
 
@@ -163,7 +169,7 @@ def setup(cfg: DictConfig, run_dir: str | Path | None, checkpoint: dict | None =
     env_cfg = OmegaConf.to_object(cfg.env)
     env = env_cfg.build(num_envs=cfg.collector.num_envs, device=device, seed=cfg.seed)
     eval_envs = cfg.eval.num_envs or min(max(cfg.eval.episodes, cfg.eval.final_episodes), 32)
-    eval_env = env_cfg.build(
+    eval_env = eval_env_config(cfg).build(
         num_envs=eval_envs, device=device, seed=cfg.seed + cfg.eval.seed_offset
     )
     learners = build_learners(
@@ -336,7 +342,7 @@ def episode_metrics(batch: TensorDictBase, env: EnvBase) -> dict[str, float]:
     row["train/episodes"] = float(ended.numel())
     if ended.numel():
         row["train/episode_return"] = float(ended.mean()) / n_agents
-        for name, value in final_metrics(env_task(env), nxt[done], list(env.group_map)).items():
+        for name, value in final_metrics(env_task(env), nxt[done], ordered_groups(env)).items():
             row[f"train/{_RENAMED.get(name, name)}"] = float(value.float().mean())
     return row
 
@@ -349,14 +355,15 @@ def evaluate(
     Returns the ``eval/...`` metrics and the frames of one episode (when ``record_frames``).
     """
     cfg = run.cfg
+    limit = eval_env_config(cfg).episode_limit
     run.eval_env.set_seed(cfg.seed + cfg.eval.seed_offset)
     fields, frames = run_episodes(
         run.eval_env,
         run.eval_policy,
         episodes,
         record_frames,
-        max_steps=run.env_cfg.episode_limit,
-        frame_every=max(1, math.ceil(run.env_cfg.episode_limit / GIF_FRAMES)),
+        max_steps=limit,
+        frame_every=max(1, math.ceil(limit / GIF_FRAMES)),
     )
     return {f"eval/{name}": value for name, value in fields.items() if name != "episodes"}, frames
 

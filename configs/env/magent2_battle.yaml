@@ -4,4 +4,6 @@ defaults:
 
 map_size: 45
 max_cycles: 300
+minimap_mode: false
+parallel: false
 extra: {}

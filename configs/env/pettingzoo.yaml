@@ -2,6 +2,13 @@ defaults:
   - pettingzoo_config
   - _self_
 
-env_path: "pettingzoo.mpe:simple_spread_v3"
+env_path: "phalanx.envs.pettingzoo_api:battle_parallel_env"
 max_steps: 100
-extra: {}
+channels_first: true
+parallel: false
+extra:
+  height: 12
+  width: 12
+  n_per_team: 4
+  view_radius: 3
+  max_steps: 100

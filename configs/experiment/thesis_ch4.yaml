@@ -1,0 +1,30 @@
+# @package _global_
+# Thesis chapter 4 (tables 4.2-4.3, figures 4.5-4.8), for a GPU: CTDT, a centralized joint
+# network per team over (o_t, o_{t-1}, a_{t-1}, ids) with proportional prioritized replay,
+# trained by self-play for 5,000 episodes of at most 1,000 steps, teams of 100 (figures: 100..400).
+# The four variants and the chapter-3 "POMDP" baseline:
+#   phalanx train -m experiment=thesis_ch4 algo.double_dqn=false,true algo.dueling=false,true seed=0,1,2
+#   phalanx train -m experiment=thesis_ch4 algo=dqn seed=0,1,2
+# then the test phase against a DQN team (50 episodes, no exploration):
+#   phalanx evaluate <ctdt_run> opponent=<dqn_run> episodes=50
+defaults:
+  - override /env: battle
+  - override /algo: ctdt
+
+env:
+  height: 64
+  width: 64
+  n_per_team: 100
+  view_radius: 3
+  max_steps: 1000
+opponent: self
+collector:
+  num_envs: 16
+  frames_per_batch: null
+train:
+  total_frames: 5000000
+  checkpoint_every: 5
+eval:
+  every: 10
+  episodes: 10
+  final_episodes: 50

@@ -1,0 +1,4 @@
+# @package _global_
+defaults:
+  - quick_dqn
+  - _self_

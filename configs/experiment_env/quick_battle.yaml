@@ -1,0 +1,10 @@
+# @package _global_
+# 12 against 12 on a 24x24 grid, self-play.
+env:
+  height: 24
+  width: 24
+  n_per_team: 12
+  view_radius: 3
+  max_steps: 200
+train:
+  total_frames: 300000

@@ -1,0 +1,107 @@
+"""Every registered config composes; bad overrides stop with one clear sentence."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import pytest
+from omegaconf import OmegaConf
+from phalanx.envs.configs import ENVS, BattleConfig, FormationConfig
+from phalanx.losses import ALGOS
+
+from phalanx.cli import main
+from phalanx.config import CONFIG_DIR, compose, load, schema_name, to_saved, validate
+
+#: the smallest size of each registered env (building it must take well under a second).
+TINY_ENVS = {
+    "formation": ["env.height=8", "env.width=8", "env.n_landmarks=4", "env.view_radius=1"],
+    "battle": ["env.height=10", "env.width=10", "env.n_per_team=2", "env.view_radius=1"],
+    "magent2_battle": ["env.map_size=12", "env.max_cycles=5"],
+    "vmas": ["env.n_agents=2", "env.max_steps=5"],
+    "pettingzoo": ["env.max_steps=5"],
+}
+EXPERIMENTS = sorted(path.stem for path in (CONFIG_DIR / "experiment").glob("*.yaml"))
+
+
+def test_every_registered_env_has_tiny_sizes() -> None:
+    assert set(TINY_ENVS) == set(ENVS)
+
+
+@pytest.mark.parametrize("algo", sorted(ALGOS))
+@pytest.mark.parametrize("env", sorted(ENVS))
+def test_every_env_algo_pair_composes(env: str, algo: str) -> None:
+    if env == "magent2_battle":
+        pytest.importorskip("magent2")
+    cfg = compose([f"env={env}", f"algo={algo}", *TINY_ENVS[env]])
+    validate(cfg)
+    assert schema_name(cfg.env, ENVS) == env
+    assert schema_name(cfg.algo, ALGOS) == algo
+    built = OmegaConf.to_object(cfg.env).build(num_envs=1, device="cpu", seed=0)
+    if not OmegaConf.to_object(cfg.algo).supports_env(built):
+        pytest.skip(f"algo={algo} does not support env={env}")
+    assert isinstance(OmegaConf.to_object(cfg.algo), ALGOS[algo])
+
+
+@pytest.mark.parametrize("experiment", EXPERIMENTS)
+@pytest.mark.parametrize("algo", ["mapf_dqn", "ddqn", "random"])
+def test_every_experiment_composes(experiment: str, algo: str) -> None:
+    cfg = compose([f"experiment={experiment}", f"algo={algo}"])
+    OmegaConf.resolve(cfg)
+    validate(cfg)
+    assert cfg.train.total_frames > 0
+
+
+def test_quick_is_specialized_per_env_and_algo() -> None:
+    formation = compose(["experiment=quick", "env=formation"])
+    battle = compose(["experiment=quick", "env=battle"])
+    assert formation.env.height == 24 and battle.env.n_per_team == 12
+    assert battle.train.total_frames != formation.train.total_frames
+    assert formation.algo.exploration.anneal_frames == formation.train.total_frames // 2
+    assert "lr" not in compose(["experiment=quick", "algo=random"]).algo
+
+
+def test_saved_config_round_trips(tmp_path: Path) -> None:
+    cfg = compose(["env=battle", "algo=ddqn", "env.view_radius=4"])
+    OmegaConf.save(to_saved(cfg, env_name="battle", algo_name="ddqn"), tmp_path / "config.yaml")
+    loaded = load(tmp_path / "config.yaml")
+    assert OmegaConf.get_type(loaded.env) is BattleConfig
+    assert loaded.env.view_radius == 4 and loaded.algo.double_dqn
+    with pytest.raises(Exception, match="heigth"):
+        loaded.env.heigth = 3
+
+
+def test_python_configs_check_values() -> None:
+    with pytest.raises(ValueError, match=r"env.height .* got 0"):
+        FormationConfig(height=0)
+    with pytest.raises(ValueError, match="obstacle_density"):
+        BattleConfig(obstacle_density=1.5)
+    with pytest.raises(ValueError, match="unknown entries \\['kil'\\]"):
+        BattleConfig(rewards={"kil": 1.0}).build(num_envs=1, device="cpu", seed=0)
+
+
+@pytest.mark.parametrize(
+    ("overrides", "named"),
+    [
+        (["env.heigth=3"], "env.heigth"),
+        (["env.height=abc"], "abc"),
+        (["env.height=0"], "env.height"),
+        (["env=battle", "env.height=10", "env.width=10", "env.n_per_team=100"], "n_per_team=100"),
+        (["algo=nope"], "algo/nope"),
+        (["device=tpu"], "tpu"),
+        (["logger.backend=wandb_typo"], "wandb_typo"),
+    ],
+)
+def test_bad_overrides_stop_with_one_line(overrides, named, capsys) -> None:
+    assert main(["train", *overrides]) == 2
+    captured = capsys.readouterr()
+    lines = captured.err.strip().splitlines()
+    assert len(lines) == 1, captured.err
+    assert lines[0].startswith("phalanx train: error:") and named in lines[0]
+    assert "Traceback" not in captured.err
+
+
+def test_unknown_command_and_usage(capsys) -> None:
+    assert main(["trian"]) == 2
+    assert "unknown command 'trian'" in capsys.readouterr().err
+    assert main(["--help"]) == 0
+    assert "phalanx evaluate <run_dir>" in capsys.readouterr().out

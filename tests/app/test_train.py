@@ -1,0 +1,107 @@
+"""``phalanx train``: run outputs, exact resume, opponents, the memory flag, the CLI."""
+
+from __future__ import annotations
+
+import json
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import torch
+from PIL import Image
+
+from phalanx.checkpoint import load_checkpoint
+from phalanx.config import compose
+from phalanx.outputs import read_metrics
+from phalanx.train import iteration, resume, setup
+
+ROOT = Path(__file__).resolve().parents[2]
+
+
+def test_train_writes_every_run_output(formation_run: Path) -> None:
+    for name in ("config.yaml", "metrics.csv", "checkpoint.pt", "summary.json", "curves.png"):
+        assert (formation_run / name).is_file(), name
+    rows = read_metrics(formation_run / "metrics.csv")
+    assert [row["iteration"] for row in rows] == [1, 2, 3, 4]
+    assert [row["frames"] for row in rows] == [20, 40, 60, 80]
+    assert all(row["perf/fps"] > 0 and "perf/time_learner" in row for row in rows)
+    assert "train/td_loss" in rows[-1] and "train/episode_return" in rows[-1]
+    assert "eval/coverage" in rows[1] and "eval/coverage" not in rows[0]
+    summary = json.loads((formation_run / "summary.json").read_text())
+    assert (summary["env"], summary["algo"], summary["seed"], summary["frames"]) == (
+        "formation",
+        "mapf_dqn",
+        0,
+        80,
+    )
+    assert summary["wall_time_s"] > 0
+    assert {"coverage", "success_rate", "return", "steps"} <= set(summary["eval"])
+    assert 0.0 <= summary["eval"]["coverage"] <= 1.0 and summary["eval"]["steps"] <= 10
+    gif = Image.open(formation_run / "episode.gif")
+    assert gif.n_frames > 1
+    assert Image.open(formation_run / "curves.png").format == "PNG"
+    checkpoint = load_checkpoint(formation_run)
+    assert checkpoint["iteration"] == 4 and checkpoint["frames"] == 80
+    assert set(checkpoint["learners"]) == {"team0"}
+
+
+def _comparable(rows: list[dict]) -> list[dict]:
+    return [{k: v for k, v in row.items() if not k.startswith("perf/")} for row in rows]
+
+
+def test_resume_continues_to_the_same_metrics(tmp_path: Path, tiny: dict) -> None:
+    tiny_train, battle = tiny["train"], tiny["battle"]
+    whole, split = tmp_path / "whole", tmp_path / "split"
+    tiny_train(whole, battle)
+    stopped = tiny_train(split, [*battle, "train.stop_after_iterations=2"])
+    assert stopped == {"stopped_at_iteration": 2, "frames": 60}
+    assert len(read_metrics(split / "metrics.csv")) == 2
+    resume(split, ["train.stop_after_iterations=null"])
+    expected = _comparable(read_metrics(whole / "metrics.csv"))
+    assert len(expected) == 4 and "train/red/td_loss" in expected[-1]
+    assert _comparable(read_metrics(split / "metrics.csv")) == expected
+    whole_eval = json.loads((whole / "summary.json").read_text())["eval"]
+    assert json.loads((split / "summary.json").read_text())["eval"] == whole_eval
+
+
+def test_opponents_random_and_frozen_run(tmp_path: Path, battle_run: Path, tiny: dict) -> None:
+    tiny_train, battle = tiny["train"], tiny["battle"]
+    random_dir = tmp_path / "random"
+    tiny_train(random_dir, [*battle, "opponent=random", "train.total_frames=60"])
+    rows = read_metrics(random_dir / "metrics.csv")
+    assert "train/td_loss" in rows[-1] and not any("blue" in name for name in rows[-1])
+    frozen_dir = tmp_path / "frozen"
+    tiny_train(frozen_dir, [*battle, f"opponent={battle_run}", "train.total_frames=60"])
+    source_red = load_checkpoint(battle_run)["learners"]["red"]["loss"]
+    frozen_blue = load_checkpoint(frozen_dir)["learners"]["blue"]["loss"]
+    assert source_red.keys() == frozen_blue.keys()
+    for name, value in source_red.items():
+        assert torch.equal(value, frozen_blue[name]), name
+
+
+def test_clear_memory_each_episode_empties_the_memories(tmp_path: Path, tiny: dict) -> None:
+    cfg = compose([*tiny["formation"], "train.clear_memory_each_episode=true"])
+    run = setup(cfg, tmp_path / "run")
+    batch = next(iter(run.collector))
+    iteration(run, batch, collect_time=0.0)
+    run.collector.shutdown()
+    assert len(run.learners["team0"].buffer) == 0
+
+
+def test_cli_train_subprocess(tmp_path: Path, tiny: dict) -> None:
+    run_dir = tmp_path / "cli"
+    env = {**os.environ, "OMP_NUM_THREADS": "1"}
+    result = subprocess.run(
+        [sys.executable, "-m", "phalanx", "train", *tiny["formation"], f"hydra.run.dir={run_dir}"],
+        cwd=ROOT,
+        env=env,
+        capture_output=True,
+        text=True,
+        timeout=300,
+    )
+    assert result.returncode == 0, result.stderr[-2000:]
+    lines = result.stdout.strip().splitlines()[-3:]
+    assert lines[0].startswith("GIF:") and lines[0].endswith("episode.gif")
+    assert lines[1].startswith("Curves:") and lines[2].startswith("Summary:")
+    assert (run_dir / "summary.json").is_file() and (run_dir / ".hydra").is_dir()
