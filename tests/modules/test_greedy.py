@@ -81,10 +81,10 @@ def test_bad_observation_shape_names_it():
         GreedyFormationPolicy(group="team0", view_radius=RADIUS)(td)
 
 
-def mean_coverage(policy: str, seed: int, n_teams: int = 1) -> float:
+def mean_coverage(policy: str, seed: int, n_teams: int = 1, history: bool = False) -> float:
     env = FormationEnv(
         num_envs=4, height=16, width=16, n_landmarks=12, n_teams=n_teams, view_radius=3,
-        max_steps=60, seed=seed,
+        max_steps=60, history=history, seed=seed,
     )  # fmt: skip
     bots = [GreedyFormationPolicy.from_env(env, group, seed=seed) for group in env.groups]
     torch.manual_seed(seed)
@@ -100,9 +100,9 @@ def mean_coverage(policy: str, seed: int, n_teams: int = 1) -> float:
     return td["coverage"].mean().item()
 
 
-@pytest.mark.parametrize("n_teams", [1, 2])
-def test_greedy_beats_random(n_teams):
+@pytest.mark.parametrize(("n_teams", "history"), [(1, False), (2, True)])
+def test_greedy_beats_random(n_teams, history):
     seeds = range(3)
-    greedy = sum(mean_coverage("greedy", seed, n_teams) for seed in seeds) / 3
-    random = sum(mean_coverage("random", seed, n_teams) for seed in seeds) / 3
+    greedy = sum(mean_coverage("greedy", seed, n_teams, history) for seed in seeds) / 3
+    random = sum(mean_coverage("random", seed, n_teams, history) for seed in seeds) / 3
     assert greedy > random + 0.25, (greedy, random)
