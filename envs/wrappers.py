@@ -325,10 +325,11 @@ def make_magent2_battle(
 ) -> TransformedEnv:
     """MAgent2 ``battle_v4`` through torchrl's ``PettingZooWrapper``.
 
-    Groups ``red`` and ``blue`` (MAgent2's ``red_i``/``blue_i``), ``n`` agents each (6 per team
-    at ``map_size=15``, 12 at 20, 162 at 45). MAgent2's view is 13x13 (view radius 6).
+    Groups ``red`` and ``blue`` (MAgent2's ``red_i``/``blue_i``), ``n`` agents each (2 per team
+    at ``map_size=12``, 3 at 15, 12 at 20, 81 at 45). MAgent2's view is 13x13 (view radius 6).
 
-    Keys (``B = num_envs``, ``C = 5`` planes, 7 more with ``minimap_mode``):
+    Keys (``B = num_envs``; ``C = 5`` planes, 9 with ``minimap_mode``, 37 with
+    ``extra_features=True``, whose extra planes are MAgent2's feature vector tiled):
         ``(group, "observation")`` float32 ``[B, n, C, 13, 13]`` (MAgent2's HxWxC, permuted);
         ``(group, "features")`` float32 ``[B, n, 1]``: agent id ``i / (n - 1)``;
         ``(group, "action")`` int64 ``[B, n]`` in ``0..20``;

@@ -165,6 +165,19 @@ def test_vmas_truncates_at_max_steps_for_every_agent(vmas_env):
     assert (td.get(("next", "agents", "done")).squeeze(-1) == per_agent).all()
 
 
+def test_vmas_seeded_rollouts_are_identical():
+    pytest.importorskip("vmas")
+    rollouts = []
+    for _ in range(2):
+        env = make_vmas(scenario="navigation", num_envs=2, max_steps=5, seed=4, n_agents=2)
+        torch.manual_seed(0)
+        rollouts.append(env.rollout(3))
+    torch.testing.assert_close(rollouts[0], rollouts[1])
+    other = make_vmas(scenario="navigation", num_envs=2, max_steps=5, seed=5, n_agents=2)
+    start = other.reset().get(("agents", "observation"))
+    assert not torch.equal(start, rollouts[0][:, 0].get(("agents", "observation")))
+
+
 def test_vmas_unknown_scenario():
     pytest.importorskip("vmas")
     with pytest.raises(ValueError, match="unknown VMAS scenario 'nowhere'"):
