@@ -64,6 +64,8 @@ class GreedyFormationPolicy(TensorDictModuleBase):
         span = torch.arange(side) - view_radius
         self.register_buffer("_d_row", span.view(-1, 1).expand(side, side).reshape(-1), False)
         self.register_buffer("_d_col", span.view(1, -1).expand(side, side).reshape(-1), False)
+        neighbours = [(view_radius + dr) * side + view_radius + dc for dr, dc in _STEPS]
+        self.register_buffer("_neighbours", torch.tensor(neighbours), False)
 
     @classmethod
     def from_env(cls, env, group: str, seed: int | None = 0, **kwargs) -> GreedyFormationPolicy:
@@ -99,39 +101,34 @@ class GreedyFormationPolicy(TensorDictModuleBase):
 
     def act(self, obs: Tensor, last_action: Tensor | None = None) -> Tensor:
         """Actions ``[m]`` for ``m`` flat observations ``[m, C, S, S]``."""
-        m, device = obs.shape[0], obs.device
-        generator = self._generator(device)
-        radius, side = self.view_radius, 2 * self.view_radius + 1
+        m, generator = obs.shape[0], self._generator(obs.device)
+        side = 2 * self.view_radius + 1
         flat = obs[:, : 2 + self.n_teams].reshape(m, -1, side * side).bool()
         walls, landmarks = flat[:, 0], flat[:, 2]
         agents = flat[:, [1, *range(3, 2 + self.n_teams)]].any(1)
-        blocked = walls | agents
-        centre = radius * side + radius
-        on_landmark = landmarks[:, centre]
-        targets = landmarks & ~agents
-        noise = torch.rand(m, side * side, generator=generator, device=device)
-        d_row_of, d_col_of = self._d_row.to(device), self._d_col.to(device)
-        distance = d_row_of.abs() + d_col_of.abs() + noise
-        distance = torch.where(targets, distance, torch.inf)
+        open_step = ~(walls | agents)[:, self._neighbours.to(obs.device)]
+        toward = self._toward(landmarks & ~agents, open_step, generator)
+        action = torch.where(toward.ne(0), toward, self._explore(open_step, last_action, generator))
+        on_landmark = landmarks[:, self.view_radius * side + self.view_radius]
+        return torch.where(on_landmark, 0, action)
+
+    def _toward(self, targets: Tensor, open_step: Tensor, generator: torch.Generator) -> Tensor:
+        """First step ``[m]`` (1-4) toward the nearest of ``targets`` ``[m, S*S]``, 0 if none
+        or if both useful steps are blocked (``open_step`` ``[m, 4]``: up, down, left, right)."""
+        d_row_of, d_col_of = self._d_row.to(targets.device), self._d_col.to(targets.device)
+        noise = torch.rand(targets.shape, generator=generator, device=targets.device)
+        distance = torch.where(targets, d_row_of.abs() + d_col_of.abs() + noise, torch.inf)
         nearest = distance.argmin(1)
-        has_target = targets.any(1)
         d_row, d_col = d_row_of[nearest], d_col_of[nearest]
-        vertical = torch.where(d_row < 0, 1, 2)
-        horizontal = torch.where(d_col < 0, 3, 4)
+        vertical, horizontal = torch.where(d_row < 0, 1, 2), torch.where(d_col < 0, 3, 4)
         rows_first = d_row.abs() > d_col.abs()
         first = torch.where(rows_first, vertical, horizontal)
         second = torch.where(rows_first, horizontal, vertical)
-        second_useful = torch.where(rows_first, d_col != 0, d_row != 0)
-        neighbour = torch.tensor(
-            [(radius + dr) * side + radius + dc for dr, dc in _STEPS], device=device
-        )
-        open_step = ~blocked[:, neighbour]
         first_open = open_step.gather(1, (first - 1).unsqueeze(1)).squeeze(1)
-        second_open = open_step.gather(1, (second - 1).unsqueeze(1)).squeeze(1) & second_useful
+        second_open = open_step.gather(1, (second - 1).unsqueeze(1)).squeeze(1)
+        second_open &= torch.where(rows_first, d_col != 0, d_row != 0)
         toward = torch.where(first_open, first, torch.where(second_open, second, 0))
-        explore = self._explore(open_step, last_action, generator)
-        action = torch.where(has_target & toward.ne(0), toward, explore)
-        return torch.where(on_landmark, 0, action)
+        return torch.where(targets.any(1), toward, 0)
 
     def _explore(
         self, open_step: Tensor, last_action: Tensor | None, generator: torch.Generator
