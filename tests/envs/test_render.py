@@ -164,9 +164,13 @@ def test_save_gif_rejects_empty_and_mismatched_frames(tmp_path):
 
 
 class CountdownEnv(GridEnvBase):
-    """One agent walking right on a 1 x 6 strip; the episode ends at the last cell."""
+    """One agent walking right on a 1 x ``length`` strip; the episode ends at the last cell.
 
-    def __init__(self, num_envs: int = 2, length: int = 6) -> None:
+    Sub-env ``i`` starts at column ``starts[i]``; stepping a finished sub-env is an error.
+    """
+
+    def __init__(self, length: int = 6, starts: tuple[int, ...] = (0, 0)) -> None:
+        num_envs = len(starts)
         super().__init__(
             num_envs=num_envs,
             groups={"team0": 1},
@@ -178,7 +182,8 @@ class CountdownEnv(GridEnvBase):
             root_metrics=(),
         )
         self.length = length
-        self._col = torch.zeros(num_envs, dtype=torch.int64)
+        self._starts = torch.tensor(starts)
+        self._col = self._starts.clone()
 
     def _output(self, reward: torch.Tensor | None) -> TensorDict:
         finished = (self._col == self.length - 1).view(-1, 1)
@@ -197,10 +202,13 @@ class CountdownEnv(GridEnvBase):
         return TensorDict(out, batch_size=self.batch_size)
 
     def _reset(self, tensordict=None, **kwargs):
-        self._col[self.reset_mask(tensordict)] = 0
+        mask = self.reset_mask(tensordict)
+        self._col[mask] = self._starts[mask]
         return self._output(None)
 
     def _step(self, tensordict):
+        if (self._col == self.length - 1).any():
+            raise RuntimeError("stepped a finished sub-env without resetting it")
         self._col = (self._col + tensordict.get(("team0", "action")).view(-1)).clamp(
             max=self.length - 1
         )
@@ -217,7 +225,7 @@ def walk_right(action: torch.Tensor) -> torch.Tensor:
 
 
 def test_record_rollout_follows_the_policy_and_stops_at_done():
-    env = CountdownEnv()
+    env = CountdownEnv(starts=(3, 0))  # sub-env 0 ends (and is reset) twice on the way
     policy = TensorDictModule(
         walk_right, in_keys=[("team0", "action")], out_keys=[("team0", "action")]
     )
