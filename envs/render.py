@@ -81,11 +81,6 @@ def auto_cell(height: int, width: int) -> int:
     return int(max(2, min(MAX_AUTO_CELL, TARGET_WIDTH // max(height, width, 1))))
 
 
-def _cell_pixels(mask: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    rows, cols = np.nonzero(mask)
-    return rows, cols
-
-
 def _cell_masks(cell: int) -> dict[str, np.ndarray]:
     """Bool ``[cell, cell]`` masks inside one cell: body, centre dot and the 4 facing notches."""
     gap = max(1, cell // 10) if cell >= 4 else 0
@@ -108,16 +103,20 @@ def _cell_masks(cell: int) -> dict[str, np.ndarray]:
     return {"body": body, "dot": dot, "notches": notches}
 
 
+def _to_uint8(colors: np.ndarray) -> np.ndarray:
+    return np.clip(np.rint(colors), 0, 255).astype(np.uint8)
+
+
 def _paint(
     image: np.ndarray, cell: int, positions: np.ndarray, mask: np.ndarray, colors: np.ndarray
 ) -> None:
     """Paint ``mask`` (one cell's pixels) at every position; ``colors`` ``[n, 3]`` or ``[3]``."""
     if positions.shape[0] == 0 or not mask.any():
         return
-    d_row, d_col = _cell_pixels(mask)
+    d_row, d_col = np.nonzero(mask)
     rows = positions[:, :1] * cell + d_row[None, :]
     cols = positions[:, 1:] * cell + d_col[None, :]
-    colors = np.broadcast_to(colors, (positions.shape[0], 3))
+    colors = np.broadcast_to(_to_uint8(colors), (positions.shape[0], 3))
     image[rows, cols] = colors[:, None, :]
 
 
@@ -191,7 +190,7 @@ def draw_grid(
             raise ValueError(f"agent position {bad} lies outside the {height}x{width} grid.")
 
     cells = _background(walls, landmarks, len(TEAM_COLORS))
-    image = np.repeat(np.repeat(cells, cell, axis=0), cell, axis=1)
+    image = np.repeat(np.repeat(_to_uint8(cells), cell, axis=0), cell, axis=1)
     masks = _cell_masks(cell)
     pos = positions[shown]
     strength = (0.35 + 0.65 * hp[shown])[:, None]
@@ -206,7 +205,7 @@ def draw_grid(
             raise ValueError(f"facing must be 0..3 (up, right, down, left), got {facing.max()}.")
         for direction in range(4):
             _paint(image, cell, pos[facing == direction], masks["notches"][direction], NOTCH_COLOR)
-    return np.clip(np.rint(image), 0, 255).astype(np.uint8)
+    return image
 
 
 def save_gif(frames: Sequence[np.ndarray], path: str | os.PathLike, fps: float = 8) -> None:
