@@ -1,4 +1,4 @@
-"""Phalanx grid envs as PettingZoo ``ParallelEnv`` s, for frameworks outside TorchRL.
+"""Phalanx grid envs as PettingZoo parallel envs, for frameworks outside TorchRL.
 
 =============  ===============================================================================
 Agents         ``env.group_map``'s names, group after group: ``team0_0, team0_1, ...`` for
@@ -42,11 +42,7 @@ class GridParallelEnv(ParallelEnv):
         render_mode: ``None`` or ``"rgb_array"``.
     """
 
-    metadata = {
-        "render_modes": list(RENDER_MODES),
-        "name": "phalanx_grid",
-        "is_parallelizable": True,
-    }
+    metadata = {"render_modes": list(RENDER_MODES), "name": "phalanx_grid"}
 
     def __init__(self, env: EnvBase, *, render_mode: str | None = None) -> None:
         if tuple(env.batch_size) != (1,):
