@@ -140,6 +140,10 @@ class FormationEnv(GridEnvBase):
         history: append the previous frame's planes to the observation (thesis: t and t-1).
         device: torch device of every tensor.
         seed: seed of the env's generator (shapes, obstacles, spawns, contested cells).
+
+    Read-only views of the state (copies): :attr:`positions` ``[B, n, 2]``, :attr:`walls`
+    ``[B, H, W]``, :meth:`landmark_maps` ``[T, H, W]``, :attr:`step_count` ``[B]``,
+    :attr:`agent_teams` ``[n]``; agents are ordered team by team, as the groups.
     """
 
     def __init__(
