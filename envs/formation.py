@@ -19,7 +19,8 @@ Rewards              ``(team, "reward")`` ``[B, n, 1]``: +10 on the step an agen
                      uncommitted, 0 once committed; plus the optional team term.
 Episode end          terminated when every landmark or every agent is committed, truncated at
                      ``max_steps``. Root ``done``/``terminated``/``truncated`` ``[B, 1]``;
-                     per agent ``terminated = committed | terminated``.
+                     per agent ``terminated = committed | terminated`` and
+                     ``truncated = truncated & ~committed``.
 Metrics (root, [B])  ``coverage`` (committed landmarks / landmarks), ``success`` (1.0 on the
                      final step of an episode whose coverage >= ``success_threshold``, else 0.0,
                      also before the end), ``n_committed``.
@@ -46,7 +47,9 @@ and is done. Choices written down here (DESIGN.md is silent on them):
   on 150x150). Obstacles (``obstacle_density`` x cells, on cells that are not landmarks) are
   drawn anew at every reset; agents spawn on distinct random non-wall cells anywhere.
 - ``layout``: ``#`` wall, ``L`` landmark, ``A`` agent, ``.`` floor; one team; agent index =
-  reading order; fixes the grid size and the agents (spawns are the same at every reset).
+  reading order; fixes the grid size and the agents (spawns are the same at every reset). A
+  layout without ``L`` takes its landmarks from ``shape`` (off the walls; a random shape then
+  has one landmark per layout agent unless ``n_landmarks`` says otherwise).
 """
 
 from __future__ import annotations
