@@ -37,8 +37,9 @@ terminates; per-group ``truncated`` is True for the living at truncation. Only t
 agents in them.
 
 Speed: all ``2n`` agents of both teams are handled as one batch. The eight observation planes
-of a cell are packed into the eight bits of one byte, so every agent's view is one gather of
-``(2k+1)^2`` bytes followed by one broadcast shift that unpacks the channels.
+of a cell are packed into the eight bits of one byte, so every agent's view is one
+``index_select`` of its ``2k+1`` window rows (runs of ``2k+1`` bytes of the flat grid)
+followed by one masked copy per channel that unpacks the bits.
 """
 
 from __future__ import annotations
@@ -232,13 +233,11 @@ class BattleEnv(GridEnvBase):
         self._order_cells = (padded_height + side) * self._padded_width
         self._zero_base = padded_height * self._padded_width
         span = torch.arange(side, device=device)
-        self._window = (span.view(-1, 1) * self._padded_width + span.view(1, -1)).view(-1)
+        self._row_offsets = span * self._padded_width
         self._is_blue = torch.arange(self.n_agents, device=device) >= self.n_red
         self._order_offset = self._is_blue.long() * self._order_cells
         # Bit c of a cell's byte is observation channel c.
         self._order_starts = torch.tensor([0, self._order_cells], device=device).view(1, 2, 1)
-        self._channel_shift = torch.arange(N_CHANNELS, dtype=torch.uint8, device=device)
-        self._channel_shift = self._channel_shift.view(1, 1, -1, 1)
         team_bits = torch.tensor([[1 << 1, 1 << 2], [1 << 2, 1 << 1]], device=device)
         self._team_code = team_bits[:, self._is_blue.long()]  # [view order, N]
         self._facing_code = 1 << (4 + torch.arange(4, device=device))
@@ -282,9 +281,10 @@ class BattleEnv(GridEnvBase):
         self._agent_range = torch.arange(n, device=device).expand(batch, n)
         self._owner = torch.empty(batch, cells + 2, dtype=torch.int64, device=device)
         self._hits_taken = torch.empty(batch, n + 1, dtype=torch.int64, device=device)
-        window = self._window.numel()
-        self._index_buffer = torch.empty(batch, n, window, dtype=torch.int64, device=device)
-        self._bits_buffer = torch.empty(batch, n * window, dtype=torch.uint8, device=device)
+        side = 2 * self.view_radius + 1
+        self._env_offset = (torch.arange(batch, device=device) * 2 * self._order_cells).view(-1, 1)
+        self._row_buffer = torch.empty(batch, n, side, dtype=torch.int64, device=device)
+        self._bits_buffer = torch.empty(batch * n * side, side, dtype=torch.uint8, device=device)
 
     # ------------------------------------------------------------------ reset
     def _draw_start(self) -> tuple[Tensor, Tensor]:
@@ -409,15 +409,23 @@ class BattleEnv(GridEnvBase):
         order_cell = padded_cell.unsqueeze(1) + self._order_starts
         cells = self._wall_bits.scatter_add(1, order_cell.view(batch, 2 * n), code.view(batch, -1))
         corner = torch.where(self._alive, rows * padded_width + cols, self._zero_base)
-        # Large intermediates go to preallocated buffers: fresh multi-megabyte allocations
-        # cost page faults on every step.
-        index = torch.add(
-            (corner + self._order_offset).unsqueeze(-1), self._window, out=self._index_buffer
-        )
-        bits = torch.gather(cells, 1, index.view(batch, -1), out=self._bits_buffer)
+        corner = corner + self._order_offset + self._env_offset
+        # Every window row is a run of S bytes: read them as rows of an overlapping strided
+        # view of the flat grid (one index per window row, not per cell).
         side = 2 * radius + 1
-        views = torch.bitwise_right_shift(bits.view(batch, n, 1, -1), self._channel_shift)
-        return views.bitwise_and_(1).view(batch, n, N_CHANNELS, side, side)
+        flat = cells.view(-1)
+        runs = flat.as_strided((flat.numel() - side + 1, side), (1, 1))
+        row_start = torch.add(corner.unsqueeze(-1), self._row_offsets, out=self._row_buffer)
+        bits = torch.index_select(runs, 0, row_start.view(-1), out=self._bits_buffer)
+        bits = bits.view(batch, n, -1)
+        # One masked copy per channel into the output, then 2^c -> 1: faster than a broadcast
+        # shift over all channels at once.
+        views = torch.empty(
+            batch, n, N_CHANNELS, side * side, dtype=torch.uint8, device=self.device
+        )
+        for channel in range(N_CHANNELS):
+            torch.bitwise_and(bits, 1 << channel, out=views[:, :, channel])
+        return views.clamp_(max=1).view(batch, n, N_CHANNELS, side, side)
 
     def _features(self) -> Tensor:
         """``[B, N, 13]`` float features (zeros for the dead)."""
