@@ -113,10 +113,11 @@ class DQNConfig:
         if self.trunk not in TRUNKS:
             raise ValueError(f"{self.name} trunk must be one of {TRUNKS}, got {self.trunk!r}.")
 
-    def _net(self, env: EnvBase, group: str, device, seed: int, share_params: bool):
+    def _net(self, env: EnvBase, group: str, device, seed: int, share_params: bool, **extra):
         return _seeded_net(
             seed,
             **group_dims(env, group),
+            **extra,
             share_params=share_params,
             centralized=self.mode == "joint",
             trunk=self.trunk,
@@ -216,12 +217,17 @@ class MAPFDQNConfig(DQNConfig):
     exploration: ExplorationConfig = field(
         default_factory=lambda: ExplorationConfig(kind="linear", values=[0.5, 0.01])
     )
+    identical_init: bool = True
+    """Every agent's network starts from the same weights (theta^i = theta^- at t = 0, as
+    Algorithm 2 line 1), so that their mean (eq. 5.1) is a meaningful network."""
 
     def build(
         self, *, env: EnvBase, group: str, device: torch.device | str = "cpu", seed: int = 0
     ) -> GroupLearner:
         self._check()
-        net = self._net(env, group, device, seed, share_params=False)
+        net = self._net(
+            env, group, device, seed, share_params=False, identical_init=self.identical_init
+        )
         return self._learner(env, group, device, seed, net, "agent")
 
 

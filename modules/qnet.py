@@ -5,18 +5,15 @@ float inside) and the feature vector as ``(*B, n_agents, F)``, and writes the Q-
 ``(*B, n_agents, n_actions)``. :class:`MultiAgentQNet` follows torchrl's
 :class:`~torchrl.modules.MultiAgentMLP`/:class:`~torchrl.modules.MultiAgentConvNet`:
 
-============================  ===================================================================
-``share_params``, ``centralized``  meaning
-============================  ===================================================================
-``True``, ``False``           ``shared`` mode: one net applied to each agent's own view (parameter
-                              sharing); any number of agents.
-``False``, ``False``          per-agent nets (MAPF-DQN): parameters stacked with
-                              ``TensorDict.from_modules`` and vmapped over the agent dim. With more
-                              agents than trained, agent ``i`` uses network ``i mod n_agents``.
-``True``, ``True``            ``joint`` mode (thesis ch. 3 "tensorized" input): the ``n`` views are
-                              stacked as channels, one net outputs every agent's Q-values; needs
-                              exactly ``n_agents`` agents.
-============================  ===================================================================
+- ``share_params=True, centralized=False``: ``shared`` mode, one net applied to each agent's own
+  view (parameter sharing); any number of agents.
+- ``share_params=False, centralized=False``: per-agent nets (MAPF-DQN), parameters stacked with
+  ``TensorDict.from_modules`` and vmapped over the agent dim. With more agents than trained,
+  agent ``i`` uses network ``i mod n_agents``.
+- ``share_params=True, centralized=True``: ``joint`` mode (thesis ch. 3 "tensorized" input): the
+  ``n`` views stacked as channels, one net outputs every agent's Q-values; exactly ``n_agents``
+  agents. (torchrl's centralized nets give every agent the same output; ours give each agent
+  its own Q-values.)
 """
 
 from __future__ import annotations
@@ -169,6 +166,9 @@ class MultiAgentQNet(MultiAgentNetBase):
         centralized: joint input (the agents' views stacked as channels, every agent's Q-values
             out); requires ``share_params=True`` and exactly ``n_agents`` agents.
         trunk, hidden_sizes, channels, dueling: see :class:`QNet`.
+        identical_init: per-agent nets all start from agent 0's initial weights (MAPF-DQN: the
+            mean of independently initialised nets is no useful network, hidden units being
+            unaligned; from a common start the agents' nets stay close enough to average).
         device: where the parameters live.
 
     A vector observation ``(*B, n_agents, D)`` is accepted with ``in_channels=D, view_size=1``.
@@ -190,6 +190,7 @@ class MultiAgentQNet(MultiAgentNetBase):
         hidden_sizes: Sequence[int] = (256, 256),
         channels: Sequence[int] = (32, 32),
         dueling: bool = False,
+        identical_init: bool = False,
         device: torch.device | str | None = None,
     ) -> None:
         if n_agents < 1:
@@ -218,6 +219,9 @@ class MultiAgentQNet(MultiAgentNetBase):
             channels=tuple(channels),
             dueling=dueling,
         )
+        if identical_init and not share_params:
+            for value in self.params.values(True, True):
+                value.data.copy_(value.data[:1].expand_as(value))
 
     def _build_single_net(self, *, device, **kwargs) -> QNet:
         return QNet(device=device, **kwargs)

@@ -164,3 +164,23 @@ def test_vector_observations_are_one_by_one_planes(share_params, centralized):
     q_values = net(vector, features)
     assert q_values.shape == (4, 2, ACTIONS)
     torch.testing.assert_close(q_values, net(vector[..., None, None], features))
+
+
+def test_identical_init_starts_every_agent_from_the_same_weights():
+    net = MultiAgentQNet(
+        n_agents=3,
+        in_channels=CHANNELS,
+        view_size=SIDE,
+        n_features=FEATURES,
+        n_actions=ACTIONS,
+        share_params=False,
+        centralized=False,
+        hidden_sizes=(16,),
+        identical_init=True,
+    )
+    for value in net.params.values(True, True):
+        assert torch.equal(value[0], value[1]) and torch.equal(value[0], value[2])
+    observation, features = inputs(2, 3)
+    q_values = net(observation, features).sum()
+    q_values.backward()
+    assert net.params["body", "0", "weight"].grad.shape[0] == 3
