@@ -52,7 +52,7 @@ from tensordict import TensorDict, TensorDictBase
 from torch import Tensor
 
 from .base import GridEnvBase
-from .grid import random_free_cells, resolve_moves
+from .grid import random_free_cells
 
 N_ACTIONS = 7
 SHOOT = 6
@@ -224,29 +224,41 @@ class BattleEnv(GridEnvBase):
         return areas.view(2, -1)
 
     def _make_constants(self) -> None:
+        """Index arithmetic of the padded grid, bit codes and lookup tables."""
         device, radius = self.device, self.view_radius
         side = 2 * radius + 1
-        self._padded_width = self.width + 2 * radius
-        padded_height = self.height + 2 * radius
-        # Each view order's grid has `side` extra zero rows at the bottom: dead agents read
-        # their all-zero view there.
-        self._order_cells = (padded_height + side) * self._padded_width
-        self._zero_base = padded_height * self._padded_width
-        span = torch.arange(side, device=device)
-        self._row_offsets = span * self._padded_width
+        # Agents live on a flat grid padded by `pad` >= 1 cells of wall on every side, so
+        # moves and shots need no bounds checks and views need no clipping.
+        self._pad = pad = max(radius, 1)
+        self._padded_width = width = self.width + 2 * pad
+        self._padded_cells = (self.height + 2 * pad) * width
+        # The view grid: two copies (one per view order: red sees red as teammates, blue
+        # sees blue), each with `side` extra zero rows at the bottom where the dead read
+        # their all-zero view.
+        self._order_cells = self._padded_cells + side * width
+        self._zero_corner = self._padded_cells
+        self._row_offsets = torch.arange(side, device=device) * width
+        self._corner_shift = -radius * width - radius
         self._is_blue = torch.arange(self.n_agents, device=device) >= self.n_red
         self._order_offset = self._is_blue.long() * self._order_cells
-        # Bit c of a cell's byte is observation channel c.
         self._order_starts = torch.tensor([0, self._order_cells], device=device).view(1, 2, 1)
+        # Bit c of a cell's byte is observation channel c.
         team_bits = torch.tensor([[1 << 1, 1 << 2], [1 << 2, 1 << 1]], device=device)
         self._team_code = team_bits[:, self._is_blue.long()]  # [view order, N]
         self._facing_code = 1 << (4 + torch.arange(4, device=device))
         self._wounded_code = 1 << 3
-        self._facing_delta = FACING_DELTA.to(device)
-        self._action_delta = ACTION_DELTA.to(device)
+        self._facing_step = (FACING_DELTA[:, 0] * width + FACING_DELTA[:, 1]).to(device)
+        self._action_step = (ACTION_DELTA[:, 0] * width + ACTION_DELTA[:, 1]).to(device)
         self._action_turn = ACTION_TURN.to(device)
-        # Feature rows for every (facing, last action incl. "none", hp) triple, plus a zero
-        # row for dead agents; the agent id column is filled per step.
+        # An opponent of agent i has an index in [first, last).
+        self._opponent_first = torch.where(self._is_blue, 0, self.n_red)
+        self._opponent_last = torch.where(self._is_blue, self.n_red, self.n_agents)
+        self._team_onehot = torch.stack([~self._is_blue, self._is_blue], 1).float()
+        self._make_feature_table()
+
+    def _make_feature_table(self) -> None:
+        """Feature rows for every (facing, last action incl. "none", hp), plus a zero row for
+        the dead; the agent id column is filled per step."""
         facing, last, hp = torch.meshgrid(
             torch.arange(4),
             torch.arange(N_ACTIONS + 1),
@@ -259,31 +271,33 @@ class BattleEnv(GridEnvBase):
         table[rows, 4] = hp.reshape(-1).float() / self.max_hp
         has_last = last.reshape(-1) < N_ACTIONS
         table[rows[has_last], 5 + last.reshape(-1)[has_last]] = 1.0
-        self._feature_table = table.to(device)
+        self._feature_table = table.to(self.device)
         self._dead_feature_row = table.shape[0] - 1
         within = torch.cat([torch.arange(self.n_red), torch.arange(self.n_blue)]).float()
         sizes = torch.where(self._is_blue.cpu(), self.n_blue, self.n_red).float()
-        self._agent_id = (within / (sizes - 1).clamp(min=1)).to(device)
+        self._agent_id = (within / (sizes - 1).clamp(min=1)).to(self.device)
 
     def _allocate_state(self) -> None:
         batch, n, device = self.num_envs, self.n_agents, self.device
-        cells = self.height * self.width
-        self._walls = torch.zeros(batch, cells, dtype=torch.bool, device=device)
+        side = 2 * self.view_radius + 1
+        int64 = {"dtype": torch.int64, "device": device}
+        # Per env: owner template (-2 wall or outside, -1 floor) and the view grid's wall bits.
+        self._owner_template = torch.full((batch, self._padded_cells + 1), -2, **int64)
         self._wall_bits = torch.zeros(
             batch, 2 * self._order_cells, dtype=torch.uint8, device=device
         )
-        self._pos = torch.zeros(batch, n, 2, dtype=torch.int64, device=device)
-        self._facing = torch.zeros(batch, n, dtype=torch.int64, device=device)
-        self._hp = torch.zeros(batch, n, dtype=torch.int64, device=device)
+        self._cell = torch.zeros(batch, n, **int64)
+        self._facing = torch.zeros(batch, n, **int64)
+        self._hp = torch.zeros(batch, n, **int64)
         self._alive = torch.zeros(batch, n, dtype=torch.bool, device=device)
-        self._last_action = torch.full((batch, n), NO_ACTION, dtype=torch.int64, device=device)
-        self._steps = torch.zeros(batch, dtype=torch.int64, device=device)
+        self._last_action = torch.full((batch, n), NO_ACTION, **int64)
+        self._steps = torch.zeros(batch, **int64)
+        # Scratch buffers; the last column of the grids collects writes of the dead.
         self._agent_range = torch.arange(n, device=device).expand(batch, n)
-        self._owner = torch.empty(batch, cells + 2, dtype=torch.int64, device=device)
-        self._hits_taken = torch.empty(batch, n + 1, dtype=torch.int64, device=device)
-        side = 2 * self.view_radius + 1
+        self._owner = torch.empty(batch, self._padded_cells + 1, **int64)
+        self._best = torch.full((batch, self._padded_cells + 1), -1, **int64)
         self._env_offset = (torch.arange(batch, device=device) * 2 * self._order_cells).view(-1, 1)
-        self._row_buffer = torch.empty(batch, n, side, dtype=torch.int64, device=device)
+        self._row_buffer = torch.empty(batch, n, side, **int64)
         self._bits_buffer = torch.empty(batch * n * side, side, dtype=torch.uint8, device=device)
 
     # ------------------------------------------------------------------ reset
@@ -303,23 +317,29 @@ class BattleEnv(GridEnvBase):
         pos = torch.stack([cell // self.width, cell % self.width], dim=-1)
         return walls, pos
 
-    def _wall_bit_grid(self, walls: Tensor) -> Tensor:
-        """``[B, 2 * order_cells]`` uint8: wall/outside bit of both view orders, padded."""
-        batch, radius = walls.shape[0], self.view_radius
-        side = 2 * radius + 1
-        grid = walls.view(batch, 1, self.height, self.width).to(torch.uint8)
-        grid = torch.nn.functional.pad(grid, (radius, radius, radius, radius), value=1)
-        grid = torch.nn.functional.pad(grid, (0, 0, 0, side), value=0)
-        return grid.view(batch, -1).repeat(1, 2)
+    def _padded_walls(self, walls: Tensor) -> Tensor:
+        """``[B, H*W]`` walls -> ``[B, padded_cells]`` bool with the padding as wall."""
+        pad = self._pad
+        grid = walls.view(-1, 1, self.height, self.width).to(torch.uint8)
+        grid = torch.nn.functional.pad(grid, (pad, pad, pad, pad), value=1)
+        return grid.view(walls.shape[0], -1).bool()
 
     def _reset(self, tensordict: TensorDictBase | None, **kwargs) -> TensorDictBase:
         mask = self.reset_mask(tensordict)
         walls, pos = self._draw_start()
+        padded = self._padded_walls(walls)
+        batch = self.num_envs
+        template = torch.cat(
+            [torch.where(padded, -2, -1), torch.full((batch, 1), -2, device=self.device)], 1
+        )
+        zero_rows = torch.zeros(batch, self._order_cells - self._padded_cells, device=self.device)
+        wall_bits = torch.cat([padded.to(torch.uint8), zero_rows.to(torch.uint8)], 1).repeat(1, 2)
+        cell = (pos[..., 0] + self._pad) * self._padded_width + pos[..., 1] + self._pad
         facing = torch.where(self._is_blue, FACING_WEST, FACING_EAST).expand_as(self._facing)
         keep_env = ~mask.view(-1, 1)
-        self._walls = torch.where(keep_env, self._walls, walls)
-        self._wall_bits = torch.where(keep_env, self._wall_bits, self._wall_bit_grid(walls))
-        self._pos = torch.where(keep_env.unsqueeze(-1), self._pos, pos)
+        self._owner_template = torch.where(keep_env, self._owner_template, template)
+        self._wall_bits = torch.where(keep_env, self._wall_bits, wall_bits)
+        self._cell = torch.where(keep_env, self._cell, cell)
         self._facing = torch.where(keep_env, self._facing, facing)
         self._hp = torch.where(keep_env, self._hp, self.max_hp)
         self._alive = self._alive | mask.view(-1, 1)
@@ -331,88 +351,75 @@ class BattleEnv(GridEnvBase):
     # ------------------------------------------------------------------ step
     def _step(self, tensordict: TensorDictBase) -> TensorDictBase:
         action = torch.cat([tensordict["red", "action"], tensordict["blue", "action"]], dim=1)
-        alive_start = self._alive
+        alive, cell = self._alive, self._cell
+        dead_slot = self._padded_cells
+        # owner: index of the living agent in each cell, -1 floor, -2 wall or outside.
+        owner = self._owner.copy_(self._owner_template)
+        owner.scatter_(1, torch.where(alive, cell, dead_slot), self._agent_range)
+
+        # 1. Shots, on the positions at the start of the step.
+        target = owner.gather(1, cell + self._facing_step[self._facing])
+        shoots = alive & (action == SHOOT)
+        hit = shoots & (target >= self._opponent_first) & (target < self._opponent_last)
+        hits = torch.zeros(self.num_envs, self.n_agents + 1, dtype=torch.int64, device=self.device)
+        hits.scatter_add_(1, torch.where(hit, target, self.n_agents), hit.long())
+        hits = hits[:, : self.n_agents]
+        hp = self._hp - hits
+        died = alive & (hp <= 0)
+        killed = hit & died.gather(1, target.clamp(min=0))
         rewards = self.rewards
-        reward = alive_start.float() * rewards.step
-        hit, target, hits_taken = self._resolve_shots(action, alive_start)
-        shot = alive_start & (action == SHOOT)
-        hp = self._hp - hits_taken
-        died = alive_start & (hp <= 0)
-        killed = hit & died.gather(1, target.clamp(0, self.n_agents - 1))
-        reward += (
-            (shot & ~hit) * rewards.attack_miss
-            + hit * rewards.attack_hit
-            + hits_taken * rewards.attacked
-            + died * rewards.death
-            + killed * rewards.kill
+        shot_reward = torch.where(
+            hit, rewards.attack_hit + killed * rewards.kill, rewards.attack_miss
         )
-        alive = alive_start & ~died
+        reward = (
+            alive * rewards.step
+            + shoots * shot_reward
+            + hits * rewards.attacked
+            + died * rewards.death
+        )
+
+        # 2. The dead leave the grid.
+        alive = alive & ~died
+        owner.scatter_(1, torch.where(died, cell, dead_slot), -1)
         self._hp = hp.clamp_(min=0)
         self._alive = alive
-        self._pos, _ = resolve_moves(
-            self._pos,
-            self._action_delta[action],
-            alive & (action < 4),
-            self._walls,
-            alive,
-            self.height,
-            self.width,
-            self.generator,
+
+        # 3. Moves of the living: into floor that was free at the start of the step; one
+        # random winner per contested cell (unique priorities: random draw, index tiebreak).
+        destination = cell + self._action_step[action]
+        wants = alive & (owner.gather(1, destination) == -1)
+        draws = torch.randint(0, 1 << 40, wants.shape, generator=self.generator, device=self.device)
+        priority = torch.where(wants, draws * self.n_agents + self._agent_range, -1)
+        best = self._best.scatter_reduce_(
+            1, torch.where(wants, destination, dead_slot), priority, reduce="amax"
         )
-        turn = torch.where(alive, self._action_turn[action], 0)
-        self._facing = (self._facing + turn) % 4
-        self._last_action = torch.where(alive_start, action, self._last_action)
+        moved = wants & (best.gather(1, destination) == priority)
+        best.scatter_(1, destination, -1)
+        self._cell = torch.where(moved, destination, cell)
+        self._facing = (self._facing + self._action_turn[action] * alive) & 3
+        self._last_action = torch.where(self._alive | died, action, self._last_action)
         self._steps += 1
-        n_red_alive = alive[:, : self.n_red].sum(1)
-        n_blue_alive = alive[:, self.n_red :].sum(1)
-        terminated = ((n_red_alive == 0) | (n_blue_alive == 0)).view(-1, 1)
-        truncated = (self._steps >= self.max_steps).view(-1, 1) & ~terminated
-        return self._output(terminated, truncated, reward)
 
-    def _resolve_shots(self, action: Tensor, alive: Tensor) -> tuple[Tensor, Tensor, Tensor]:
-        """Hits of this step on the start-of-step positions.
-
-        Returns ``hit [B, N]`` (the agent shot an opponent), ``target [B, N]`` (index of the
-        agent in the cell ahead, -1 if none) and ``hits_taken [B, N]`` int64.
-        """
-        cells = self.height * self.width
-        ahead = self._pos + self._facing_delta[self._facing]
-        inside = (
-            (ahead[..., 0] >= 0)
-            & (ahead[..., 0] < self.height)
-            & (ahead[..., 1] >= 0)
-            & (ahead[..., 1] < self.width)
-        )
-        # owner: agent index per cell, -1 if empty; cell `cells` collects the dead, cell
-        # `cells + 1` stays -1 and stands for the outside.
-        cell = self._pos[..., 0] * self.width + self._pos[..., 1]
-        owner = self._owner.fill_(-1)
-        owner.scatter_(1, torch.where(alive, cell, cells), self._agent_range)
-        ahead_cell = torch.where(inside, ahead[..., 0] * self.width + ahead[..., 1], cells + 1)
-        target = owner.gather(1, ahead_cell)
-        shoots = alive & (action == SHOOT)
-        hit = shoots & (target >= 0) & ((target >= self.n_red) != self._is_blue)
-        hits_taken = self._hits_taken.zero_()
-        hits_taken.scatter_add_(1, torch.where(hit, target, self.n_agents), hit.long())
-        return hit, target, hits_taken[:, : self.n_agents].clone()
+        counts = alive.float() @ self._team_onehot
+        terminated = (counts == 0).any(-1, keepdim=True)
+        truncated = (self._steps >= self.max_steps).unsqueeze(-1) & ~terminated
+        return self._output(terminated, truncated, reward, counts)
 
     # ------------------------------------------------------------------ outputs
     def _views(self) -> Tensor:
         """``[B, N, 8, S, S]`` uint8 views of every agent (zeros for the dead)."""
         batch, n = self.num_envs, self.n_agents
-        radius, padded_width = self.view_radius, self._padded_width
-        rows, cols = self._pos[..., 0], self._pos[..., 1]
+        alive, cell = self._alive, self._cell
         code = self._team_code + self._facing_code[self._facing].unsqueeze(1)
         code = code + (self._hp < self.max_hp).unsqueeze(1) * self._wounded_code
-        code = (code * self._alive.unsqueeze(1)).to(torch.uint8)
-        padded_cell = (rows + radius) * padded_width + cols + radius
-        order_cell = padded_cell.unsqueeze(1) + self._order_starts
+        code = (code * alive.unsqueeze(1)).to(torch.uint8)
+        order_cell = cell.unsqueeze(1) + self._order_starts
         cells = self._wall_bits.scatter_add(1, order_cell.view(batch, 2 * n), code.view(batch, -1))
-        corner = torch.where(self._alive, rows * padded_width + cols, self._zero_base)
+        corner = torch.where(alive, cell + self._corner_shift, self._zero_corner)
         corner = corner + self._order_offset + self._env_offset
         # Every window row is a run of S bytes: read them as rows of an overlapping strided
         # view of the flat grid (one index per window row, not per cell).
-        side = 2 * radius + 1
+        side = 2 * self.view_radius + 1
         flat = cells.view(-1)
         runs = flat.as_strided((flat.numel() - side + 1, side), (1, 1))
         row_start = torch.add(corner.unsqueeze(-1), self._row_offsets, out=self._row_buffer)
@@ -435,65 +442,83 @@ class BattleEnv(GridEnvBase):
         features[..., -1] = self._agent_id * self._alive
         return features
 
-    def _output(self, terminated: Tensor, truncated: Tensor, reward: Tensor | None) -> TensorDict:
+    def _output(
+        self,
+        terminated: Tensor,
+        truncated: Tensor,
+        reward: Tensor | None,
+        counts: Tensor | None = None,
+    ) -> TensorDictBase:
+        """The step/reset TensorDict; ``counts`` ``[B, 2]`` = living red, blue."""
         alive = self._alive
+        if counts is None:
+            counts = alive.float() @ self._team_onehot
         done = terminated | truncated
-        views, features = self._views(), self._features()
-        agent_terminated = (~alive | terminated).unsqueeze(-1)
-        agent_truncated = (alive & truncated).unsqueeze(-1)
-        agent_done = agent_terminated | agent_truncated
-        n_red_alive = alive[:, : self.n_red].sum(1).float()
-        n_blue_alive = alive[:, self.n_red :].sum(1).float()
-        winner = (n_red_alive > n_blue_alive).float() + 2 * (n_blue_alive > n_red_alive).float()
+        lead = counts[:, 0] - counts[:, 1]
+        winner = ((lead > 0).float() + 2 * (lead < 0).float()) * done.view(-1)
+        agent_terminated = ~alive | terminated
+        agent_truncated = alive & truncated
+        per_agent = {
+            "observation": self._views(),
+            "features": self._features(),
+            "alive": alive,
+            "done": (agent_terminated | agent_truncated).unsqueeze(-1),
+            "terminated": agent_terminated.unsqueeze(-1),
+            "truncated": agent_truncated.unsqueeze(-1),
+        }
+        if reward is not None:
+            per_agent["reward"] = reward.unsqueeze(-1)
+        sizes = [self.n_red, self.n_blue]
+        split = {key: value.split(sizes, dim=1) for key, value in per_agent.items()}
         out = {
             "done": done,
             "terminated": terminated,
             "truncated": truncated,
-            "n_alive_red": n_red_alive,
-            "n_alive_blue": n_blue_alive,
-            "winner": winner * done.view(-1),
+            "n_alive_red": counts[:, 0],
+            "n_alive_blue": counts[:, 1],
+            "winner": winner,
         }
-        if reward is not None:
-            reward = reward.unsqueeze(-1)
-        for group, part in (("red", slice(0, self.n_red)), ("blue", slice(self.n_red, None))):
-            entries = {
-                "observation": views[:, part],
-                "features": features[:, part],
-                "alive": alive[:, part],
-                "done": agent_done[:, part],
-                "terminated": agent_terminated[:, part],
-                "truncated": agent_truncated[:, part],
-            }
-            if reward is not None:
-                entries["reward"] = reward[:, part]
-            out[group] = TensorDict(entries, batch_size=alive[:, part].shape)
-        return TensorDict(out, batch_size=self.batch_size, device=self.device)
+        # _new_unsafe skips re-validating shapes and devices that are correct by
+        # construction (a validated TensorDict costs ~0.1 ms per step here).
+        for index, (group, size) in enumerate(zip(("red", "blue"), sizes, strict=True)):
+            out[group] = TensorDict._new_unsafe(
+                {key: parts[index] for key, parts in split.items()},
+                batch_size=torch.Size([self.num_envs, size]),
+                device=self.device,
+            )
+        return TensorDict._new_unsafe(out, batch_size=self.batch_size, device=self.device)
 
     # ------------------------------------------------------------------ misc
+    def snapshot(self) -> dict[str, Tensor]:
+        """Copies of the state: ``pos`` ``[B, N, 2]`` (row, col), ``facing``, ``hp``, ``alive``
+        ``[B, N]`` (red agents first, then blue) and ``walls`` ``[B, H, W]``."""
+        pad, width = self._pad, self._padded_width
+        pos = torch.stack([self._cell // width - pad, self._cell % width - pad], dim=-1)
+        grid = self._owner_template[:, : self._padded_cells] == -2
+        grid = grid.view(-1, self.height + 2 * pad, width)
+        return {
+            "pos": pos,
+            "facing": self._facing.clone(),
+            "hp": self._hp.clone(),
+            "alive": self._alive.clone(),
+            "walls": grid[:, pad : pad + self.height, pad : pad + self.width].clone(),
+        }
+
     def render(self, env_index: int = 0, cell: int | None = None):
         """RGB frame ``[H*cell, W*cell, 3]`` uint8 of sub-env ``env_index`` (see render.py)."""
         from .render import draw_grid
 
         if not 0 <= env_index < self.num_envs:
             raise ValueError(f"env_index must be in [0, {self.num_envs}), got {env_index}.")
+        state = self.snapshot()
         return draw_grid(
-            walls=self._walls[env_index].view(self.height, self.width).cpu().numpy(),
+            walls=state["walls"][env_index].cpu().numpy(),
             landmarks=[],
-            positions=self._pos[env_index].cpu().numpy(),
+            positions=state["pos"][env_index].cpu().numpy(),
             teams=self._is_blue.long().cpu().numpy(),
             committed=None,
-            alive=self._alive[env_index].cpu().numpy(),
-            facing=self._facing[env_index].cpu().numpy(),
-            hp=(self._hp[env_index].float() / self.max_hp).cpu().numpy(),
+            alive=state["alive"][env_index].cpu().numpy(),
+            facing=state["facing"][env_index].cpu().numpy(),
+            hp=(state["hp"][env_index].float() / self.max_hp).cpu().numpy(),
             cell=cell,
         )
-
-    def snapshot(self) -> dict[str, Tensor]:
-        """Copies of the internal state (positions, facing, hp, alive, walls), for tests."""
-        return {
-            "pos": self._pos.clone(),
-            "facing": self._facing.clone(),
-            "hp": self._hp.clone(),
-            "alive": self._alive.clone(),
-            "walls": self._walls.view(-1, self.height, self.width).clone(),
-        }
