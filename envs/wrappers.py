@@ -27,10 +27,12 @@ from __future__ import annotations
 
 import functools
 import importlib
+import inspect
 import warnings
-from collections.abc import Mapping
+from collections.abc import Callable, Mapping
 from types import ModuleType
 
+import numpy as np
 import torch
 from tensordict import TensorDictBase
 from torchrl.data import Bounded, Categorical, Composite, TensorSpec
@@ -298,9 +300,76 @@ def _batched(
     return env, group_map
 
 
-def _with_group_map(env: TransformedEnv, group_map: dict[str, list[str]]) -> TransformedEnv:
-    env.group_map = group_map
-    return env
+class ExternalEnv(TransformedEnv):
+    """An external env with the Phalanx transforms, its ``group_map`` and ``render(env_index)``.
+
+    Args:
+        env: the torchrl env (a Serial/ParallelEnv of PettingZoo copies, or a VmasEnv).
+        transform: the Phalanx transforms.
+        group_map: group -> agent names (a batched env only reports one per copy).
+        renderer: ``renderer(env, env_index) -> [H, W, 3]`` uint8 frame of one copy.
+    """
+
+    def __init__(
+        self,
+        env: EnvBase,
+        transform: Transform,
+        *,
+        group_map: dict[str, list[str]],
+        renderer: Callable[[EnvBase, int], np.ndarray],
+    ) -> None:
+        super().__init__(env, transform)
+        self.group_map = group_map
+        self._renderer = renderer
+
+    def render(self, env_index: int = 0) -> np.ndarray:
+        """RGB frame ``[H, W, 3]`` uint8 of copy ``env_index``."""
+        if not 0 <= env_index < self.batch_size.numel():
+            raise ValueError(f"env_index {env_index} is outside 0..{self.batch_size.numel() - 1}.")
+        return self._renderer(self.base_env, env_index)
+
+
+def _copy(batched: EnvBase, env_index: int) -> EnvBase:
+    """The torchrl PettingZooWrapper of copy ``env_index`` of a SerialEnv."""
+    if isinstance(batched, ParallelEnv):
+        raise ValueError("render() needs parallel=False: the copies live in worker processes.")
+    return batched._envs[env_index]
+
+
+def _render_magent2_battle(batched: EnvBase, env_index: int) -> np.ndarray:
+    """MAgent2's global state drawn with :func:`~phalanx.envs.render.draw_grid`."""
+    from .render import draw_grid
+
+    # state() is indexed [x, y] with planes 0 walls, then presence and hp per team (red 1-2,
+    # blue 3-4); transposed to [row, col] so red stands west as in MAgent2's own frames.
+    state = _copy(batched, env_index)._env.unwrapped.state().transpose(1, 0, 2)
+    positions, teams, hp = [], [], []
+    for team in (0, 1):
+        cells = np.argwhere(state[..., 1 + 2 * team] > 0)
+        positions.append(cells)
+        teams.append(np.full(len(cells), team))
+        hp.append(state[cells[:, 0], cells[:, 1], 2 + 2 * team])
+    return draw_grid(
+        walls=state[..., 0] > 0,
+        landmarks=[],
+        positions=np.concatenate(positions),
+        teams=np.concatenate(teams),
+        hp=np.concatenate(hp),
+    )
+
+
+def _render_pettingzoo(batched: EnvBase, env_index: int) -> np.ndarray:
+    raw = _copy(batched, env_index)._env
+    if getattr(raw, "render_mode", None) != "rgb_array":
+        raise ValueError(
+            "render() needs the PettingZoo env built with render_mode='rgb_array' "
+            f"(it has {getattr(raw, 'render_mode', None)!r}); pass it to make_pettingzoo."
+        )
+    return np.asarray(raw.render(), dtype=np.uint8)
+
+
+def _render_vmas(env: EnvBase, env_index: int) -> np.ndarray:
+    return np.asarray(env._env.render(mode="rgb_array", env_index=env_index), dtype=np.uint8)
 
 
 def _magent2_battle_factory(**kwargs):
@@ -322,7 +391,7 @@ def make_magent2_battle(
     seed: int | None = None,
     parallel: bool = False,
     **kwargs,
-) -> TransformedEnv:
+) -> ExternalEnv:
     """MAgent2 ``battle_v4`` through torchrl's ``PettingZooWrapper``.
 
     Groups ``red`` and ``blue`` (MAgent2's ``red_i``/``blue_i``), ``n`` agents each (2 per team
@@ -373,17 +442,10 @@ def make_magent2_battle(
     permute = PermuteTransform(
         dims=[-1, -3, -2], in_keys=[(group, "observation") for group in groups]
     )
-    return _with_group_map(
-        TransformedEnv(
-            env,
-            Compose(
-                permute,
-                AgentIdFeatures(_group_sizes(env)),
-                AliveFlag(groups, from_terminated=True),
-            ),
-        ),
-        group_map,
+    transforms = Compose(
+        permute, AgentIdFeatures(_group_sizes(env)), AliveFlag(groups, from_terminated=True)
     )
+    return ExternalEnv(env, transforms, group_map=group_map, renderer=_render_magent2_battle)
 
 
 def make_vmas(
@@ -394,7 +456,7 @@ def make_vmas(
     seed: int | None = None,
     max_steps: int = 100,
     **kwargs,
-) -> TransformedEnv:
+) -> ExternalEnv:
     """A VMAS scenario with discrete actions through torchrl's ``VmasEnv``.
 
     Groups: VMAS's default grouping, usually one group ``agents`` (``agent_i``); scenarios with
@@ -444,7 +506,8 @@ def make_vmas(
         AgentIdFeatures(group_sizes),
         AliveFlag(list(group_sizes), from_terminated=False),
     )
-    return TransformedEnv(env, transforms)
+    group_map = {group: list(agents) for group, agents in env.group_map.items()}
+    return ExternalEnv(env, transforms, group_map=group_map, renderer=_render_vmas)
 
 
 def _load_callable(env_path: str):
@@ -484,7 +547,7 @@ def make_pettingzoo(
     channels_first: bool = False,
     parallel: bool = False,
     **kwargs,
-) -> TransformedEnv:
+) -> ExternalEnv:
     """Any PettingZoo ``ParallelEnv`` with discrete actions, through ``PettingZooWrapper``.
 
     ``env_path`` is ``"package.module:callable"``; ``callable(**kwargs)`` must return a
@@ -513,9 +576,13 @@ def make_pettingzoo(
         seed: seeds every copy.
         channels_first: permute 3-D ``(group, "observation")`` from HxWxC to CxHxW.
         parallel: run the copies in worker processes.
-        **kwargs: passed to the env constructor.
+        **kwargs: passed to the env constructor; ``render_mode="rgb_array"`` is added when the
+            constructor names a ``render_mode`` argument, so ``render(env_index)`` works.
     """
     _check_positive(num_envs=num_envs)
+    parameters = inspect.signature(_load_callable(env_path)).parameters
+    if "render_mode" in parameters and "render_mode" not in kwargs:
+        kwargs["render_mode"] = "rgb_array"  # frames are only drawn when render() is called
     factory = functools.partial(_parallel_factory, env_path, **kwargs)
     env, group_map = _batched(
         factory, num_envs=num_envs, parallel=parallel, device=device, seed=seed
@@ -544,4 +611,4 @@ def make_pettingzoo(
     if featureless:
         transforms.append(AgentIdFeatures(featureless))
     transforms.append(AliveFlag(groups, from_terminated=True))
-    return _with_group_map(TransformedEnv(env, Compose(*transforms)), group_map)
+    return ExternalEnv(env, Compose(*transforms), group_map=group_map, renderer=_render_pettingzoo)

@@ -153,6 +153,7 @@ def test_round_trip_through_make_pettingzoo_gives_the_phalanx_keys():
     )
     check_env_specs(env, seed=None)
     td = env.reset()
+    np.testing.assert_array_equal(env.render(1), env.base_env._envs[1]._env.env.render(0))
     assert td.get(("red", "observation")).shape == (2, 3, 8, 5, 5)
     assert td.get(("blue", "features")).shape == (2, 3, 13)
     assert td.get(("blue", "alive")).all()

@@ -2,9 +2,11 @@
 
 import sys
 
+import numpy as np
 import pytest
 import torch
 from phalanx.envs import wrappers
+from phalanx.envs.render import TEAM_COLORS, WALL_COLOR
 from phalanx.envs.wrappers import (
     AgentIdFeatures,
     AliveFlag,
@@ -121,6 +123,19 @@ def test_magent2_seeded_rollouts_are_identical():
     torch.testing.assert_close(rollouts[0], rollouts[1])
 
 
+def test_magent2_render_puts_red_west_of_blue(magent2_env):
+    magent2_env.reset()
+    frame = magent2_env.render(1)
+    assert frame.shape == (480, 480, 3) and frame.dtype == np.uint8
+    np.testing.assert_array_equal(frame[0, 0], WALL_COLOR)  # MAgent2's border wall
+    red = np.argwhere((frame == TEAM_COLORS[0]).all(-1))
+    blue = np.argwhere((frame == TEAM_COLORS[1]).all(-1))
+    assert len(red) and len(blue)
+    assert red[:, 1].mean() < blue[:, 1].mean()
+    with pytest.raises(ValueError, match="env_index 2"):
+        magent2_env.render(2)
+
+
 def test_magent2_bad_map_size():
     pytest.importorskip("magent2")
     with pytest.raises(ValueError, match="map_size must be >= 12"):
@@ -178,6 +193,13 @@ def test_vmas_seeded_rollouts_are_identical():
     assert not torch.equal(start, rollouts[0][:, 0].get(("agents", "observation")))
 
 
+def test_vmas_render(vmas_env):
+    vmas_env.reset()
+    frame = vmas_env.render(1)
+    assert frame.ndim == 3 and frame.shape[2] == 3 and frame.dtype == np.uint8
+    assert frame.std() > 0
+
+
 def test_vmas_unknown_scenario():
     pytest.importorskip("vmas")
     with pytest.raises(ValueError, match="unknown VMAS scenario 'nowhere'"):
@@ -216,6 +238,12 @@ def test_pettingzoo_channels_first_on_a_magent2_env():
     td = env.reset()
     assert td.get(("red", "observation")).shape == (1, 2, 5, 13, 13)
     assert td.get(("red", "alive")).all()
+
+
+def test_pettingzoo_render_needs_rgb_array_mode():
+    env = make_pettingzoo(env_path=RPS)  # rps_v2 takes **kwargs: no render_mode is added
+    with pytest.raises(ValueError, match="render_mode='rgb_array'"):
+        env.render(0)
 
 
 @pytest.mark.parametrize(
