@@ -4,8 +4,8 @@ import itertools
 
 import pytest
 import torch
-from phalanx.envs.battle import BattleEnv, BattleRewards
-from phalanx.envs.grid import local_views, scatter_planes
+from phalanx.envs.battle import ACTION_DELTA, BattleEnv, BattleRewards
+from phalanx.envs.grid import flat_index, local_views, resolve_moves, scatter_planes
 from phalanx.envs.render import TEAM_COLORS
 from tensordict import TensorDict
 from torchrl.envs.utils import check_env_specs
@@ -311,6 +311,26 @@ def test_wounded_plane_and_hp_feature():
     assert out["blue", "features"][0, 0, 4].item() == pytest.approx(2 / 3)
 
 
+def check_moves_against_grid_kernel(start, end, action, alive, walls):
+    """The env's moves follow grid.resolve_moves: the same agents move wherever a target cell
+    has one contender, and the same number (0 or 1) move into each contested cell."""
+    delta = ACTION_DELTA[action]
+    movable = alive & (action < 4)
+    batch, height, width = walls.shape
+    _, reference = resolve_moves(start, delta, movable, walls.view(batch, -1), alive, height, width)
+    moved = (end != start).any(-1)
+    target = start + delta
+    inside = ((target >= 0) & (target < torch.tensor([height, width]))).all(-1)
+    target = torch.where(inside & movable, flat_index(target, width), height * width)
+    contenders = torch.zeros(batch, height * width + 1, dtype=torch.long)
+    contenders.scatter_add_(1, target, torch.ones_like(target))
+    single = contenders.gather(1, target) == 1
+    assert torch.equal(moved[single], reference[single])
+    into_env = torch.zeros_like(contenders).scatter_add_(1, target, moved.long())[:, :-1]
+    into_ref = torch.zeros_like(contenders).scatter_add_(1, target, reference.long())[:, :-1]
+    assert (into_env <= 1).all() and torch.equal(into_env, into_ref)
+
+
 @pytest.mark.parametrize("seed", [0, 1, 2])
 def test_invariants_under_random_actions(seed):
     env = BattleEnv(
@@ -334,6 +354,7 @@ def test_invariants_under_random_actions(seed):
     for _ in range(200):
         for group in ("red", "blue"):
             td[group, "action"] = torch.randint(0, 7, (3, 5), generator=generator)
+        action = torch.cat([td["red", "action"], td["blue", "action"]], 1)
         out = env.step(td)["next"]
         state = env.snapshot()
         alive, pos = state["alive"], state["pos"]
@@ -353,6 +374,7 @@ def test_invariants_under_random_actions(seed):
         views = torch.cat([out["red", "observation"], out["blue", "observation"]], 1)
         assert torch.equal(views, reference_views(env))
         assert torch.equal(out["n_alive_red"], alive[:, :5].sum(1).float())
+        check_moves_against_grid_kernel(previous["pos"], pos, action, alive, state["walls"])
         previous = state
         td = out.clone()
         if out["done"].any():
