@@ -84,6 +84,12 @@ def _config_overrides(argv: Sequence[str]) -> list[list[str]]:
     return checks
 
 
+#: Hydra flags besides -m/--multirun: with any of them Hydra prints or inspects; no pre-check.
+HYDRA_INFO_FLAGS = ("-c", "--cfg", "-p", "--package", "-i", "--info", "-h", "--help")
+HYDRA_INFO_FLAGS += ("--hydra-help", "-cn", "--config-name", "-cp", "--config-path")
+HYDRA_INFO_FLAGS += ("-cd", "--config-dir", "--shell-completion", "-sc", "--version")
+
+
 def check_overrides(argv: Sequence[str]) -> None:
     """Compose and validate the config for ``argv`` and build its envs once (one sub-env), so
     impossible sizes stop here with one sentence; raises the first error found."""
@@ -106,7 +112,8 @@ def _train(argv: list[str]) -> int:
 
         resume_run(resume, rest)
         return 0
-    check_overrides(rest)
+    if not any(arg.split("=", 1)[0] in HYDRA_INFO_FLAGS for arg in rest):
+        check_overrides(rest)
     _hydra_train(rest)
     return 0
 

@@ -1,5 +1,6 @@
 # @package _global_
-# 12 against 12 on a 24x24 grid, self-play.
+# 12 against 12 on a 24x24 grid, self-play (~190 iterations of 8 episodes x 200 steps,
+# ~3 s per iteration here with one thread).
 env:
   height: 24
   width: 24

@@ -1,0 +1,77 @@
+"""Training throughput of the ``quick`` presets: agent transitions per second, time split.
+
+Runs a few training iterations of each preset (no evaluation, no GIF) and prints one JSON line
+per preset: env frames and agent transitions per second, and the share of the time spent in
+the env + policy (collector), the replay memory (extend) and the learner (optimizer steps).
+The first iteration (allocation, first memory fill) is left out of the means.
+
+    python bench/train_throughput.py                       # formation/mapf_dqn, battle/dueling_ddqn
+    python bench/train_throughput.py --iterations 6 --presets formation:ddqn
+    python bench/train_throughput.py -- collector.num_envs=16   # extra overrides for every preset
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import statistics
+import tempfile
+from pathlib import Path
+
+import torch
+
+from phalanx.config import compose
+from phalanx.outputs import read_metrics
+from phalanx.train import train
+
+DEFAULT_PRESETS = ("formation:mapf_dqn", "battle:dueling_ddqn")
+PARTS = ("env_collect", "buffer", "learner")
+
+
+def measure(env: str, algo: str, *, iterations: int, overrides: list[str]) -> dict:
+    """Train ``iterations`` iterations of ``experiment=quick`` and summarize ``perf/...``."""
+    cfg = compose(
+        [
+            f"env={env}",
+            f"algo={algo}",
+            "experiment=quick",
+            "train.progress=false",
+            "eval.every=0",
+            "eval.gif=false",
+            f"train.stop_after_iterations={iterations}",
+            *overrides,
+        ]
+    )
+    with tempfile.TemporaryDirectory() as run_dir:
+        train(cfg, Path(run_dir))
+        rows = read_metrics(Path(run_dir) / "metrics.csv")
+    timed = rows[1:] or rows
+    seconds = {part: sum(row[f"perf/time_{part}"] for row in timed) for part in PARTS}
+    total = sum(seconds.values())
+    return {
+        "env": env,
+        "algo": algo,
+        "iterations_timed": len(timed),
+        "frames_per_iteration": rows[0]["frames"],
+        "fps": statistics.mean(row["perf/fps"] for row in timed),
+        "agent_steps_per_s": statistics.mean(row["perf/agent_steps_per_s"] for row in timed),
+        "seconds_per_iteration": total / len(timed),
+        "time_share": {part: seconds[part] / total for part in PARTS},
+        "torch_threads": torch.get_num_threads(),
+    }
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--iterations", type=int, default=4, help="iterations per preset")
+    parser.add_argument("--presets", nargs="+", default=list(DEFAULT_PRESETS), help="env:algo")
+    parser.add_argument("overrides", nargs="*", help="Hydra overrides for every preset")
+    args = parser.parse_args()
+    for preset in args.presets:
+        env, algo = preset.split(":")
+        result = measure(env, algo, iterations=args.iterations, overrides=args.overrides)
+        print(json.dumps(result))
+
+
+if __name__ == "__main__":
+    main()
