@@ -284,35 +284,33 @@ class FormationEnv(GridEnvBase):
         )
         self._team_onehot = torch.nn.functional.one_hot(self._team, teams).float()
         self._team_landmarks = torch.tensor(self.landmark_counts, device=device, dtype=torch.float)
-        # Packed planes: bit 0 wall, 1+t agents of team t, 1+T+t free landmarks of team t,
-        # 1+2T+t free landmarks of teams other than t (several teams only).
-        n_bits = 1 + (2 if teams == 1 else 3) * teams
-        self._pack_dtype = torch.uint8 if n_bits <= 8 else torch.int32
-        self._agent_shift = 1 + self._team
-        self._landmark_shift = 1 + teams + self._team
-        shifts = [torch.zeros_like(self._team), self._agent_shift, self._landmark_shift]
-        if teams > 1:
-            others = torch.arange(teams, device=device).expand(teams, teams)
-            others = others[~torch.eye(teams, dtype=torch.bool, device=device)].view(teams, -1)
-            shifts += list((1 + others[self._team]).unbind(1)) + [1 + 2 * teams + self._team]
-        shift = torch.stack(shifts, dim=1).to(self._pack_dtype)
-        self._channel_shift = (
-            shift[:1].view(1, 1, -1, 1, 1) if teams == 1 else shift.view(1, self.n_agents, -1, 1, 1)
-        )
-        one = torch.ones((), dtype=self._pack_dtype, device=device)
-        self._agent_bit = one << self._agent_shift.to(self._pack_dtype)
-        landmark_bits = one << self._landmark_shift.to(self._pack_dtype)
-        if teams > 1:
-            all_others = sum(1 << (1 + 2 * teams + team) for team in range(teams))
-            other_bits = all_others - (1 << (1 + 2 * teams + self._team))
-            landmark_bits = landmark_bits | other_bits.to(self._pack_dtype)
-        self._commit_keep = ~landmark_bits
-        self._keep_all = ~torch.zeros_like(landmark_bits)
-        self._own_landmark_shift = self._landmark_shift.to(self._pack_dtype)
+        # One packed plane per team; bit c of team j's plane is channel c of j's views:
+        # 0 walls, 1 own agents, 2 own free landmarks, 3.. agents of each other team
+        # (ascending), last: other teams' free landmarks.
+        channels = self.n_obs_channels
+        self._pack_dtype = torch.uint8 if channels <= 8 else torch.int16
+        plane = torch.arange(teams, device=device)
+        agent_bit = torch.where(
+            plane.view(1, -1) == plane.view(-1, 1),
+            1 << 1,
+            1 << (3 + plane.view(-1, 1) - (plane.view(-1, 1) > plane.view(1, -1)).long()),
+        )  # [team of the agent, plane]
+        landmark_bit = torch.where(
+            plane.view(1, -1) == plane.view(-1, 1), 1 << 2, 1 << (channels - 1)
+        )  # [team of the landmark, plane]
+        self._agent_bits = agent_bit[self._team].to(self._pack_dtype)  # [n, T]
+        self._landmark_bits = landmark_bit.to(self._pack_dtype)  # [T, T]
+        self._commit_keep = ~self._landmark_bits[self._team]  # [n, T]
+        self._keep_all = ~torch.zeros_like(self._commit_keep)
+        self._channel_shift = torch.arange(channels, device=device).to(self._pack_dtype)
+        self._channel_shift = self._channel_shift.view(1, 1, -1, 1, 1)
         self._grid_scale = torch.tensor(
             [self.height, self.width], device=device, dtype=torch.float32
         )
         self._padded_width = self.width + 2 * radius
+        self._plane_size = (self.height + 2 * radius) * self._padded_width
+        self._plane_offset = plane * self._plane_size  # [T]
+        self._own_plane = self._plane_offset[self._team]  # [n]
         span = torch.arange(side, device=device)
         self._window = (span.view(-1, 1) * self._padded_width + span.view(1, -1)).view(
             1, 1, side, side
@@ -322,15 +320,11 @@ class FormationEnv(GridEnvBase):
     def _init_state(self) -> None:
         batch, n, device = self.num_envs, self.n_agents, self.device
         cells = self.height * self.width
-        radius, side = self.view_radius, 2 * self.view_radius + 1
-        padded = torch.ones(
-            batch,
-            self.height + 2 * radius,
-            self._padded_width,
-            dtype=self._pack_dtype,
-            device=device,
+        side = 2 * self.view_radius + 1
+        # Everything starts as wall: the padding stays so, resets paint the interiors.
+        self._packed = torch.ones(
+            batch, self.n_teams * self._plane_size, dtype=self._pack_dtype, device=device
         )
-        self._packed = padded.view(batch, -1)
         self._walls = torch.zeros(batch, cells, dtype=torch.bool, device=device)
         self._owner = torch.full((batch, cells), -1, dtype=torch.int64, device=device)
         self._pos = torch.zeros(batch, n, 2, dtype=torch.int64, device=device)
@@ -395,21 +389,16 @@ class FormationEnv(GridEnvBase):
 
     def _paint(self, envs: Tensor, walls: Tensor, owner: Tensor, spawn: Tensor) -> None:
         """Rebuild the packed planes of ``envs`` from their walls, owners and agent cells."""
-        teams, dtype = self.n_teams, self._pack_dtype
-        one = torch.ones((), dtype=dtype, device=self.device)
-        has = owner.ge(0)
-        team = owner.clamp_min(0).to(dtype)
-        bits = walls.to(dtype) | torch.where(has, one << (1 + teams + team), 0).to(dtype)
-        if teams > 1:
-            all_others = sum(1 << (1 + 2 * teams + t) for t in range(teams))
-            others = all_others - (one.to(torch.int64) << (1 + 2 * teams + owner.clamp_min(0)))
-            bits = bits | torch.where(has, others, 0).to(dtype)
-        agents = self._agent_bit.expand(envs.numel(), -1)
-        bits = bits.scatter(1, spawn, bits.gather(1, spawn) | agents)  # spawn cells are distinct
-        radius = self.view_radius
-        padded = self._packed.view(self.num_envs, self.height + 2 * radius, self._padded_width)
-        interior = padded[:, radius : radius + self.height, radius : radius + self.width]
-        interior[envs] = bits.view(-1, self.height, self.width)
+        count, teams = envs.numel(), self.n_teams
+        landmarks = self._landmark_bits[owner.clamp_min(0)].transpose(1, 2)  # [count, T, HW]
+        bits = torch.where(owner.ge(0).unsqueeze(1), landmarks, 0).to(self._pack_dtype)
+        bits |= walls.unsqueeze(1).to(self._pack_dtype)
+        cells = spawn.unsqueeze(1).expand(count, teams, -1)  # spawn cells are distinct
+        bits.scatter_(2, cells, bits.gather(2, cells) | self._agent_bits.t())
+        radius, height, width = self.view_radius, self.height, self.width
+        padded = self._packed.view(self.num_envs, teams, height + 2 * radius, self._padded_width)
+        interior = padded[:, :, radius : radius + height, radius : radius + width]
+        interior[envs] = bits.view(count, teams, height, width)
 
     # ----------------------------------------------------------------------------- step
 
@@ -417,19 +406,14 @@ class FormationEnv(GridEnvBase):
         action = self._gather_actions(tensordict)
         pos, committed = self._pos, self._committed
         cell = self._padded_cell(pos)
-        here = self._packed.gather(1, cell)
-        on_free_own = (here >> self._own_landmark_shift) & 1
-        commit = ~committed & action.eq(0) & on_free_own.bool()
+        here = self._packed.gather(1, cell + self._own_plane)
+        commit = ~committed & action.eq(0) & ((here >> 2) & 1).bool()
         movable = ~committed & ~commit
         new_pos, _ = resolve_moves(
             pos, self._moves[action], movable, self._walls, self._present,
             self.height, self.width, self.generator,
         )  # fmt: skip
-        new_cell = self._padded_cell(new_pos)
-        packed = self._packed
-        packed.scatter_(1, cell, packed.gather(1, cell) & ~self._agent_bit)
-        kept = torch.where(commit, self._commit_keep, self._keep_all)
-        packed.scatter_(1, new_cell, (packed.gather(1, new_cell) | self._agent_bit) & kept)
+        self._update_planes(cell, self._padded_cell(new_pos), commit)
         now_committed = committed | commit
         reward = torch.where(now_committed, 0.0, STEP_REWARD)
         reward = torch.where(commit, COMMIT_REWARD, reward)
@@ -464,11 +448,22 @@ class FormationEnv(GridEnvBase):
         radius = self.view_radius
         return (pos[..., 0] + radius) * self._padded_width + pos[..., 1] + radius
 
+    def _update_planes(self, cell: Tensor, new_cell: Tensor, commit: Tensor) -> None:
+        """Move every agent's bits from ``cell`` to ``new_cell`` (``[B, n]``, padded, in all
+        team planes) and clear the landmark bits under the agents that commit."""
+        batch = cell.shape[0]
+        packed, agent_bits = self._packed, self._agent_bits.view(1, -1)
+        old = (cell.unsqueeze(-1) + self._plane_offset).view(batch, -1)
+        new = (new_cell.unsqueeze(-1) + self._plane_offset).view(batch, -1)
+        packed.scatter_(1, old, packed.gather(1, old) & ~agent_bits)
+        keep = torch.where(commit.unsqueeze(-1), self._commit_keep, self._keep_all)
+        packed.scatter_(1, new, (packed.gather(1, new) | agent_bits) & keep.view(batch, -1))
+
     def _frame(self) -> Tensor:
         """Current planes of every agent, ``[B, n, C, S, S]`` uint8."""
         batch, n = self.num_envs, self.n_agents
-        top_left = (self._pos[..., 0] * self._padded_width + self._pos[..., 1]).view(batch, n, 1, 1)
-        torch.add(top_left, self._window, out=self._window_index)
+        top_left = self._pos[..., 0] * self._padded_width + self._pos[..., 1] + self._own_plane
+        torch.add(top_left.view(batch, n, 1, 1), self._window, out=self._window_index)
         side = self._window.shape[-1]
         values = self._packed.gather(1, self._window_index.view(batch, -1))
         values = values.view(batch, n, 1, side, side)

@@ -5,6 +5,7 @@ from __future__ import annotations
 import pytest
 import torch
 from phalanx.envs.formation import COMMIT_REWARD, STEP_REWARD, FormationEnv, parse_layout
+from phalanx.envs.grid import local_views
 from torchrl.envs.utils import check_env_specs
 
 STAY, UP, DOWN, LEFT, RIGHT = range(5)
@@ -440,3 +441,45 @@ def test_obstacles_are_redrawn_at_each_reset_off_landmarks():
         assert not (env.landmark_maps(index)[0] & first[index]).any()
     env.reset()
     assert not torch.equal(env.walls, first)
+
+
+def reference_views(env: FormationEnv, td, team: int) -> torch.Tensor:
+    """Views of ``team``'s agents rebuilt from the public state with the plain grid kernel."""
+    batch, height, width, teams = env.num_envs, env.height, env.width, env.n_teams
+    positions, owners = env.positions, env.agent_teams
+    committed = torch.cat([td[group, "committed"] for group in env.groups], dim=1)
+    maps = torch.stack([env.landmark_maps(b) for b in range(batch)])  # [B, T, H, W]
+    agents = torch.zeros(batch, teams, height, width, dtype=torch.bool)
+    covered = torch.zeros(batch, height, width, dtype=torch.bool)
+    for b in range(batch):
+        agents[b, owners, positions[b, :, 0], positions[b, :, 1]] = True
+        covered[b, positions[b, committed[b], 0], positions[b, committed[b], 1]] = True
+    free = maps & ~covered.unsqueeze(1)
+    others = [t for t in range(teams) if t != team]
+    planes = [env.walls, agents[:, team], free[:, team], *[agents[:, t] for t in others]]
+    if teams > 1:
+        planes.append(free[:, others].any(1))
+    planes = torch.stack(planes, dim=1).to(torch.uint8)
+    outside = torch.zeros(planes.shape[1], dtype=torch.uint8)
+    outside[0] = 1
+    return local_views(planes, positions[:, owners == team], env.view_radius, outside)
+
+
+@pytest.mark.parametrize("n_teams", [1, 3])
+def test_views_match_a_reference_built_from_the_state(n_teams):
+    env = FormationEnv(
+        num_envs=2, height=9, width=11, n_agents=12, n_landmarks=14, n_teams=n_teams,
+        view_radius=2, max_steps=40, obstacle_density=0.1, history=True, seed=4,
+    )  # fmt: skip
+    td = env.reset()
+    generator = torch.Generator().manual_seed(1)
+    channels = env.n_obs_channels
+    for _ in range(30):
+        for team, group in enumerate(env.groups):
+            assert torch.equal(
+                td[group, "observation"][:, :, :channels], reference_views(env, td, team)
+            )
+            n = env.agent_counts[team]
+            td.set((group, "action"), torch.randint(0, 5, (2, n), generator=generator))
+        td = env.step(td)["next"]
+    assert td["n_committed"].sum() > 0  # the check covered commits too
