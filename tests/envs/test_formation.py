@@ -465,7 +465,7 @@ def reference_views(env: FormationEnv, td, team: int) -> torch.Tensor:
     return local_views(planes, positions[:, owners == team], env.view_radius, outside)
 
 
-@pytest.mark.parametrize("n_teams", [1, 3])
+@pytest.mark.parametrize("n_teams", [1, 3, 6])
 def test_views_match_a_reference_built_from_the_state(n_teams):
     env = FormationEnv(
         num_envs=2, height=9, width=11, n_agents=12, n_landmarks=14, n_teams=n_teams,
