@@ -284,38 +284,37 @@ class FormationEnv(GridEnvBase):
         )
         self._team_onehot = torch.nn.functional.one_hot(self._team, teams).float()
         self._team_landmarks = torch.tensor(self.landmark_counts, device=device, dtype=torch.float)
-        # One packed plane per team; bit c of team j's plane is channel c of j's views:
-        # 0 walls, 1 own agents, 2 own free landmarks, 3.. agents of each other team
-        # (ascending), last: other teams' free landmarks.
-        channels = self.n_obs_channels
-        self._pack_dtype = torch.uint8 if channels <= 8 else torch.int16
-        plane = torch.arange(teams, device=device)
-        agent_bit = torch.where(
-            plane.view(1, -1) == plane.view(-1, 1),
-            1 << 1,
-            1 << (3 + plane.view(-1, 1) - (plane.view(-1, 1) > plane.view(1, -1)).long()),
-        )  # [team of the agent, plane]
-        landmark_bit = torch.where(
-            plane.view(1, -1) == plane.view(-1, 1), 1 << 2, 1 << (channels - 1)
-        )  # [team of the landmark, plane]
-        self._agent_bits = agent_bit[self._team].to(self._pack_dtype)  # [n, T]
-        self._landmark_bits = landmark_bit.to(self._pack_dtype)  # [T, T]
-        self._commit_keep = ~self._landmark_bits[self._team]  # [n, T]
-        self._keep_all = ~torch.zeros_like(self._commit_keep)
-        self._channel_shift = torch.arange(channels, device=device).to(self._pack_dtype)
-        self._channel_shift = self._channel_shift.view(1, 1, -1, 1, 1)
+        self._init_bit_tables()
         self._grid_scale = torch.tensor(
             [self.height, self.width], device=device, dtype=torch.float32
         )
         self._padded_width = self.width + 2 * radius
         self._plane_size = (self.height + 2 * radius) * self._padded_width
-        self._plane_offset = plane * self._plane_size  # [T]
+        self._plane_offset = torch.arange(teams, device=device) * self._plane_size  # [T]
         self._own_plane = self._plane_offset[self._team]  # [n]
         span = torch.arange(side, device=device)
         self._window = (span.view(-1, 1) * self._padded_width + span.view(1, -1)).view(
             1, 1, side, side
         )
         self._moves = MOVES_5.to(device)
+
+    def _init_bit_tables(self) -> None:
+        """One packed plane per team: bit c of team j's plane is channel c of j's views (0
+        walls, 1 own agents, 2 own free landmarks, 3.. agents of each other team in ascending
+        order, last: other teams' free landmarks)."""
+        channels, device = self.n_obs_channels, self.device
+        self._pack_dtype = torch.uint8 if channels <= 8 else torch.int16
+        team = torch.arange(self.n_teams, device=device).view(-1, 1)  # rows: whose bit
+        plane = torch.arange(self.n_teams, device=device).view(1, -1)  # cols: in whose plane
+        rank_among_others = team - (team > plane).long()
+        agent_bit = torch.where(team == plane, 1 << 1, 1 << (3 + rank_among_others))
+        landmark_bit = torch.where(team == plane, 1 << 2, 1 << (channels - 1))
+        self._agent_bits = agent_bit[self._team].to(self._pack_dtype)  # [n, T]
+        self._landmark_bits = landmark_bit.to(self._pack_dtype)  # [T, T]
+        self._commit_keep = ~self._landmark_bits[self._team]  # [n, T]
+        self._keep_all = ~torch.zeros_like(self._commit_keep)
+        self._channel_shift = torch.arange(channels, device=device).to(self._pack_dtype)
+        self._channel_shift = self._channel_shift.view(1, 1, -1, 1, 1)
 
     def _init_state(self) -> None:
         batch, n, device = self.num_envs, self.n_agents, self.device
