@@ -31,6 +31,7 @@ import inspect
 import warnings
 from collections.abc import Callable, Mapping
 from types import ModuleType
+from typing import Any
 
 import numpy as np
 import torch
@@ -277,6 +278,20 @@ def _pettingzoo_env(factory, *, device: torch.device | str, seed: int | None) ->
         )
 
 
+class _SerialEnv(SerialEnv):
+    """torchrl's SerialEnv, with ``AttributeError`` for unknown attributes while no copy runs.
+
+    torchrl 0.14's ``SerialEnv.__getattr__`` looks the attribute up on every copy; before
+    ``start()`` or after ``close()`` the copies are gone and it recurses until RecursionError,
+    so ``hasattr(env, "generator")`` crashes instead of answering False.
+    """
+
+    def __getattr__(self, attr: str) -> Any:
+        if "_envs" not in self.__dict__ and attr not in self.__dir__():
+            raise AttributeError(f"{attr!r}: the SerialEnv copies are not running.")
+        return super().__getattr__(attr)
+
+
 def _batched(
     factory, *, num_envs: int, parallel: bool, device: torch.device | str, seed: int | None
 ) -> tuple[EnvBase, dict[str, list[str]]]:
@@ -290,10 +305,8 @@ def _batched(
     probe = make_one()
     group_map = {group: list(agents) for group, agents in probe.group_map.items()}
     probe.close()
-    batch_cls = ParallelEnv if parallel else SerialEnv
+    batch_cls = ParallelEnv if parallel else _SerialEnv
     env = batch_cls(num_envs, make_one, device=device)
-    # Started now: before that, any unknown attribute (``hasattr(env, "base_env")``) recurses
-    # forever inside torchrl's BatchedEnvBase.__getattr__.
     env.start()
     if seed is not None:
         env.set_seed(seed)
@@ -510,6 +523,34 @@ def make_vmas(
     return ExternalEnv(env, transforms, group_map=group_map, renderer=_render_vmas)
 
 
+def _groups_to_permute(
+    shapes: dict[str, tuple[int, ...]], channels_first: bool | None
+) -> list[str]:
+    """Groups whose per-agent observation ``shapes`` get permuted from HxWxC to CxHxW."""
+    if channels_first is False:
+        return []
+    chosen = []
+    for group, shape in shapes.items():
+        image = len(shape) == 3
+        looks_hwc = image and shape[0] == shape[1] != shape[2]
+        looks_chw = image and shape[1] == shape[2] != shape[0]
+        if channels_first is None:
+            if looks_hwc:
+                chosen.append(group)
+            continue
+        if not image:
+            raise ValueError(
+                f"channels_first needs HxWxC observations; group {group!r} has {shape}."
+            )
+        if looks_chw:
+            raise ValueError(
+                f"group {group!r}: observations {shape} are channel-first already; "
+                "pass channels_first=False (or None to decide per group)."
+            )
+        chosen.append(group)
+    return chosen
+
+
 def _load_callable(env_path: str):
     module_name, sep, attribute = env_path.partition(":")
     if not sep or not module_name or not attribute:
@@ -544,7 +585,7 @@ def make_pettingzoo(
     num_envs: int = 1,
     device: torch.device | str = "cpu",
     seed: int | None = None,
-    channels_first: bool = False,
+    channels_first: bool | None = False,
     parallel: bool = False,
     **kwargs,
 ) -> ExternalEnv:
@@ -559,7 +600,7 @@ def make_pettingzoo(
     (other names get a group each); see ``env.group_map``.
 
     Keys (``B = num_envs``): ``(group, "observation")`` ``[B, n, *obs]`` as the env's space
-    gives it (image observations ``H x W x C`` become ``C x H x W`` with ``channels_first``);
+    gives it (``H x W x C`` images become ``C x H x W``, see ``channels_first``);
     a Dict space's entries are lifted to ``(group, key)`` (``Dict(observation, features)``
     gives ``(group, "observation")`` and ``(group, "features")``, as our own envs);
     ``(group, "features")`` float32 ``[B, n, 1]`` agent id ``i / (n - 1)`` if the env has none;
@@ -574,7 +615,9 @@ def make_pettingzoo(
         num_envs: copies run in a torchrl ``SerialEnv`` (``ParallelEnv`` if ``parallel``).
         device: torch device of the output tensors.
         seed: seeds every copy.
-        channels_first: permute 3-D ``(group, "observation")`` from HxWxC to CxHxW.
+        channels_first: ``True``: permute the image ``(group, "observation")`` from HxWxC to
+            CxHxW (an error if it is CxHxW already); ``None``: permute the groups whose
+            images look HxWxC (``H == W != C``); ``False``: leave observations alone.
         parallel: run the copies in worker processes.
         **kwargs: passed to the env constructor; ``render_mode="rgb_array"`` is added when the
             constructor names a ``render_mode`` argument, so ``render(env_index)`` works.
@@ -592,16 +635,16 @@ def make_pettingzoo(
     spec = env.full_observation_spec
     nested = [group for group in groups if isinstance(spec[group, "observation"], Composite)]
     transforms: list[Transform] = [FlattenDictObservation(nested)] if nested else []
-    if channels_first:
-        for group in groups:
-            view = spec[group, "observation"]
-            shape = view["observation"].shape if group in nested else view.shape
-            if len(shape) != 5:
-                raise ValueError(
-                    f"channels_first needs HxWxC observations; group {group!r} has "
-                    f"{tuple(shape[2:])}."
-                )
-        observation_keys = [(group, "observation") for group in groups]
+    views = {
+        group: spec[group, "observation", "observation"]
+        if group in nested
+        else spec[group, "observation"]
+        for group in groups
+    }
+    shapes = {group: tuple(view.shape[2:]) for group, view in views.items()}
+    permuted = _groups_to_permute(shapes, channels_first)
+    if permuted:
+        observation_keys = [(group, "observation") for group in permuted]
         transforms.append(PermuteTransform(dims=[-1, -3, -2], in_keys=observation_keys))
     featureless = {
         group: n

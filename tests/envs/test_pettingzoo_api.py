@@ -147,6 +147,7 @@ def test_round_trip_through_make_pettingzoo_gives_the_phalanx_keys():
     env = make_pettingzoo(
         env_path="phalanx.envs.pettingzoo_api:battle_parallel_env",
         num_envs=2,
+        channels_first=None,  # views are C x S x S already: left alone
         **BATTLE,
         max_steps=4,
         seed=0,
@@ -157,3 +158,13 @@ def test_round_trip_through_make_pettingzoo_gives_the_phalanx_keys():
     assert td.get(("red", "observation")).shape == (2, 3, 8, 5, 5)
     assert td.get(("blue", "features")).shape == (2, 3, 13)
     assert td.get(("blue", "alive")).all()
+
+
+def test_make_pettingzoo_refuses_to_permute_channel_first_views():
+    with pytest.raises(ValueError, match="channel-first already"):
+        make_pettingzoo(
+            env_path="phalanx.envs.pettingzoo_api:battle_parallel_env",
+            channels_first=True,
+            **BATTLE,
+            max_steps=4,
+        )

@@ -224,20 +224,30 @@ def test_pettingzoo_specs_and_contract():
     assert td.shape[-1] == 3  # rock-paper-scissors ends after max_cycles for both players
 
 
-def test_unseeded_batched_env_answers_attribute_queries():
-    # an unstarted torchrl SerialEnv recurses forever on hasattr(); the wrapper starts it
+def test_batched_env_answers_attribute_queries_even_when_closed():
+    # torchrl's SerialEnv recurses forever on hasattr() while its copies are not running
     env = make_pettingzoo(env_path=RPS, num_envs=2)
-    assert not hasattr(env.base_env, "base_env")
+    assert not hasattr(env, "generator")
+    env.close()
+    assert not hasattr(env, "generator")
 
 
-def test_pettingzoo_channels_first_on_a_magent2_env():
+@pytest.mark.parametrize("channels_first", [True, None])
+def test_pettingzoo_channels_first_on_a_magent2_env(channels_first):
     pytest.importorskip("magent2")
     env = make_pettingzoo(
-        env_path="magent2.environments.battle_v4:parallel_env", map_size=12, channels_first=True
+        env_path="magent2.environments.battle_v4:parallel_env",
+        map_size=12,
+        channels_first=channels_first,
     )
     td = env.reset()
     assert td.get(("red", "observation")).shape == (1, 2, 5, 13, 13)
     assert td.get(("red", "alive")).all()
+
+
+def test_pettingzoo_channels_first_refuses_vectors():
+    with pytest.raises(ValueError, match="needs HxWxC observations; group 'player'"):
+        make_pettingzoo(env_path=RPS, channels_first=True)
 
 
 def test_pettingzoo_render_needs_rgb_array_mode():
