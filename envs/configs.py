@@ -250,8 +250,9 @@ class PettingZooConfig(EnvConfig):
     PettingZoo; e.g. ``magent2.environments.adversarial_pursuit_v4:parallel_env``)."""
     max_steps: int = 100
     """Most steps per episode (evaluation bound; pass the env's own limit in ``extra``)."""
-    channels_first: bool = True
-    """Image observations ``H x W x C`` become ``C x H x W`` (what the Q-networks read)."""
+    channels_first: bool = False
+    """Turn image observations ``H x W x C`` into ``C x H x W`` (what the Q-networks read;
+    the default env already gives ``C x H x W``)."""
     parallel: bool = False
     """Run the ``num_envs`` copies in worker processes instead of one after the other."""
     extra: dict[str, Any] = field(

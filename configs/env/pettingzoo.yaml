@@ -4,7 +4,7 @@ defaults:
 
 env_path: "phalanx.envs.pettingzoo_api:battle_parallel_env"
 max_steps: 100
-channels_first: true
+channels_first: false
 parallel: false
 extra:
   height: 12

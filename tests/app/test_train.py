@@ -12,9 +12,10 @@ import torch
 from PIL import Image
 
 from phalanx.checkpoint import load_checkpoint
+from phalanx.cli import main
 from phalanx.config import compose
 from phalanx.outputs import read_metrics
-from phalanx.train import iteration, resume, setup
+from phalanx.train import iteration, setup
 
 ROOT = Path(__file__).resolve().parents[2]
 
@@ -57,7 +58,7 @@ def test_resume_continues_to_the_same_metrics(tmp_path: Path, tiny: dict) -> Non
     stopped = tiny_train(split, [*battle, "train.stop_after_iterations=2"])
     assert stopped == {"stopped_at_iteration": 2, "frames": 60}
     assert len(read_metrics(split / "metrics.csv")) == 2
-    resume(split, ["train.stop_after_iterations=null"])
+    assert main(["train", f"resume={split}", "train.stop_after_iterations=null"]) == 0
     expected = _comparable(read_metrics(whole / "metrics.csv"))
     assert len(expected) == 4 and "train/red/td_loss" in expected[-1]
     assert _comparable(read_metrics(split / "metrics.csv")) == expected
