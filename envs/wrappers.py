@@ -20,6 +20,10 @@ Everything else follows torchrl's conventions (for example PettingZoo's ``(group
 PettingZoo envs run ``num_envs`` copies in a torchrl :class:`~torchrl.envs.SerialEnv` (or in
 worker processes with ``parallel=True``); VMAS is batched natively.
 
+Each factory returns an :class:`ExternalEnv` (a ``TransformedEnv``) with ``env.group_map`` and
+``env.render(env_index)`` (``[H, W, 3]`` uint8; MAgent2 drawn with
+:func:`~phalanx.envs.render.draw_grid`, VMAS and PettingZoo with their own ``rgb_array`` mode).
+
 A missing optional package raises one :class:`ImportError` naming what to install.
 """
 
