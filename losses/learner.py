@@ -148,7 +148,8 @@ class QLearner(GroupLearner):
         epsilon: schedule ``frames_seen -> epsilon``.
         eval_epsilon: epsilon of ``policy(explore=False)`` (0: greedy).
         seed: seeds the memory's sampling generator.
-        device: where networks and memory live.
+        device: where the networks live and minibatches go; the replay memory stays in CPU
+            memory (or a memmap file), so its size is not bounded by GPU memory.
 
     Per-agent nets (``share_params=False``) train with the target set to the agents' mean
     (:class:`AgentMeanHardUpdate`); the others with torchrl's :class:`HardUpdate`.
@@ -211,7 +212,7 @@ class QLearner(GroupLearner):
         self.generator.manual_seed(int(seed))
         self.sample_size = buffer.batch_size * (net.n_agents if self.per_agent else 1)
         self.buffer = buffer.build(
-            device=self.device, generator=self.generator, batch_size=self.sample_size
+            device="cpu", generator=self.generator, batch_size=self.sample_size
         )
         self.n_updates = 0
 
@@ -261,7 +262,7 @@ class QLearner(GroupLearner):
         convert = agent_transitions if self.layout == "agent" else team_transitions
         transitions = convert(batch, self.group)
         if transitions.numel():
-            self.buffer.extend(transitions.to(self.device))
+            self.buffer.extend(transitions.to("cpu"))
 
     def clear_memory(self) -> None:
         self.buffer.empty()
@@ -306,7 +307,8 @@ class QLearner(GroupLearner):
         self.n_updates += 1
         td_error = self._abs_td_error(sample)
         if self.prioritized:
-            self.buffer.update_priority(sample.get("index").reshape(-1), td_error.reshape(-1))
+            index = sample.get("index").reshape(-1).cpu()
+            self.buffer.update_priority(index, td_error.reshape(-1).cpu())
         return {
             "train/td_loss": float(loss.detach()),
             "train/td_error": float(td_error.mean()),
