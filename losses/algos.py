@@ -205,7 +205,8 @@ class MAPFDQNConfig(DQNConfig):
     """MAPF-DQN (thesis ch. 5): one network per agent (stacked, vmapped), one central
     prioritized memory of the team's agent transitions, each agent training on its own
     minibatch, target = the mean of the agents' weights (eq. 5.1) every tau steps, double
-    target of eq. 5.2. With more agents than trained, agent ``i`` uses network ``i mod n``."""
+    target of eq. 5.2. With more agents than trained, agent ``i`` uses network ``i mod n`` or
+    the mean network (``extra_agents``)."""
 
     name: ClassVar[str] = "mapf_dqn"
     MODES: ClassVar[tuple[str, ...]] = ("per_agent",)
@@ -220,13 +221,22 @@ class MAPFDQNConfig(DQNConfig):
     identical_init: bool = True
     """Every agent's network starts from the same weights (theta^i = theta^- at t = 0, as
     Algorithm 2 line 1), so that their mean (eq. 5.1) is a meaningful network."""
+    extra_agents: str = "modulo"
+    """Teams larger than trained (evaluation): agent ``i`` uses network ``i mod n``
+    (``modulo``) or, beyond the trained agents, the agents' mean network (``mean``)."""
 
     def build(
         self, *, env: EnvBase, group: str, device: torch.device | str = "cpu", seed: int = 0
     ) -> GroupLearner:
         self._check()
         net = self._net(
-            env, group, device, seed, share_params=False, identical_init=self.identical_init
+            env,
+            group,
+            device,
+            seed,
+            share_params=False,
+            identical_init=self.identical_init,
+            extra_agents=self.extra_agents,
         )
         return self._learner(env, group, device, seed, net, "agent")
 

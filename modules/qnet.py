@@ -9,7 +9,7 @@ float inside) and the feature vector as ``(*B, n_agents, F)``, and writes the Q-
   view (parameter sharing); any number of agents.
 - ``share_params=False, centralized=False``: per-agent nets (MAPF-DQN), parameters stacked with
   ``TensorDict.from_modules`` and vmapped over the agent dim. With more agents than trained,
-  agent ``i`` uses network ``i mod n_agents``.
+  agent ``i`` uses network ``i mod n_agents`` (or the agents' mean: ``extra_agents="mean"``).
 - ``share_params=True, centralized=True``: ``joint`` mode (thesis ch. 3 "tensorized" input): the
   ``n`` views stacked as channels, one net outputs every agent's Q-values; exactly ``n_agents``
   agents. (torchrl's centralized nets give every agent the same output; ours give each agent
@@ -21,10 +21,13 @@ from __future__ import annotations
 from collections.abc import Sequence
 
 import torch
+from tensordict import TensorDictBase
 from torch import nn
 from torchrl.modules.models.multiagent import MultiAgentNetBase
 
 TRUNKS = ("mlp", "cnn")
+#: how per-agent nets serve agents beyond the trained ones: network ``i mod n`` or their mean.
+EXTRA_AGENTS = ("modulo", "mean")
 
 
 class DuelingHead(nn.Module):
@@ -169,11 +172,14 @@ class MultiAgentQNet(MultiAgentNetBase):
         identical_init: per-agent nets all start from agent 0's initial weights (MAPF-DQN: the
             mean of independently initialised nets is no useful network, hidden units being
             unaligned; from a common start the agents' nets stay close enough to average).
+        extra_agents: per-agent nets with more agents than ``n_agents``: agent ``i`` uses
+            network ``i mod n_agents`` (``"modulo"``) or, beyond the first ``n_agents``, the
+            mean of all agents' networks (``"mean"``, MAPF-DQN's target network theta^-).
         device: where the parameters live.
 
     A vector observation ``(*B, n_agents, D)`` is accepted with ``in_channels=D, view_size=1``.
     With ``share_params=False`` and more agents than ``n_agents`` (evaluation on a larger team),
-    agent ``i`` uses network ``i mod n_agents``; with fewer, the first networks are used.
+    extra agents get networks as ``extra_agents`` says; with fewer, the first networks are used.
     """
 
     def __init__(
@@ -191,10 +197,14 @@ class MultiAgentQNet(MultiAgentNetBase):
         channels: Sequence[int] = (32, 32),
         dueling: bool = False,
         identical_init: bool = False,
+        extra_agents: str = "modulo",
         device: torch.device | str | None = None,
     ) -> None:
         if n_agents < 1:
             raise ValueError(f"n_agents must be a positive integer, got {n_agents}.")
+        if extra_agents not in EXTRA_AGENTS:
+            raise ValueError(f"extra_agents must be one of {EXTRA_AGENTS}, got {extra_agents!r}.")
+        self.extra_agents = extra_agents
         if centralized and not share_params:
             raise ValueError(
                 "centralized=True needs share_params=True (one joint network per team), got "
@@ -238,16 +248,24 @@ class MultiAgentQNet(MultiAgentNetBase):
             with self.params.to_module(self._empty_net, preserve_module_state=False):
                 return self._empty_net(view, features)
         agent_dim = view.ndim - 4
-        params = self.params
-        if n_agents != self.n_agents:
-            index = torch.arange(n_agents, device=view.device) % self.n_agents
-            params = params[index]
         return self.vmap_func_module(
             self._empty_net,
             in_dims=(0, agent_dim, agent_dim),
             out_dims=(agent_dim,),
             randomness=self.vmap_randomness,
-        )(params, view, features)
+        )(self._params_for(n_agents), view, features)
+
+    def _params_for(self, n_agents: int) -> TensorDictBase:
+        """Per-agent parameters ``[n_agents, ...]`` for a team of any size (see class doc)."""
+        if n_agents == self.n_agents:
+            return self.params
+        index = torch.arange(n_agents, device=self.params.device) % self.n_agents
+        params = self.params[index]
+        if self.extra_agents == "mean" and n_agents > self.n_agents:
+            mean = self.params.apply(lambda p: p.mean(0, keepdim=True), batch_size=[1])
+            extra = mean.expand(n_agents - self.n_agents)
+            params = torch.cat([params[: self.n_agents], extra.to_tensordict()], 0)
+        return params
 
     def _forward_joint(self, view: torch.Tensor, features: torch.Tensor) -> torch.Tensor:
         n_agents = view.shape[-4]

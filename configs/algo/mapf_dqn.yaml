@@ -31,3 +31,4 @@ exploration:
   values: [0.5, 0.01]
   eval_epsilon: 0.0
 identical_init: true
+extra_agents: modulo

@@ -184,3 +184,29 @@ def test_identical_init_starts_every_agent_from_the_same_weights():
     q_values = net(observation, features).sum()
     q_values.backward()
     assert net.params["body", "0", "weight"].grad.shape[0] == 3
+
+
+def test_extra_agents_can_use_the_mean_network():
+    net = make_net(n_agents=3, share_params=False)
+    net.extra_agents = "mean"
+    observation, features = inputs(2, 5)
+    observation[:, 4], features[:, 4] = observation[:, 3], features[:, 3]
+    q_values = net(observation, features)
+    torch.testing.assert_close(q_values[:, :3], net(observation[:, :3], features[:, :3]))
+    torch.testing.assert_close(q_values[:, 3], q_values[:, 4])
+    single = net.get_stateful_net()
+    mean = net.params.data.apply(lambda p: p.mean(0), batch_size=[])
+    with mean.to_module(single):
+        expected = single(observation[:, 3].float(), features[:, 3])
+    torch.testing.assert_close(q_values[:, 3], expected)
+    with pytest.raises(ValueError, match="'average'"):
+        MultiAgentQNet(
+            n_agents=2,
+            in_channels=1,
+            view_size=1,
+            n_features=1,
+            n_actions=2,
+            share_params=False,
+            centralized=False,
+            extra_agents="average",
+        )
