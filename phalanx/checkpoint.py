@@ -39,14 +39,14 @@ def rng_state(envs: dict[str, EnvBase]) -> dict[str, Any]:
 
 def set_rng_state(state: dict[str, Any], envs: dict[str, EnvBase]) -> None:
     """Restore what :func:`rng_state` saved (envs missing from ``state`` are left alone)."""
-    torch.set_rng_state(state["torch"])
+    torch.set_rng_state(state["torch"].cpu())
     np.random.set_state(state["numpy"])
     random.setstate(state["python"])
     if "cuda" in state and torch.cuda.is_available():
-        torch.cuda.set_rng_state_all(state["cuda"])
+        torch.cuda.set_rng_state_all([cuda_state.cpu() for cuda_state in state["cuda"]])
     for name, generator_state in state["envs"].items():
         if name in envs:
-            envs[name].generator.set_state(generator_state)
+            envs[name].generator.set_state(generator_state.cpu())
 
 
 def save_checkpoint(path: Path, payload: dict[str, Any]) -> Path:
@@ -58,8 +58,8 @@ def save_checkpoint(path: Path, payload: dict[str, Any]) -> Path:
     return path
 
 
-def load_checkpoint(run_dir: str | Path) -> dict[str, Any]:
-    """The checkpoint of ``run_dir``; a missing directory or file is one clear ``ValueError``."""
+def checkpoint_path(run_dir: str | Path) -> Path:
+    """``<run_dir>/checkpoint.pt``; a missing directory or file is one clear ``ValueError``."""
     run_dir = Path(run_dir)
     if not run_dir.is_dir():
         raise ValueError(f"run directory {str(run_dir)!r} does not exist.")
@@ -68,4 +68,12 @@ def load_checkpoint(run_dir: str | Path) -> dict[str, Any]:
         raise ValueError(
             f"run directory {str(run_dir)!r} has no {CHECKPOINT} (did the run start?)."
         )
-    return torch.load(path, map_location="cpu", weights_only=False)
+    return path
+
+
+def load_checkpoint(
+    run_dir: str | Path, map_location: torch.device | str = "cpu"
+) -> dict[str, Any]:
+    """The checkpoint of ``run_dir`` with its tensors on ``map_location`` (the device of the
+    run that continues or evaluates it)."""
+    return torch.load(checkpoint_path(run_dir), map_location=map_location, weights_only=False)

@@ -21,7 +21,7 @@ from typing import Any
 
 from omegaconf import DictConfig, OmegaConf
 
-from phalanx.checkpoint import load_checkpoint
+from phalanx.checkpoint import checkpoint_path, load_checkpoint
 from phalanx.config import load, validate
 from phalanx.evaluation import env_task, run_episodes
 from phalanx.teams import build_learners, joint_policy
@@ -69,9 +69,10 @@ def evaluate_run(run_dir: str | Path, overrides: list[str] | tuple[str, ...] = (
     from phalanx.train import resolve_device, seed_everything
 
     run_dir = Path(run_dir)
-    checkpoint = load_checkpoint(run_dir)
+    checkpoint_path(run_dir)
     cfg, options = evaluation_config(run_dir, overrides)
     device = resolve_device(cfg.device)
+    checkpoint = load_checkpoint(run_dir, map_location=device)
     seed_everything(cfg.seed)
     saved = load(run_dir / "config.yaml")
     env_cfg = OmegaConf.to_object(cfg.env)

@@ -46,7 +46,7 @@ def build_frozen(run_dir: str | Path, *, group: str, device: torch.device, seed:
     """
     from phalanx.config import load
 
-    checkpoint = load_checkpoint(run_dir)
+    checkpoint = load_checkpoint(run_dir, map_location=device)
     saved = load(Path(run_dir) / "config.yaml")
     source_env = OmegaConf.to_object(saved.env).build(num_envs=1, device=device, seed=seed)
     algo = OmegaConf.to_object(saved.algo)

@@ -45,6 +45,7 @@ from tqdm import tqdm
 
 from phalanx.checkpoint import (
     CHECKPOINT,
+    checkpoint_path,
     load_checkpoint,
     rng_state,
     save_checkpoint,
@@ -133,8 +134,9 @@ def train(cfg: DictConfig, run_dir: str | Path | None = None) -> dict[str, Any]:
 
 def resume(run_dir: str | Path, overrides: list[str] | tuple[str, ...] = ()) -> dict[str, Any]:
     """Continue the run in ``run_dir`` from its checkpoint, its config updated by ``overrides``."""
-    checkpoint = load_checkpoint(run_dir)
+    checkpoint_path(run_dir)
     cfg = resume_config(run_dir, overrides)
+    checkpoint = load_checkpoint(run_dir, map_location=resolve_device(cfg.device))
     return run_loop(setup(cfg, Path(run_dir), checkpoint=checkpoint))
 
 
