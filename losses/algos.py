@@ -16,9 +16,11 @@ from typing import ClassVar
 import torch
 from phalanx.collectors.buffer import BufferConfig
 from phalanx.collectors.schedules import ExplorationConfig
+from phalanx.losses.ctdt import decentralized_actor
 from phalanx.losses.learner import FixedPolicyLearner, GroupLearner, QLearner
 from phalanx.modules.qnet import TRUNKS, MultiAgentQNet
 from phalanx.modules.random_policy import RandomGroupPolicy
+from tensordict.nn import TensorDictSequential
 from torchrl.data import Categorical
 from torchrl.envs import EnvBase
 
@@ -198,6 +200,13 @@ class CTDTConfig(DQNConfig):
     buffer: BufferConfig = field(default_factory=lambda: BufferConfig(kind="prioritized"))
     finetune_lr: float = 1e-3
     """Adam learning rate of the decentralized head fine-tuning (section 4.4.2)."""
+    finetune_steps: int = 200
+    """Adam steps of that fine-tuning, on minibatches of the team memory."""
+
+    def test_phase(self, learner: QLearner, *, env: EnvBase) -> TensorDictSequential:
+        """The decentralized policy of section 4.4.2 for ``env`` (any team size): see
+        :func:`phalanx.losses.decentralized_actor`."""
+        return decentralized_actor(learner, env=env, steps=self.finetune_steps, lr=self.finetune_lr)
 
 
 @dataclass

@@ -31,3 +31,4 @@ exploration:
   values: [1.0, 0.5, 0.2, 0.05, 0.01]
   eval_epsilon: 0.0
 finetune_lr: 0.001
+finetune_steps: 200

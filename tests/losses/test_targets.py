@@ -192,7 +192,7 @@ def test_ctdt_decentralized_actor_runs_on_a_larger_team(make_corridor):
     learner = tiny_learner("ctdt", env)
     fill(learner, env)
     big = make_corridor(num_envs=3, n_agents=5)
-    actor = decentralized_actor(learner, env=big, steps=5)
+    actor = ALGOS["ctdt"](finetune_steps=5).test_phase(learner, env=big)
     td = actor(big.reset())
     assert td["team0", "action"].shape == (3, 5)
     assert td["team0", "action_value"].shape == (3, 5, 5)
