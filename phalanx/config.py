@@ -80,7 +80,8 @@ class EvalConfig:
     final_episodes: int = 16
     """Episodes of the final evaluation written to ``summary.json``."""
     num_envs: int | None = None
-    """Sub-envs of the evaluation env; ``None`` = as many as episodes (capped at 32)."""
+    """Sub-envs of the evaluation env (episodes are played in rounds of this many); ``None`` =
+    as many as ``episodes``, at most 32."""
     gif: bool = True
     """Write ``episode.gif`` of one deterministic episode at the end."""
     gif_fps: int = 8
@@ -229,6 +230,11 @@ def validate(cfg: DictConfig) -> None:
     OmegaConf.to_object(cfg.env)
     eval_env_config(cfg)
     OmegaConf.to_object(cfg.algo)
+
+
+def eval_num_envs(cfg: DictConfig) -> int:
+    """Sub-envs of the evaluation env (training and ``phalanx evaluate`` alike)."""
+    return cfg.eval.num_envs or min(cfg.eval.episodes, 32)
 
 
 def eval_env_config(cfg: DictConfig):

@@ -22,7 +22,7 @@ from typing import Any
 from omegaconf import DictConfig, OmegaConf
 
 from phalanx.checkpoint import checkpoint_path, load_checkpoint
-from phalanx.config import load, validate
+from phalanx.config import eval_num_envs, load, validate
 from phalanx.evaluation import env_task, run_episodes
 from phalanx.teams import build_learners, joint_policy
 
@@ -32,8 +32,13 @@ OPTIONS = ("episodes", "opponent", "gif")
 def evaluation_config(
     run_dir: str | Path, overrides: list[str] | tuple[str, ...] = ()
 ) -> tuple[DictConfig, dict[str, Any]]:
-    """The run's saved config with ``overrides`` applied, and the evaluate-only options."""
+    """The run's saved config with ``overrides`` applied, and the evaluate-only options.
+
+    The starting env is the run's evaluation env (``env`` with the ``eval.env`` changes);
+    ``env.*`` overrides apply on top of it."""
     cfg = load(Path(run_dir) / "config.yaml")
+    cfg.env = OmegaConf.merge(cfg.env, cfg.eval.env)
+    cfg.eval.env = {}
     options: dict[str, Any] = {"episodes": cfg.eval.final_episodes, "opponent": cfg.opponent}
     options["gif"] = False
     for override in overrides:
@@ -76,9 +81,8 @@ def evaluate_run(run_dir: str | Path, overrides: list[str] | tuple[str, ...] = (
     seed_everything(cfg.seed)
     saved = load(run_dir / "config.yaml")
     env_cfg = OmegaConf.to_object(cfg.env)
-    episodes = options["episodes"]
     env = env_cfg.build(
-        num_envs=cfg.eval.num_envs or min(episodes, 32),
+        num_envs=eval_num_envs(cfg),
         device=device,
         seed=cfg.seed + cfg.eval.seed_offset,
     )
@@ -97,7 +101,7 @@ def evaluate_run(run_dir: str | Path, overrides: list[str] | tuple[str, ...] = (
     fields, frames = run_episodes(
         env,
         joint_policy(learners, explore=False),
-        episodes,
+        options["episodes"],
         bool(options["gif"]),
         max_steps=env_cfg.episode_limit,
     )

@@ -51,7 +51,14 @@ from phalanx.checkpoint import (
     save_checkpoint,
     set_rng_state,
 )
-from phalanx.config import eval_env_config, load, schema_name, to_saved, validate
+from phalanx.config import (
+    eval_env_config,
+    eval_num_envs,
+    load,
+    schema_name,
+    to_saved,
+    validate,
+)
 from phalanx.evaluation import (
     env_task,
     final_metrics,
@@ -170,9 +177,8 @@ def setup(cfg: DictConfig, run_dir: str | Path | None, checkpoint: dict | None =
     run_dir.mkdir(parents=True, exist_ok=True)
     env_cfg = OmegaConf.to_object(cfg.env)
     env = env_cfg.build(num_envs=cfg.collector.num_envs, device=device, seed=cfg.seed)
-    eval_envs = cfg.eval.num_envs or min(max(cfg.eval.episodes, cfg.eval.final_episodes), 32)
     eval_env = eval_env_config(cfg).build(
-        num_envs=eval_envs, device=device, seed=cfg.seed + cfg.eval.seed_offset
+        num_envs=eval_num_envs(cfg), device=device, seed=cfg.seed + cfg.eval.seed_offset
     )
     learners = build_learners(
         env,

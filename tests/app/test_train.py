@@ -106,3 +106,11 @@ def test_cli_train_subprocess(tmp_path: Path, tiny: dict) -> None:
     assert lines[0].startswith("GIF:") and lines[0].endswith("episode.gif")
     assert lines[1].startswith("Curves:") and lines[2].startswith("Summary:")
     assert (run_dir / "summary.json").is_file() and (run_dir / ".hydra").is_dir()
+
+
+def test_eval_env_changes_only_the_evaluation_env(tmp_path: Path, tiny: dict) -> None:
+    cfg = compose([*tiny["formation"], "+eval.env.height=12", "+eval.env.width=14"])
+    run = setup(cfg, tmp_path / "run")
+    run.collector.shutdown()
+    assert (run.env.height, run.env.width) == (8, 8)
+    assert (run.eval_env.height, run.eval_env.width) == (12, 14)
