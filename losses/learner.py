@@ -197,24 +197,24 @@ class QLearner(GroupLearner):
             net=net, env=env, group=group, epsilon=eval_epsilon or None
         )
         self.loss = self._make_loss(env, double_dqn, gamma)
-        updater = AgentMeanHardUpdate if self.per_agent else HardUpdate
-        self.target_updater = updater(
-            self.loss, value_network_update_interval=target_update_interval - 1
-        )
-        if not self.target_updater.initialized:
-            self.target_updater.init_()
-        if self.per_agent:
-            self.target_updater.refresh()
+        self.target_updater = self._make_target_updater(target_update_interval)
         self.optimizer = torch.optim.Adam(
             self.loss.parameters(), lr=lr, fused=self.device.type in ("cpu", "cuda")
         )
-        self.generator = torch.Generator()
-        self.generator.manual_seed(int(seed))
-        self.sample_size = buffer.batch_size * (net.n_agents if self.per_agent else 1)
-        self.buffer = buffer.build(
-            device="cpu", generator=self.generator, batch_size=self.sample_size
-        )
+        self.generator = torch.Generator().manual_seed(int(seed))
+        samples = buffer.batch_size * (net.n_agents if self.per_agent else 1)
+        self.buffer = buffer.build(device="cpu", generator=self.generator, batch_size=samples)
         self.n_updates = 0
+
+    def _make_target_updater(self, target_update_interval: int) -> HardUpdate:
+        """torchrl's HardUpdate counts ``interval + 1`` steps between copies: ask for tau - 1."""
+        updater_class = AgentMeanHardUpdate if self.per_agent else HardUpdate
+        updater = updater_class(self.loss, value_network_update_interval=target_update_interval - 1)
+        if not updater.initialized:
+            updater.init_()
+        if self.per_agent:
+            updater.refresh()
+        return updater
 
     def _make_loss(self, env: EnvBase, double_dqn: bool, gamma: float) -> DQNLoss:
         if self.layout == "team":
