@@ -97,7 +97,8 @@ class FormationConfig(EnvConfig):
     n_agents: int | None = None
     """Agents in all (split between teams); ``None`` = one agent per landmark."""
     n_landmarks: int | None = None
-    """Landmarks of a ``random`` shape (default: ``n_agents``, else about 3.1 % of the cells)."""
+    """Landmarks of a ``random`` shape (default: ``n_agents``, else about 3.1 % of the cells);
+    ignored by the other shapes (they fix their own), so ``env.shape=x`` alone switches."""
     shape: str = "random"
     """Landmarks: ``random`` (a new random pattern each reset), a named shape (``x``, ``o``,
     ``house``, ``dolphin``, ``mandala``), or the path of a ``.txt`` (``#`` = landmark) or PNG."""
@@ -128,6 +129,8 @@ class FormationConfig(EnvConfig):
         from phalanx.envs.formation import FormationEnv
 
         kwargs = _without_layout_sizes(self.kwargs(), ("height", "width", "n_agents", "n_teams"))
+        if self.shape != "random" or self.layout is not None:
+            kwargs.pop("n_landmarks")
         return FormationEnv(num_envs=num_envs, device=device, seed=seed, **kwargs)
 
 

@@ -10,7 +10,9 @@ trained agent count).
 Options besides ``env.*`` (and any other config key, checked against the schema):
 ``episodes=N`` (default ``eval.final_episodes``), ``opponent=self|random|scripted|<run_dir>``
 (two-team envs; default the training opponent; ``self`` = the run's own second team, or a
-mirror of its first team when that one was a bot), ``gif=true`` (write ``eval.gif``).
+mirror of its first team when that one was a bot), ``gif=true`` (write ``eval.gif``),
+``tag=<name>`` (write ``eval_<name>.json`` / ``eval_<name>.gif`` instead, e.g. one per
+zero-shot shape; ``phalanx report`` shows every tag as columns).
 """
 
 from __future__ import annotations
@@ -26,7 +28,7 @@ from phalanx.config import eval_num_envs, load, validate
 from phalanx.evaluation import env_task, run_episodes
 from phalanx.teams import build_learners, joint_policy
 
-OPTIONS = ("episodes", "opponent", "gif")
+OPTIONS = ("episodes", "opponent", "gif", "tag")
 
 
 def evaluation_config(
@@ -41,6 +43,7 @@ def evaluation_config(
     cfg.eval.env = {}
     options: dict[str, Any] = {"episodes": cfg.eval.final_episodes, "opponent": cfg.opponent}
     options["gif"] = False
+    options["tag"] = None
     for override in overrides:
         key, sep, value = override.partition("=")
         if not sep:
@@ -50,6 +53,9 @@ def evaluation_config(
         else:
             cfg = OmegaConf.merge(cfg, OmegaConf.from_dotlist([override]))
     cfg.opponent = str(options["opponent"])
+    tag = options["tag"]
+    if tag is not None and not str(tag).replace("_", "").replace("-", "").isalnum():
+        raise ValueError(f"tag must be letters, digits, '-' or '_', got {tag!r}.")
     if not isinstance(options["episodes"], int) or options["episodes"] < 1:
         raise ValueError(f"episodes must be a positive integer, got {options['episodes']!r}.")
     validate(cfg)
@@ -105,9 +111,10 @@ def evaluate_run(run_dir: str | Path, overrides: list[str] | tuple[str, ...] = (
         bool(options["gif"]),
         max_steps=env_cfg.episode_limit,
     )
+    stem = "eval" if options["tag"] is None else f"eval_{options['tag']}"
     if frames:
         from phalanx.envs.render import save_gif
 
-        save_gif(frames, run_dir / "eval.gif", fps=cfg.eval.gif_fps)
-    (run_dir / "eval.json").write_text(json.dumps(fields, indent=2) + "\n")
+        save_gif(frames, run_dir / f"{stem}.gif", fps=cfg.eval.gif_fps)
+    (run_dir / f"{stem}.json").write_text(json.dumps(fields, indent=2) + "\n")
     return fields

@@ -5,10 +5,17 @@ folder below it holding a ``summary.json`` is a run. Runs are grouped into setti
 same algo, and the same values of the config keys that vary between runs of that env and algo
 (seed and bookkeeping keys excepted), so ``-m seed=0,1,2 env.view_radius=2,4`` gives two rows
 per algorithm. Each row shows, for every final-evaluation field, ``mean ± std`` over the seeds
-(std: sample standard deviation, n - 1 in the denominator; 0 for a single seed).
+(std: sample standard deviation, n - 1 in the denominator; 0 for a single seed), and the main
+field of every tagged evaluation (``phalanx evaluate <run> tag=x ...`` -> ``eval_x.json`` ->
+column ``x: coverage``).
 
-Writes ``<dir>/report.md`` (the table) and ``<dir>/report.png`` (the main evaluation metric and
-the training return against frames, mean and ±1 std band over seeds per setting).
+Writes ``<dir>/report.md`` (the table), ``<dir>/report.png`` (the main evaluation metric and
+the training return against frames, mean and ±1 std band over seeds per setting) and
+``<dir>/marl_eval.json``: the evaluations in the JSON layout of InstaDeep's marl-eval (the one
+BenchMARL exports), ``{env: {task: {algo: {"run_<seed>": {"step_<i>": {"step_count": frames,
+<metric>: [value]}, "absolute_metrics": {<metric>: [value]}}}}}}``, with the task named by the
+setting's varying keys (``default`` when none) and one value per evaluation (its mean over
+episodes).
 """
 
 from __future__ import annotations
@@ -38,6 +45,8 @@ IGNORED_KEYS = (
 )
 #: evaluation fields shown, in this order, when present.
 FIELDS = ("coverage", "success_rate", "win_rate", "alive_ratio", "return", "steps")
+#: the field a tagged evaluation shows (the first present).
+MAIN_FIELDS = ("coverage", "win_rate", "return")
 PLOTTED = (
     ("eval/coverage", "eval/win_rate", "eval/return"),
     ("train/episode_return", "train/reward"),
@@ -52,6 +61,8 @@ class Run:
     summary: dict[str, Any]
     config: dict[str, Any]
     metrics: list[dict[str, float]] = field(default_factory=list)
+    tagged: dict[str, dict[str, float]] = field(default_factory=dict)
+    """Tag -> fields of ``eval_<tag>.json`` (``phalanx evaluate ... tag=<tag>``)."""
 
 
 @dataclass
@@ -90,6 +101,10 @@ def find_runs(root: str | Path) -> list[Run]:
                 summary=json.loads(summary_path.read_text()),
                 config=_flatten(config),
                 metrics=read_metrics(run_dir / "metrics.csv"),
+                tagged={
+                    path.stem.removeprefix("eval_"): json.loads(path.read_text())
+                    for path in sorted(run_dir.glob("eval_*.json"))
+                },
             )
         )
     if not runs:
@@ -146,6 +161,10 @@ def summarize_settings(settings: dict[str, list[Run]]) -> list[dict[str, Any]]:
             values = [run.summary["eval"][name] for run in runs if name in run.summary["eval"]]
             if values:
                 row[name] = mean_std(values)
+        for tag in sorted({tag for run in runs for tag in run.tagged}):
+            fields = [run.tagged[tag] for run in runs if tag in run.tagged]
+            main = next((name for name in MAIN_FIELDS if name in fields[0]), "return")
+            row[f"{tag}: {main}"] = mean_std([entry[main] for entry in fields])
         rows.append(row)
     return rows
 
@@ -153,6 +172,7 @@ def summarize_settings(settings: dict[str, list[Run]]) -> list[dict[str, Any]]:
 def markdown_table(rows: list[dict[str, Any]]) -> str:
     """The rows as a markdown table (fields no row has are left out)."""
     fields = [name for name in FIELDS if any(name in row for row in rows)]
+    fields += sorted({name for row in rows for name in row if ": " in name})
     header = ["setting", "seeds", "frames", "wall time (s)", *fields]
     lines = ["| " + " | ".join(header) + " |", "|" + "---|" * len(header)]
     for row in rows:
@@ -203,13 +223,50 @@ def plot_settings(settings: dict[str, list[Run]], path: Path) -> Path:
     return path
 
 
+def _task_name(label: str) -> str:
+    return label.split(" (", 1)[1].rstrip(")") if " (" in label else "default"
+
+
+def marl_eval_data(settings: dict[str, list[Run]]) -> dict[str, Any]:
+    """The runs' evaluations in marl-eval's layout (see the module docstring)."""
+    data: dict[str, Any] = {}
+    for label, runs in settings.items():
+        for run in runs:
+            env, algo = run.summary["env"], run.summary["algo"]
+            task = data.setdefault(env, {}).setdefault(_task_name(label), {})
+            steps = [row for row in run.metrics if any(k.startswith("eval/") for k in row)]
+            entry = {
+                f"step_{index}": {
+                    "step_count": int(row["frames"]),
+                    **{
+                        name.removeprefix("eval/"): [value]
+                        for name, value in row.items()
+                        if name.startswith("eval/") and not name.endswith("_std")
+                    },
+                }
+                for index, row in enumerate(steps)
+            }
+            entry["absolute_metrics"] = {
+                name: [value]
+                for name, value in run.summary["eval"].items()
+                if not name.endswith("_std")
+            }
+            task.setdefault(algo, {})[f"run_{run.summary['seed']}"] = entry
+    return data
+
+
 def report(root: str | Path) -> Report:
     """Build the report of every run under ``root``; writes ``report.md`` and ``report.png``."""
     root = Path(root)
     settings = group_settings(find_runs(root))
     rows = summarize_settings(settings)
     table = markdown_table(rows)
-    files = {"table": root / "report.md", "plot": root / "report.png"}
+    files = {
+        "table": root / "report.md",
+        "plot": root / "report.png",
+        "marl_eval": root / "marl_eval.json",
+    }
     files["table"].write_text(table + "\n")
     plot_settings(settings, files["plot"])
+    files["marl_eval"].write_text(json.dumps(marl_eval_data(settings), indent=1) + "\n")
     return Report(rows=rows, table=table, files=files)

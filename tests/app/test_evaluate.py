@@ -26,6 +26,8 @@ def test_evaluate_on_a_larger_grid_with_more_agents(formation_run: Path, capsys)
     assert fields["episodes"] == 3
     assert 0.0 <= fields["coverage"] <= 1.0 and 1 <= fields["steps"] <= 6
     assert json.loads((formation_run / "eval.json").read_text()) == fields
+    tagged = evaluate_run(formation_run, ["env.shape=x", "env.n_agents=5", "episodes=2", "tag=x"])
+    assert json.loads((formation_run / "eval_x.json").read_text()) == tagged
 
 
 @pytest.mark.parametrize("opponent", ["random", "scripted", "self"])

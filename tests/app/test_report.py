@@ -27,6 +27,7 @@ def _fake_run(path: Path, *, algo: str, seed: int, view: int, coverage: float) -
         f"{i},{10 * i},{coverage * i / 3}\n" for i in range(1, 4)
     )
     (path / "metrics.csv").write_text(rows)
+    (path / "eval_x.json").write_text(json.dumps({"coverage": coverage / 2, "steps": 9.0}))
 
 
 def test_report_means_and_std_over_seeds(tmp_path: Path, capsys) -> None:
@@ -56,8 +57,17 @@ def test_report_means_and_std_over_seeds(tmp_path: Path, capsys) -> None:
     )
     assert rows["formation / random"]["seeds"] == 3
     assert "| formation / random | 3 | 100 | 11 ± 1 | 0.200 ± 0.100 |" in result.table
+    zero_shot = rows["formation / random"]["x: coverage"]
+    assert math.isclose(zero_shot[0], 0.1) and math.isclose(zero_shot[1], 0.05)
+    assert "x: coverage" in result.table.splitlines()[0]
     assert (tmp_path / "report.md").read_text().strip() == result.table
     assert (tmp_path / "report.png").stat().st_size > 0
+    exported = json.loads((tmp_path / "marl_eval.json").read_text())
+    random_runs = exported["formation"]["default"]["random"]
+    assert sorted(random_runs) == ["run_0", "run_1", "run_2"]
+    assert random_runs["run_1"]["absolute_metrics"]["coverage"] == [0.3]
+    assert random_runs["run_1"]["step_2"] == {"step_count": 30, "coverage": [0.3 * 3 / 3]}
+    assert "env.view_radius=3" in exported["formation"]
     assert main(["report", str(tmp_path)]) == 0
     assert result.table in capsys.readouterr().out
 
