@@ -51,6 +51,7 @@ from phalanx.checkpoint import (
     save_checkpoint,
     set_rng_state,
 )
+from phalanx.collectors import make_collector
 from phalanx.config import (
     eval_env_config,
     eval_num_envs,
@@ -164,7 +165,6 @@ def resume_config(run_dir: str | Path, overrides: list[str] | tuple[str, ...] = 
 
 def setup(cfg: DictConfig, run_dir: str | Path | None, checkpoint: dict | None = None) -> Run:
     """Build the envs, learners and collector of a run (restored from ``checkpoint`` if given)."""
-    from phalanx.collectors import make_collector
     from phalanx.envs.configs import ENVS
     from phalanx.losses import ALGOS
 
@@ -175,11 +175,7 @@ def setup(cfg: DictConfig, run_dir: str | Path | None, checkpoint: dict | None =
     env_name, algo_name = schema_name(cfg.env, ENVS), schema_name(cfg.algo, ALGOS)
     run_dir = Path(run_dir) if run_dir is not None else default_run_dir(env_name, algo_name)
     run_dir.mkdir(parents=True, exist_ok=True)
-    env_cfg = OmegaConf.to_object(cfg.env)
-    env = env_cfg.build(num_envs=cfg.collector.num_envs, device=device, seed=cfg.seed)
-    eval_env = eval_env_config(cfg).build(
-        num_envs=eval_num_envs(cfg), device=device, seed=cfg.seed + cfg.eval.seed_offset
-    )
+    env_cfg, env, eval_env = build_envs(cfg, device)
     learners = build_learners(
         env,
         algo_cfg=cfg.algo,
@@ -189,9 +185,8 @@ def setup(cfg: DictConfig, run_dir: str | Path | None, checkpoint: dict | None =
         seed=cfg.seed,
     )
     frozen = frozen_groups(env, cfg.opponent)
-    if checkpoint is not None:
-        for group, state in checkpoint["learners"].items():
-            learners[group].load_state_dict(state)
+    for group, state in (checkpoint or {}).get("learners", {}).items():
+        learners[group].load_state_dict(state)
     frames_per_batch = (
         cfg.collector.frames_per_batch or cfg.collector.num_envs * env_cfg.episode_limit
     )
@@ -226,6 +221,17 @@ def setup(cfg: DictConfig, run_dir: str | Path | None, checkpoint: dict | None =
     if checkpoint is not None:
         _restore(run, checkpoint, logger)
     return run
+
+
+def build_envs(cfg: DictConfig, device: torch.device) -> tuple[Any, EnvBase, EnvBase]:
+    """The env config, the training env (``collector.num_envs`` sub-envs) and the evaluation
+    env (``eval.env`` changes applied), seeded from ``seed``."""
+    env_cfg = OmegaConf.to_object(cfg.env)
+    env = env_cfg.build(num_envs=cfg.collector.num_envs, device=device, seed=cfg.seed)
+    eval_env = eval_env_config(cfg).build(
+        num_envs=eval_num_envs(cfg), device=device, seed=cfg.seed + cfg.eval.seed_offset
+    )
+    return env_cfg, env, eval_env
 
 
 def _restore(run: Run, checkpoint: dict, logger) -> None:
