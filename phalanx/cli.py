@@ -70,17 +70,14 @@ def _config_overrides(argv: Sequence[str]) -> list[list[str]]:
 
     plain = [arg for arg in argv if not arg.startswith("-")]
     parsed = OverridesParser.create().parse_overrides(plain)
+    sweeps = [o for o in parsed if o.is_sweep_override()]
     base = [o.input_line for o in parsed if not o.is_sweep_override()]
-    for override in parsed:
-        if override.is_sweep_override():
-            first = next(iter(override.sweep_string_iterator()))
-            base.append(f"{override.get_key_element()}={first}")
-    checks = [base]
-    for _index, override in enumerate(parsed):
-        if override.is_sweep_override():
-            for value in override.sweep_string_iterator():
-                key = override.get_key_element()
-                checks.append([o for o in base if not o.startswith(f"{key}=")] + [f"{key}={value}"])
+    firsts = {o.get_key_element(): next(iter(o.sweep_string_iterator())) for o in sweeps}
+    checks = [base + [f"{key}={value}" for key, value in firsts.items()]]
+    for override in sweeps:
+        key = override.get_key_element()
+        others = [f"{k}={v}" for k, v in firsts.items() if k != key]
+        checks += [base + others + [f"{key}={v}"] for v in override.sweep_string_iterator()]
     return checks
 
 
