@@ -58,7 +58,9 @@ def main() -> None:
     for _ in range(args.updates):
         learner._optimizer_step()
     update_s = (time.perf_counter() - start) / args.updates
-    # per-agent nets train batch rows per agent; joint nets batch team rows of n agents each
+    # agent memories hold one agent per row, team memories (joint nets) n agents per row;
+    # per-agent nets train one minibatch per agent
+    agents_per_row = 1 if learner.layout == "agent" else args.agents
     per_row = 1 if learner.layout == "agent" and learner.net.share_params else args.agents
     print(
         json.dumps(
@@ -69,7 +71,7 @@ def main() -> None:
                 "batch": args.batch,
                 "threads": args.threads,
                 "collect_agent_steps_per_s": round(frames * iterations * args.agents / collect_s),
-                "extend_agent_transitions_per_s": round(stored / extend_s),
+                "extend_agent_transitions_per_s": round(stored * agents_per_row / extend_s),
                 "updates_per_s": round(1 / update_s, 2),
                 "agent_transitions_trained_per_s": round(args.batch * per_row / update_s),
             }
