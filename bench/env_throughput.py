@@ -57,22 +57,27 @@ def rss_mb() -> float:
     return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
 
 
-def timed_trials(run_steps, steps: int) -> list[float]:
-    """Seconds per step of ``TRIALS`` calls of ``run_steps(steps)``."""
-    durations = []
+def timed_trials(run_steps, steps: int) -> tuple[list[float], list[float]]:
+    """Wall and CPU seconds per step of ``TRIALS`` calls of ``run_steps(steps)``."""
+    wall, cpu = [], []
     for _ in range(TRIALS):
-        start = time.perf_counter()
+        start, start_cpu = time.perf_counter(), time.process_time()
         run_steps(steps)
-        durations.append((time.perf_counter() - start) / steps)
-    return durations
+        wall.append((time.perf_counter() - start) / steps)
+        cpu.append((time.process_time() - start_cpu) / steps)
+    return wall, cpu
 
 
-def summarize(per_step: list[float], agents_per_step: float) -> dict[str, float]:
-    median = statistics.median(per_step)
+def summarize(timings: tuple[list[float], list[float]], agents_per_step: float) -> dict:
+    """Median wall-clock rate, fastest trial, and the rate per CPU-second of this process
+    (less sensitive to other processes on the machine)."""
+    wall, cpu = timings
+    median = statistics.median(wall)
     return {
         "ms_per_step": round(median * 1e3, 3),
         "agent_steps_per_s": round(agents_per_step / median),
-        "best_agent_steps_per_s": round(agents_per_step / min(per_step)),
+        "best_agent_steps_per_s": round(agents_per_step / min(wall)),
+        "agent_steps_per_cpu_s": round(agents_per_step / statistics.median(cpu)),
     }
 
 
@@ -125,11 +130,11 @@ def run_phalanx(name: str, mode: str, num_envs: int, sizes: dict) -> dict:
             alive_counts.append(sum(current[g, flag].float().mean().item() for g in env.group_map))
 
     run_steps(3)
-    per_step = timed_trials(run_steps, steps)
+    timings = timed_trials(run_steps, steps)
     share = statistics.mean(alive_counts) / len(env.group_map)
     if name == "formation":
         share = 1.0 - share  # the formation flag is "committed": report the share still moving
-    return summarize(per_step, agents) | {
+    return summarize(timings, agents) | {
         "agents_per_step": agents,
         "alive_share": round(share, 3),
         "obs_bytes_per_step": out_bytes,
@@ -148,14 +153,15 @@ def run_collector(env, agents: int, sizes: dict) -> dict:
     iterator = iter(collector)
     batch = next(iterator)  # warm-up batch (allocates the collector's buffers)
     batch_bytes = batch.bytes()
-    per_step = []
+    wall, cpu = [], []
     for _ in range(TRIALS):
-        start = time.perf_counter()
+        start, start_cpu = time.perf_counter(), time.process_time()
         for _ in range(batches):
             next(iterator)
-        per_step.append((time.perf_counter() - start) / (batches * steps_per_batch))
+        wall.append((time.perf_counter() - start) / (batches * steps_per_batch))
+        cpu.append((time.process_time() - start_cpu) / (batches * steps_per_batch))
     collector.shutdown()
-    return summarize(per_step, agents) | {
+    return summarize((wall, cpu), agents) | {
         "agents_per_step": agents,
         "frames_per_batch": frames_per_batch,
         "collector_batch_bytes": batch_bytes,
@@ -205,19 +211,20 @@ def run_magent2(mode: str, sizes: dict) -> dict:
     start_agents = len(env.agents)
     run_steps(3)
     counts.clear()
-    per_step = []
+    wall, cpu = [], []
     for _ in range(TRIALS):
         first = len(counts)
-        start = time.perf_counter()
+        start, start_cpu = time.perf_counter(), time.process_time()
         run_steps(steps)
-        elapsed = time.perf_counter() - start
-        per_step.append(elapsed / sum(counts[first:]))
-    median = statistics.median(per_step)
+        wall.append((time.perf_counter() - start) / sum(counts[first:]))
+        cpu.append((time.process_time() - start_cpu) / sum(counts[first:]))
+    median = statistics.median(wall)
     view_shape = env.observation_space(env.possible_agents[0]).shape
     return {
         "ms_per_step": round(median * statistics.mean(counts) * 1e3, 3),
         "agent_steps_per_s": round(1 / median),
-        "best_agent_steps_per_s": round(1 / min(per_step)),
+        "best_agent_steps_per_s": round(1 / min(wall)),
+        "agent_steps_per_cpu_s": round(1 / statistics.median(cpu)),
         "agents_at_start": start_agents,
         "agents_per_step": round(statistics.mean(counts), 1),
         "alive_share": round(statistics.mean(counts) / start_agents, 3),
