@@ -27,16 +27,20 @@ Episode end        terminated when a team has no living agent, truncated at ``ma
 
 Order within a step: shots resolve on the positions at the start of the step (two shooters
 on one target both hit; mutual shots both land), then the dead are removed (they no longer
-occupy cells), then the living move with :func:`~phalanx.envs.grid.resolve_moves` (a move into
-a wall, the border or a cell occupied at the start of the step fails; one random winner per
-contested free cell) and turn.
+occupy cells), then the living move by the rules of :func:`~phalanx.envs.grid.resolve_moves`
+(a move into a wall, the border or a cell occupied at the start of the step fails; one winner,
+drawn with the env's seeded generator, per contested free cell) and turn. The moves are
+re-implemented here on flat cell indices for speed; the tests check them against
+``resolve_moves``.
 
 Per-group ``terminated`` is True for dead agents and for everyone once the episode
 terminates; per-group ``truncated`` is True for the living at truncation. Only the root
 ``done`` ends (and resets) an episode, so torchrl's collectors keep stepping envs with dead
 agents in them.
 
-Speed: all ``2n`` agents of both teams are handled as one batch. The eight observation planes
+Speed: all ``2n`` agents of both teams are handled as one batch, on a flat grid padded with
+wall, so moves and shots are single gathers/scatters with no bounds checks and no
+``.item()`` syncs. The eight observation planes
 of a cell are packed into the eight bits of one byte, so every agent's view is one
 ``index_select`` of its ``2k+1`` window rows (runs of ``2k+1`` bytes of the flat grid)
 followed by one masked copy per channel that unpacks the bits.
@@ -241,12 +245,18 @@ class BattleEnv(GridEnvBase):
         self._corner_shift = -radius * width - radius
         self._is_blue = torch.arange(self.n_agents, device=device) >= self.n_red
         self._order_offset = self._is_blue.long() * self._order_cells
-        self._order_starts = torch.tensor([0, self._order_cells], device=device).view(1, 2, 1)
-        # Bit c of a cell's byte is observation channel c.
-        team_bits = torch.tensor([[1 << 1, 1 << 2], [1 << 2, 1 << 1]], device=device)
-        self._team_code = team_bits[:, self._is_blue.long()]  # [view order, N]
-        self._facing_code = 1 << (4 + torch.arange(4, device=device))
-        self._wounded_code = 1 << 3
+        self._order_starts = torch.tensor([0, self._order_cells], device=device)
+        self._agent_index = torch.arange(self.n_agents, device=device)
+        # Bit c of a cell's byte is observation channel c. code[state, agent, order] is the
+        # byte agent i writes into view order `order`, state = facing * 2 + wounded (and
+        # state 8 for the dead, who write nothing).
+        team_bits = torch.tensor([[1 << 1, 1 << 2], [1 << 2, 1 << 1]])  # [agent team, order]
+        facing = torch.arange(4).repeat_interleave(2)
+        wounded = torch.arange(2).repeat(4)
+        state_bits = torch.cat([(1 << (4 + facing)) + (wounded << 3), torch.zeros(1).long()])
+        code = team_bits[self._is_blue.long().cpu()].unsqueeze(0) + state_bits.view(-1, 1, 1)
+        code[-1] = 0
+        self._code = code.to(torch.uint8).to(device)
         self._facing_step = (FACING_DELTA[:, 0] * width + FACING_DELTA[:, 1]).to(device)
         self._action_step = (ACTION_DELTA[:, 0] * width + ACTION_DELTA[:, 1]).to(device)
         self._action_turn = ACTION_TURN.to(device)
@@ -410,11 +420,10 @@ class BattleEnv(GridEnvBase):
         """``[B, N, 8, S, S]`` uint8 views of every agent (zeros for the dead)."""
         batch, n = self.num_envs, self.n_agents
         alive, cell = self._alive, self._cell
-        code = self._team_code + self._facing_code[self._facing].unsqueeze(1)
-        code = code + (self._hp < self.max_hp).unsqueeze(1) * self._wounded_code
-        code = (code * alive.unsqueeze(1)).to(torch.uint8)
-        order_cell = cell.unsqueeze(1) + self._order_starts
-        cells = self._wall_bits.scatter_add(1, order_cell.view(batch, 2 * n), code.view(batch, -1))
+        state = torch.where(alive, self._facing * 2 + (self._hp < self.max_hp), 8)
+        code = self._code[state, self._agent_index]  # [B, N, order]
+        order_cell = cell.unsqueeze(-1) + self._order_starts
+        cells = self._wall_bits.scatter_add(1, order_cell.view(batch, -1), code.view(batch, -1))
         corner = torch.where(alive, cell + self._corner_shift, self._zero_corner)
         corner = corner + self._order_offset + self._env_offset
         # Every window row is a run of S bytes: read them as rows of an overlapping strided
