@@ -245,8 +245,15 @@ def _restore(run: Run, checkpoint: dict, logger) -> None:
 
 
 def run_loop(run: Run) -> dict[str, Any]:
-    """Iterate the collector until the frame budget (or ``train.stop_after_iterations``)."""
+    """Iterate the collector until the frame budget (or ``train.stop_after_iterations``).
+
+    When no group trains (``random``, ``greedy``, ``scripted`` against a bot), there is nothing
+    to collect for: the run goes straight to its final evaluation (``frames`` = 0).
+    """
     cfg = run.cfg
+    if not run.trained:
+        run.collector.shutdown()
+        return finish(run)
     stop_after = cfg.train.stop_after_iterations
     progress = tqdm(
         total=cfg.train.total_frames,

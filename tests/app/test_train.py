@@ -114,3 +114,11 @@ def test_eval_env_changes_only_the_evaluation_env(tmp_path: Path, tiny: dict) ->
     run.collector.shutdown()
     assert (run.env.height, run.env.width) == (8, 8)
     assert (run.eval_env.height, run.eval_env.width) == (12, 14)
+
+
+def test_bots_skip_training_and_only_evaluate(tmp_path: Path, tiny: dict) -> None:
+    overrides = [o for o in tiny["formation"] if not o.startswith("algo")]
+    summary = tiny["train"](tmp_path / "greedy", [*overrides, "algo=greedy"])
+    assert summary["frames"] == 0 and summary["algo"] == "greedy"
+    assert 0.0 <= summary["eval"]["coverage"] <= 1.0
+    assert read_metrics(tmp_path / "greedy" / "metrics.csv") == []
