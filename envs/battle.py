@@ -142,7 +142,7 @@ class BattleEnv(GridEnvBase):
         n_per_team: agents per team (taken from ``layout`` when one is given).
         view_radius: ``k``; views are ``(2k+1) x (2k+1)``.
         max_steps: truncation horizon.
-        hp: hits an agent survives minus one (dies on the ``hp``-th hit).
+        hp: hit points; an agent dies on its ``hp``-th hit.
         obstacle_density: share of the cells outside the spawn squares that become walls
             (redrawn at every reset; random maps only).
         layout: ASCII map (``#`` wall, ``.`` floor, ``R`` red facing east, ``B`` blue facing

@@ -91,6 +91,10 @@ class ScriptedBattlePolicy(TensorDictModuleBase):
     def act(self, observation: Tensor, facing: Tensor) -> Tensor:
         """Actions ``[M]`` from views ``[M, C, S, S]`` and facings ``[M]``."""
         agents, _, side, _ = observation.shape
+        if side < 3:
+            raise ValueError(
+                f"ScriptedBattlePolicy needs view_radius >= 1 (views of side >= 3), got side {side}."
+            )
         radius = side // 2
         device = observation.device
         span = torch.arange(side, device=device) - radius

@@ -72,6 +72,8 @@ def test_bad_arguments_raise():
         ScriptedBattlePolicy(group="green")
     with pytest.raises(ValueError, match="'north'"):
         ScriptedBattlePolicy(group="red", enemy_side="north")
+    with pytest.raises(ValueError, match="side 1"):
+        ScriptedBattlePolicy(group="red").act(torch.zeros(2, 8, 1, 1), torch.zeros(2).long())
 
 
 def win_rate(scripted_red: bool, episodes: int = 10, seed: int = 0) -> float:
