@@ -93,7 +93,8 @@ class ScriptedBattlePolicy(TensorDictModuleBase):
         agents, _, side, _ = observation.shape
         if side < 3:
             raise ValueError(
-                f"ScriptedBattlePolicy needs view_radius >= 1 (views of side >= 3), got side {side}."
+                "ScriptedBattlePolicy needs view_radius >= 1 (views of side >= 3), "
+                f"got side {side}."
             )
         radius = side // 2
         device = observation.device
