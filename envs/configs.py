@@ -14,11 +14,14 @@ Example::
     from phalanx.envs.configs import FormationConfig
 
     env = FormationConfig(height=20, width=20, shape="x").build(num_envs=4, device="cpu", seed=0)
+    battle = BattleConfig.from_yaml().build(num_envs=4, device="cpu", seed=0)  # env/battle.yaml
 """
 
 from __future__ import annotations
 
 import dataclasses
+import importlib.resources
+import os
 from dataclasses import dataclass, field
 from typing import Any, ClassVar
 
@@ -78,6 +81,19 @@ class EnvConfig:
     def episode_limit(self) -> int:
         """Most steps an episode can last (evaluation stops there)."""
         return self.max_steps
+
+    @classmethod
+    def from_yaml(cls, path: str | os.PathLike | None = None) -> EnvConfig:
+        """The config with the values of a YAML file (default ``configs/env/<name>.yaml``,
+        the Hydra entry of this class); unknown keys or wrong types raise."""
+        from omegaconf import OmegaConf
+
+        if path is None:
+            name = next(name for name, config in ENVS.items() if config is cls)
+            path = importlib.resources.files("phalanx.configs") / "env" / f"{name}.yaml"
+        values = OmegaConf.load(str(path))
+        values.pop("defaults", None)
+        return OmegaConf.to_object(OmegaConf.merge(OmegaConf.structured(cls), values))
 
     def kwargs(self) -> dict[str, Any]:
         """The dataclass fields as keyword arguments (plain containers, no OmegaConf nodes)."""

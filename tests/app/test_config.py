@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 from pathlib import Path
 
 import pytest
@@ -68,6 +69,23 @@ def test_saved_config_round_trips(tmp_path: Path) -> None:
     assert loaded.env.view_radius == 4 and loaded.algo.double_dqn
     with pytest.raises(Exception, match="heigth"):
         loaded.env.heigth = 3
+
+
+@pytest.mark.parametrize("env", sorted(ENVS))
+def test_env_configs_load_from_their_yaml(env: str) -> None:
+    config = ENVS[env].from_yaml()
+    assert isinstance(config, ENVS[env])
+    values = OmegaConf.load(CONFIG_DIR / "env" / f"{env}.yaml")
+    assert list(values.pop("defaults")) == [f"{env}_config", "_self_"]
+    assert set(values) == {field.name for field in dataclasses.fields(config)}
+
+
+def test_env_config_from_a_yaml_file(tmp_path: Path) -> None:
+    (tmp_path / "mine.yaml").write_text("height: 9\nwidth: 11\n")
+    assert (FormationConfig.from_yaml(tmp_path / "mine.yaml").height, 11) == (9, 11)
+    (tmp_path / "typo.yaml").write_text("heigth: 9\n")
+    with pytest.raises(Exception, match="heigth"):
+        FormationConfig.from_yaml(tmp_path / "typo.yaml")
 
 
 def test_python_configs_check_values() -> None:
