@@ -23,6 +23,7 @@ use ``--threads`` threads (default 2). Run ``python bench/env_throughput.py [--q
 from __future__ import annotations
 
 import argparse
+import itertools
 import json
 import os
 import platform
@@ -57,27 +58,28 @@ def rss_mb() -> float:
     return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
 
 
-def timed_trials(run_steps, steps: int) -> tuple[list[float], list[float]]:
-    """Wall and CPU seconds per step of ``TRIALS`` calls of ``run_steps(steps)``."""
+def timed_trials(run_steps, steps: int, trials: int = TRIALS) -> tuple[list[float], list[float]]:
+    """Agent-steps per wall-clock second and per CPU second of this process, one per trial of
+    ``run_steps(steps)`` (which returns the agent-steps it made)."""
     wall, cpu = [], []
-    for _ in range(TRIALS):
+    for _ in range(trials):
         start, start_cpu = time.perf_counter(), time.process_time()
-        run_steps(steps)
-        wall.append((time.perf_counter() - start) / steps)
-        cpu.append((time.process_time() - start_cpu) / steps)
+        agent_steps = run_steps(steps)
+        wall.append(agent_steps / (time.perf_counter() - start))
+        cpu.append(agent_steps / max(time.process_time() - start_cpu, 1e-9))
     return wall, cpu
 
 
-def summarize(timings: tuple[list[float], list[float]], agents_per_step: float) -> dict:
+def summarize(rates: tuple[list[float], list[float]], agents_per_step: float) -> dict:
     """Median wall-clock rate, fastest trial, and the rate per CPU-second of this process
     (less sensitive to other processes on the machine)."""
-    wall, cpu = timings
+    wall, cpu = rates
     median = statistics.median(wall)
     return {
-        "ms_per_step": round(median * 1e3, 3),
-        "agent_steps_per_s": round(agents_per_step / median),
-        "best_agent_steps_per_s": round(agents_per_step / min(wall)),
-        "agent_steps_per_cpu_s": round(agents_per_step / statistics.median(cpu)),
+        "ms_per_step": round(agents_per_step / median * 1e3, 3),
+        "agent_steps_per_s": round(median),
+        "best_agent_steps_per_s": round(max(wall)),
+        "agent_steps_per_cpu_s": round(statistics.median(cpu)),
     }
 
 
@@ -98,43 +100,49 @@ def tensor_bytes(obj: Any) -> int:
     return sum(v.numel() * v.element_size() for v in vars(obj).values() if torch.is_tensor(v))
 
 
+def phalanx_runner(env, mode: str, alive_counts: list[float]):
+    """``run_steps(count) -> agent-steps`` on preset random actions: ``raw`` calls
+    ``env._step``, ``step`` calls ``env.step_and_maybe_reset`` (what collectors call)."""
+    agents = sum(len(agents) for agents in env.group_map.values()) * env.num_envs
+    actions = [env.full_action_spec.rand() for _ in range(8)]
+    state = {"td": env.reset()}
+
+    def alive_share(td) -> float:
+        flags = [td[group, env.flag_key].float().mean().item() for group in env.group_map]
+        return statistics.mean(flags)
+
+    def run_steps(count: int) -> int:
+        current = state["td"]
+        for i in range(count):
+            if mode == "raw":
+                current = env._step(actions[i % 8])
+            else:
+                current.update(actions[i % 8])
+                _, current = env.step_and_maybe_reset(current)
+        if mode != "raw":
+            state["td"] = current
+        alive_counts.append(alive_share(current))
+        return count * agents
+
+    return run_steps
+
+
 def run_phalanx(name: str, mode: str, num_envs: int, sizes: dict) -> dict:
     import torch
 
     env = make_env(name, sizes, num_envs)
     agents = sum(len(agents) for agents in env.group_map.values()) * num_envs
-    td = env.reset()
-    out_bytes = td.bytes()
-    steps = sizes["steps"]
-    flag = env.flag_key
-    alive_counts: list[float] = []
+    out_bytes = env.reset().bytes()
     if mode == "collector":
         return run_collector(env, agents, sizes) | {"obs_bytes_per_step": out_bytes}
-    actions = [env.full_action_spec.rand() for _ in range(8)]
-    if mode == "raw":
-
-        def run_steps(count: int) -> None:
-            for i in range(count):
-                out = env._step(actions[i % 8])
-            alive_counts.append(sum(out[g, flag].float().mean().item() for g in env.group_map))
-
-    else:
-        state = {"td": td}
-
-        def run_steps(count: int) -> None:
-            current = state["td"]
-            for i in range(count):
-                current.update(actions[i % 8])
-                _, current = env.step_and_maybe_reset(current)
-            state["td"] = current
-            alive_counts.append(sum(current[g, flag].float().mean().item() for g in env.group_map))
-
+    alive_counts: list[float] = []
+    run_steps = phalanx_runner(env, mode, alive_counts)
     run_steps(3)
-    timings = timed_trials(run_steps, steps)
-    share = statistics.mean(alive_counts) / len(env.group_map)
+    rates = timed_trials(run_steps, sizes["steps"])
+    share = statistics.mean(alive_counts)
     if name == "formation":
         share = 1.0 - share  # the formation flag is "committed": report the share still moving
-    return summarize(timings, agents) | {
+    return summarize(rates, agents) | {
         "agents_per_step": agents,
         "alive_share": round(share, 3),
         "obs_bytes_per_step": out_bytes,
@@ -148,27 +156,27 @@ def run_collector(env, agents: int, sizes: dict) -> dict:
 
     steps_per_batch = max(2, sizes["steps"] // 4)
     frames_per_batch = env.num_envs * steps_per_batch
-    batches = sizes["collector_batches"]
     collector = Collector(env, policy=None, frames_per_batch=frames_per_batch, total_frames=-1)
     iterator = iter(collector)
     batch = next(iterator)  # warm-up batch (allocates the collector's buffers)
-    batch_bytes = batch.bytes()
-    wall, cpu = [], []
-    for _ in range(TRIALS):
-        start, start_cpu = time.perf_counter(), time.process_time()
+
+    def run_steps(batches: int) -> int:
         for _ in range(batches):
             next(iterator)
-        wall.append((time.perf_counter() - start) / (batches * steps_per_batch))
-        cpu.append((time.process_time() - start_cpu) / (batches * steps_per_batch))
+        return batches * steps_per_batch * agents
+
+    rates = timed_trials(run_steps, sizes["collector_batches"])
     collector.shutdown()
-    return summarize((wall, cpu), agents) | {
+    return summarize(rates, agents) | {
         "agents_per_step": agents,
         "frames_per_batch": frames_per_batch,
-        "collector_batch_bytes": batch_bytes,
+        "collector_batch_bytes": batch.bytes(),
     }
 
 
-def run_magent2(mode: str, sizes: dict) -> dict:
+def magent2_runner(mode: str, sizes: dict, counts: list[int]):
+    """MAgent2 battle_v4 ``run_steps(count) -> agent-steps`` (its living agents), through the
+    C++ ``GridWorld`` (``engine``) or the PettingZoo parallel API (``pz``)."""
     import numpy as np
 
     try:
@@ -178,59 +186,91 @@ def run_magent2(mode: str, sizes: dict) -> dict:
     env = battle_v4.parallel_env(map_size=sizes["magent2_map_size"], max_cycles=100_000)
     env.reset(seed=0)
     rng = np.random.default_rng(0)
-    steps = sizes["steps"]
+    grid, handles = env.env, env.handles
+    n_actions = grid.get_action_space(handles[0])[0]
+
+    def engine_steps(count: int) -> int:
+        total = 0
+        for _ in range(count):
+            for handle in handles:
+                n = grid.get_num(handle)
+                total += n
+                grid.set_action(handle, rng.integers(0, n_actions, n, dtype=np.int32))
+            grid.step()
+            for handle in handles:
+                grid.get_reward(handle)
+                grid.get_observation(handle)
+            grid.clear_dead()
+        counts.append(total / count)
+        return total
+
+    def pz_steps(count: int) -> int:
+        total = 0
+        for _ in range(count):
+            agents = env.agents
+            draws = rng.integers(0, n_actions, len(agents))
+            env.step({agent: int(a) for agent, a in zip(agents, draws, strict=True)})
+            total += len(agents)
+        counts.append(total / count)
+        return total
+
+    return (engine_steps if mode == "engine" else pz_steps), env
+
+
+def run_magent2(mode: str, sizes: dict) -> dict:
+    import numpy as np
+
     counts: list[int] = []
-    if mode == "engine":
-        grid, handles = env.env, env.handles
-        n_actions = grid.get_action_space(handles[0])[0]
-
-        def run_steps(count: int) -> None:
-            for _ in range(count):
-                total = 0
-                for handle in handles:
-                    n = grid.get_num(handle)
-                    total += n
-                    grid.set_action(handle, rng.integers(0, n_actions, n, dtype=np.int32))
-                grid.step()
-                for handle in handles:
-                    grid.get_reward(handle)
-                    grid.get_observation(handle)
-                grid.clear_dead()
-                counts.append(total)
-
-    else:
-        n_actions = env.action_space(env.agents[0]).n
-
-        def run_steps(count: int) -> None:
-            for _ in range(count):
-                agents = env.agents
-                draws = rng.integers(0, n_actions, len(agents))
-                env.step({agent: int(a) for agent, a in zip(agents, draws, strict=True)})
-                counts.append(len(agents))
-
+    run_steps, env = magent2_runner(mode, sizes, counts)
     start_agents = len(env.agents)
     run_steps(3)
     counts.clear()
-    wall, cpu = [], []
-    for _ in range(TRIALS):
-        first = len(counts)
-        start, start_cpu = time.perf_counter(), time.process_time()
-        run_steps(steps)
-        wall.append((time.perf_counter() - start) / sum(counts[first:]))
-        cpu.append((time.process_time() - start_cpu) / sum(counts[first:]))
-    median = statistics.median(wall)
+    rates = timed_trials(run_steps, sizes["steps"])
     view_shape = env.observation_space(env.possible_agents[0]).shape
-    return {
-        "ms_per_step": round(median * statistics.mean(counts) * 1e3, 3),
-        "agent_steps_per_s": round(1 / median),
-        "best_agent_steps_per_s": round(1 / min(wall)),
-        "agent_steps_per_cpu_s": round(1 / statistics.median(cpu)),
+    agents = statistics.mean(counts)
+    return summarize(rates, agents) | {
         "agents_at_start": start_agents,
-        "agents_per_step": round(statistics.mean(counts), 1),
-        "alive_share": round(statistics.mean(counts) / start_agents, 3),
+        "agents_per_step": round(agents, 1),
+        "alive_share": round(agents / start_agents, 3),
         "view_shape": list(view_shape),
-        "obs_bytes_per_step": int(statistics.mean(counts) * np.prod(view_shape) * 4),
+        "obs_bytes_per_step": int(agents * np.prod(view_shape) * 4),
     }
+
+
+def run_paired(sizes: dict, rounds: int = 5) -> dict:
+    """BattleEnv (largest ``num_envs``, raw and step) and MAgent2 (engine and PettingZoo)
+    measured in turns in one process, so that load from other processes hits all four alike;
+    ratios are the medians of the per-round ratios."""
+    num_envs = max(sizes["num_envs"])
+    unused: list = []
+    runners = {
+        "battle_raw": phalanx_runner(make_env("battle", sizes, num_envs), "raw", unused),
+        "battle_step": phalanx_runner(make_env("battle", sizes, num_envs), "step", unused),
+        "magent2_engine": magent2_runner("engine", sizes, unused)[0],
+        "magent2_pz": magent2_runner("pz", sizes, unused)[0],
+    }
+    for run_steps in runners.values():
+        run_steps(3)
+    wall: dict[str, list[float]] = {name: [] for name in runners}
+    cpu: dict[str, list[float]] = {name: [] for name in runners}
+    # Similar agent-steps per turn: MAgent2 runs one env, BattleEnv num_envs at once.
+    steps = {name: sizes["steps"] * (num_envs if "magent2" in name else 1) for name in runners}
+    for _ in range(rounds):
+        for name, run_steps in runners.items():
+            round_wall, round_cpu = timed_trials(run_steps, steps[name], trials=1)
+            wall[name] += round_wall
+            cpu[name] += round_cpu
+    out: dict[str, Any] = {"num_envs": num_envs, "rounds": rounds}
+    for name in runners:
+        out[f"{name}_agent_steps_per_s"] = round(statistics.median(wall[name]))
+        out[f"{name}_agent_steps_per_cpu_s"] = round(statistics.median(cpu[name]))
+    for ours, theirs in itertools.product(("battle_raw", "battle_step"), ("engine", "pz")):
+        for clock, rates in (("wall", wall), ("cpu", cpu)):
+            per_round = [
+                a / b for a, b in zip(rates[ours], rates[f"magent2_{theirs}"], strict=True)
+            ]
+            out[f"{ours}_vs_magent2_{theirs}_{clock}"] = round(statistics.median(per_round), 2)
+    return out
 
 
 def run_case(case: dict) -> dict:
@@ -239,7 +279,9 @@ def run_case(case: dict) -> dict:
     torch.set_num_threads(case["threads"])
     sizes = QUICK_SIZES if case["quick"] else FULL_SIZES
     rss_before = rss_mb()
-    if case["env"] == "magent2":
+    if case["env"] == "paired":
+        result = run_paired(sizes)
+    elif case["env"] == "magent2":
         result = run_magent2(case["mode"], sizes)
     else:
         result = run_phalanx(case["env"], case["mode"], case["num_envs"], sizes)
@@ -262,6 +304,7 @@ def cases(quick: bool, threads: int, skip_magent2: bool) -> list[dict]:
                 listed.append({"env": env, "mode": mode, "num_envs": num_envs})
     if not skip_magent2:
         listed += [{"env": "magent2", "mode": mode, "num_envs": 1} for mode in ("engine", "pz")]
+        listed.append({"env": "paired", "mode": "turns"})
     return [case | {"quick": quick, "threads": threads} for case in listed]
 
 
@@ -281,19 +324,20 @@ def spawn(case: dict) -> dict:
 
 
 def ratios(results: list[dict]) -> dict[str, float]:
-    def rate(env: str, mode: str) -> float | None:
-        rates = [r["agent_steps_per_s"] for r in results if (r["env"], r["mode"]) == (env, mode)]
+    """BattleEnv (its best ``num_envs``) over MAgent2, from the separate cases, by wall-clock
+    and CPU-time rates; the ``paired`` case has the same ratios measured in turns."""
+
+    def rate(env: str, mode: str, key: str) -> float | None:
+        rates = [r.get(key) for r in results if (r["env"], r["mode"]) == (env, mode)]
         rates = [r for r in rates if r]
         return max(rates) if rates else None
 
     out = {}
-    engine, pz = rate("magent2", "engine"), rate("magent2", "pz")
-    for mode in ("raw", "step", "collector"):
-        battle = rate("battle", mode)
-        if battle and engine:
-            out[f"battle_{mode}_best_num_envs_vs_magent2_engine"] = round(battle / engine, 2)
-        if battle and pz:
-            out[f"battle_{mode}_best_num_envs_vs_magent2_pettingzoo"] = round(battle / pz, 2)
+    for key, clock in (("agent_steps_per_s", "wall"), ("agent_steps_per_cpu_s", "cpu")):
+        for mode, theirs in itertools.product(("raw", "step", "collector"), ("engine", "pz")):
+            ours, base = rate("battle", mode, key), rate("magent2", theirs, key)
+            if ours and base:
+                out[f"battle_{mode}_vs_magent2_{theirs}_{clock}"] = round(ours / base, 2)
     return out
 
 
