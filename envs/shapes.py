@@ -15,7 +15,11 @@ A pattern is a bool mask ``[H, W]`` (True = landmark). Sources:
   a PNG (dark pixel, luminance < 128 after compositing on white, = landmark; one pixel one
   cell) or a bool tensor ``[h, w]``. Files and tensors keep their size and are centred on the
   grid; anything that does not fit, or holds no landmark, is a ``ValueError``.
-- :func:`spiral` and :func:`letter`: thin and thick test patterns for zero-shot evaluation.
+- :func:`spiral` and :func:`letter`: thin and thick test patterns for zero-shot evaluation,
+  also by name (:data:`ZERO_SHOT_NAMES`): "spiral" (1-cell lines, 1.75 turns: 115 landmarks on
+  40x40), "spiral2" (2-cell lines, one turn: 146 on 40x40) and "letter_a" ... "letter_z" (block
+  letters of 3-cell strokes: the 5x7 glyph scaled 3x, e.g. "letter_f" 126 landmarks, "letter_t"
+  99). Any name takes a stroke suffix ``"<name>:<stroke>"`` ("x:1", "spiral:2", "letter_e:4").
 """
 
 from __future__ import annotations
@@ -31,6 +35,8 @@ from torch import Tensor
 
 #: names accepted by :func:`named_shape`.
 SHAPE_NAMES = ("x", "o", "house", "dolphin", "mandala")
+#: zero-shot test shapes accepted by :func:`named_shape` besides :data:`SHAPE_NAMES`.
+ZERO_SHOT_NAMES = ("spiral", "spiral2", *(f"letter_{char.lower()}" for char in "AEFHLTUZ"))
 #: file suffixes accepted by :func:`load_shape`.
 SHAPE_SUFFIXES = (".txt", ".png")
 
@@ -198,23 +204,56 @@ _DRAWERS = {
 }
 
 
+def _zero_shot(name: str, height: int, width: int, stroke: int | None) -> Tensor:
+    if name.startswith("letter_"):
+        return letter(name[len("letter_") :], height, width, stroke=3 if stroke is None else stroke)
+    if name == "spiral2":
+        return spiral(height, width, stroke=2 if stroke is None else stroke, turns=1.0)
+    return spiral(height, width, stroke=1 if stroke is None else stroke, turns=1.75)
+
+
+def split_stroke(name: str) -> tuple[str, int | None]:
+    """``"<name>:<stroke>"`` -> ``(name, stroke)``; a plain name -> ``(name, None)``."""
+    base, sep, suffix = name.partition(":")
+    if not sep:
+        return name, None
+    if not suffix.isdigit() or int(suffix) < 1:
+        raise ValueError(f"shape {name!r}: the stroke after ':' must be a positive integer.")
+    return base, int(suffix)
+
+
+def is_named(name: str) -> bool:
+    """Whether ``name`` (with an optional ``:<stroke>``) is a named or zero-shot shape."""
+    base = name.partition(":")[0]
+    return base in _DRAWERS or base in ZERO_SHOT_NAMES
+
+
 def named_shape(name: str, height: int, width: int, stroke: int | None = None) -> Tensor:
-    """One of :data:`SHAPE_NAMES` rasterized to fill an ``height x width`` grid.
+    """A named shape rasterized to an ``height x width`` grid.
 
     Args:
-        name: "x" (two thick diagonals), "o" (a ring), "house" (outline with roof, door and
-            windows), "dolphin" (silhouette outline with an eye), "mandala" (rings, petals
-            and dots). All but the dolphin are drawn as distance fields around cell centres,
-            so they keep their mirror symmetries on every grid size.
-        stroke: line width in cells (default :func:`stroke_width`).
+        name: one of :data:`SHAPE_NAMES`, drawn to fill the grid: "x" (two thick diagonals),
+            "o" (a ring), "house" (outline with roof, door and windows), "dolphin" (silhouette
+            outline with an eye), "mandala" (rings, petals and dots); all but the dolphin are
+            distance fields around cell centres, so they keep their mirror symmetries on every
+            grid size. Or one of :data:`ZERO_SHOT_NAMES` (see the module docstring). A suffix
+            ``":<stroke>"`` sets the stroke (``"o:3"``).
+        stroke: line width in cells (default :func:`stroke_width`; zero-shot shapes: their own).
 
     Returns:
         ``[height, width]`` bool mask (CPU).
     """
     _check_size(height, width)
-    if name not in _DRAWERS:
-        raise ValueError(f"unknown shape name {name!r}; expected one of {', '.join(SHAPE_NAMES)}.")
-    return _DRAWERS[name](height, width, stroke_width(height, width) if stroke is None else stroke)
+    base, suffix = split_stroke(name) if isinstance(name, str) else (name, None)
+    stroke = suffix if stroke is None else stroke
+    if base in ZERO_SHOT_NAMES:
+        return _zero_shot(base, height, width, stroke)
+    if base not in _DRAWERS:
+        raise ValueError(
+            f"unknown shape name {name!r}; expected one of "
+            f"{', '.join((*SHAPE_NAMES, *ZERO_SHOT_NAMES))} (optionally ':<stroke>')."
+        )
+    return _DRAWERS[base](height, width, stroke_width(height, width) if stroke is None else stroke)
 
 
 def spiral(height: int, width: int, stroke: int = 1, turns: float = 3.0) -> Tensor:
@@ -240,19 +279,24 @@ def spiral(height: int, width: int, stroke: int = 1, turns: float = 3.0) -> Tens
     return _to_mask(image)
 
 
-def letter(char: str, height: int, width: int) -> Tensor:
-    """Thick block letter (a 5x7 glyph scaled up, strokes ~1/7 of the height), centred.
+def letter(char: str, height: int, width: int, stroke: int | None = None) -> Tensor:
+    """Thick block letter (a 5x7 glyph scaled ``stroke`` times), centred.
 
-    ``char`` is one of "AEFHLTUZ". Returns a ``[height, width]`` bool mask.
+    ``char`` is one of "AEFHLTUZ"; ``stroke`` (cells per glyph cell, the stroke width) defaults
+    to the largest that fills 90 % of the grid. Returns a ``[height, width]`` bool mask.
     """
     _check_size(height, width)
     glyph = _GLYPHS.get(char.upper()) if isinstance(char, str) else None
     if glyph is None:
         raise ValueError(f"letter {char!r} has no glyph; expected one of {''.join(_GLYPHS)}.")
     cells = torch.tensor([[c == "#" for c in row] for row in glyph])
-    scale = max(1, min(int(height * 0.9) // 7, int(width * 0.9) // 5))
     if height < 7 or width < 5:
         raise ValueError(f"a letter needs a grid of at least 7x5 cells, got {height}x{width}.")
+    if stroke is not None and (
+        isinstance(stroke, bool) or not isinstance(stroke, int) or stroke < 1
+    ):
+        raise ValueError(f"stroke must be a positive integer, got {stroke!r}.")
+    scale = max(1, min(int(height * 0.9) // 7, int(width * 0.9) // 5)) if stroke is None else stroke
     big = cells.repeat_interleave(scale, 0).repeat_interleave(scale, 1)
     return center_mask(big, height, width, source=f"letter {char!r}")
 
@@ -296,7 +340,8 @@ def load_shape(shape: str | os.PathLike | Tensor, height: int, width: int) -> Te
     """Static landmark mask ``[height, width]`` bool from a name, a file or a tensor.
 
     Args:
-        shape: a name of :data:`SHAPE_NAMES`, a path to a ``.txt`` (``#`` = landmark) or
+        shape: a name of :data:`SHAPE_NAMES` or :data:`ZERO_SHOT_NAMES` (optionally
+            ``"<name>:<stroke>"``), a path to a ``.txt`` (``#`` = landmark) or
             ``.png`` (dark = landmark) file, or a tensor ``[h, w]`` (bool or 0/1). Files and
             tensors keep their size and are centred.
 
@@ -309,14 +354,15 @@ def load_shape(shape: str | os.PathLike | Tensor, height: int, width: int) -> Te
         if shape.dim() != 2:
             raise ValueError(f"a shape tensor must be [H, W], got shape {tuple(shape.shape)}.")
         mask, source = shape.detach().cpu() != 0, f"shape tensor {tuple(shape.shape)}"
-    elif isinstance(shape, str) and shape in _DRAWERS:
+    elif isinstance(shape, str) and is_named(shape):
         mask, source = named_shape(shape, height, width), f"shape {shape!r}"
     elif isinstance(shape, (str, os.PathLike)):
         path = Path(shape)
         if path.suffix.lower() not in SHAPE_SUFFIXES:
             raise ValueError(
                 f"unknown shape {str(shape)!r}: expected 'random', one of "
-                f"{', '.join(SHAPE_NAMES)}, a .txt or .png file, or a bool tensor [H, W]."
+                f"{', '.join((*SHAPE_NAMES, *ZERO_SHOT_NAMES))} (optionally ':<stroke>'), "
+                "a .txt or .png file, or a bool tensor [H, W]."
             )
         if not path.is_file():
             raise ValueError(f"shape file {str(shape)!r} does not exist.")

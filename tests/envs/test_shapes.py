@@ -4,8 +4,10 @@ from __future__ import annotations
 
 import pytest
 import torch
+from phalanx.envs.formation import FormationEnv
 from phalanx.envs.shapes import (
     SHAPE_NAMES,
+    ZERO_SHOT_NAMES,
     letter,
     load_shape,
     named_shape,
@@ -145,3 +147,42 @@ def test_zero_shot_test_shapes():
     assert has_filled_block(e_letter, 3) and e_letter.sum() > 100
     with pytest.raises(ValueError, match="'Q'"):
         letter("Q", 30, 30)
+
+
+def test_zero_shot_names_thin_and_thick_at_40x40():
+    thin, thin2 = load_shape("spiral", 40, 40), load_shape("spiral2", 40, 40)
+    assert torch.equal(thin, spiral(40, 40, stroke=1, turns=1.75))
+    assert not has_filled_block(thin, 2) and has_filled_block(thin2, 2)
+    assert not has_filled_block(thin2, 3)
+    assert 80 <= thin.sum() <= 130 and thin2.sum() < 150
+    letter_f = load_shape("letter_f", 40, 40)
+    assert torch.equal(letter_f, letter("F", 40, 40, stroke=3))
+    assert has_filled_block(letter_f, 3) and not has_filled_block(letter_f, 4)
+    assert letter_f.sum() == 14 * 9  # 14 glyph cells of 3x3
+    for name in ZERO_SHOT_NAMES:
+        assert load_shape(name, 40, 40).any()
+
+
+def test_stroke_suffix_of_any_named_shape():
+    assert torch.equal(load_shape("x:1", 40, 40), named_shape("x", 40, 40, stroke=1))
+    assert torch.equal(load_shape("spiral:3", 40, 40), spiral(40, 40, stroke=3, turns=1.75))
+    assert load_shape("letter_e:2", 40, 40).sum() == 18 * 4
+    assert load_shape("o:3", 40, 40).sum() > load_shape("o:1", 40, 40).sum()
+
+
+@pytest.mark.parametrize(
+    ("name", "message"),
+    [("spiral:0", "'spiral:0'"), ("x:two", "'x:two'"), ("letter_q", "'letter_q'")],
+)
+def test_bad_named_shape_raises_value_error(name, message):
+    with pytest.raises(ValueError, match=message):
+        load_shape(name, 40, 40)
+
+
+def test_formation_env_takes_zero_shot_names():
+    env = FormationEnv(
+        num_envs=1, height=40, width=40, shape="letter_t", view_radius=2, max_steps=5
+    )
+    assert env.n_agents == env.n_landmarks == 99
+    env.reset()
+    assert torch.equal(env.landmark_maps(0)[0], letter("T", 40, 40, stroke=3))
