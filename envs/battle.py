@@ -43,7 +43,7 @@ wall, so moves and shots are single gathers/scatters with no bounds checks and n
 ``.item()`` syncs. The eight observation planes
 of a cell are packed into the eight bits of one byte, so every agent's view is one
 ``index_select`` of its ``2k+1`` window rows (runs of ``2k+1`` bytes of the flat grid)
-followed by one masked copy per channel that unpacks the bits.
+followed by one broadcast ``bitwise_and`` that unpacks the bits into the output.
 """
 
 from __future__ import annotations
@@ -247,6 +247,8 @@ class BattleEnv(GridEnvBase):
         self._order_offset = self._is_blue.long() * self._order_cells
         self._order_starts = torch.tensor([0, self._order_cells], device=device)
         self._agent_index = torch.arange(self.n_agents, device=device)
+        self._channel_masks = (1 << torch.arange(N_CHANNELS, device=device)).to(torch.uint8)
+        self._channel_masks = self._channel_masks.view(1, 1, -1, 1)
         # Bit c of a cell's byte is observation channel c. code[state, agent, order] is the
         # byte agent i writes into view order `order`, state = facing * 2 + wounded (and
         # state 8 for the dead, who write nothing).
@@ -433,14 +435,13 @@ class BattleEnv(GridEnvBase):
         runs = flat.as_strided((flat.numel() - side + 1, side), (1, 1))
         row_start = torch.add(corner.unsqueeze(-1), self._row_offsets, out=self._row_buffer)
         bits = torch.index_select(runs, 0, row_start.view(-1), out=self._bits_buffer)
-        bits = bits.view(batch, n, -1)
-        # One masked copy per channel into the output, then 2^c -> 1: faster than a broadcast
-        # shift over all channels at once.
+        bits = bits.view(batch, n, 1, -1)
+        # Unpack: bit c -> channel c (values 0 or 2^c, then clamped to 0/1), in one broadcast
+        # written straight into the output.
         views = torch.empty(
             batch, n, N_CHANNELS, side * side, dtype=torch.uint8, device=self.device
         )
-        for channel in range(N_CHANNELS):
-            torch.bitwise_and(bits, 1 << channel, out=views[:, :, channel])
+        torch.bitwise_and(bits, self._channel_masks, out=views)
         return views.clamp_(max=1).view(batch, n, N_CHANNELS, side, side)
 
     def _features(self) -> Tensor:
