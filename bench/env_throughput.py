@@ -237,11 +237,10 @@ def run_magent2(mode: str, sizes: dict) -> dict:
     }
 
 
-def run_paired(sizes: dict, rounds: int = 5) -> dict:
-    """BattleEnv (largest ``num_envs``, raw and step) and MAgent2 (engine and PettingZoo)
-    measured in turns in one process, so that load from other processes hits all four alike;
-    ratios are the medians of the per-round ratios."""
-    num_envs = max(sizes["num_envs"])
+def run_paired(sizes: dict, num_envs: int, rounds: int = 5) -> dict:
+    """BattleEnv (``num_envs``, raw and step) and MAgent2 (engine and PettingZoo) measured in
+    turns in one process, so that load from other processes hits all four alike; ratios are
+    the medians of the per-round ratios."""
     unused: list = []
     runners = {
         "battle_raw": phalanx_runner(make_env("battle", sizes, num_envs), "raw", unused),
@@ -260,7 +259,7 @@ def run_paired(sizes: dict, rounds: int = 5) -> dict:
             round_wall, round_cpu = timed_trials(run_steps, steps[name], trials=1)
             wall[name] += round_wall
             cpu[name] += round_cpu
-    out: dict[str, Any] = {"num_envs": num_envs, "rounds": rounds}
+    out: dict[str, Any] = {"rounds": rounds}
     for name in runners:
         out[f"{name}_agent_steps_per_s"] = round(statistics.median(wall[name]))
         out[f"{name}_agent_steps_per_cpu_s"] = round(statistics.median(cpu[name]))
@@ -280,7 +279,7 @@ def run_case(case: dict) -> dict:
     sizes = QUICK_SIZES if case["quick"] else FULL_SIZES
     rss_before = rss_mb()
     if case["env"] == "paired":
-        result = run_paired(sizes)
+        result = run_paired(sizes, case["num_envs"])
     elif case["env"] == "magent2":
         result = run_magent2(case["mode"], sizes)
     else:
@@ -304,7 +303,7 @@ def cases(quick: bool, threads: int, skip_magent2: bool) -> list[dict]:
                 listed.append({"env": env, "mode": mode, "num_envs": num_envs})
     if not skip_magent2:
         listed += [{"env": "magent2", "mode": mode, "num_envs": 1} for mode in ("engine", "pz")]
-        listed.append({"env": "paired", "mode": "turns"})
+        listed += [{"env": "paired", "mode": "turns", "num_envs": b} for b in sizes["num_envs"][1:]]
     return [case | {"quick": quick, "threads": threads} for case in listed]
 
 
