@@ -1,0 +1,357 @@
+"""Discrete MADDPG (thesis ch. 5 baseline; Lowe et al. 2017) on torchrl's ``DDPGLoss``.
+
+Per team: Gumbel-softmax actors (:class:`~phalanx.modules.GumbelSoftmaxActor`, per-agent or
+shared) that act on their own views, and one centralized critic
+(:class:`~phalanx.modules.CentralCritic`) that reads the whole team's views, features and
+one-hot actions and writes every agent's ``Q_i``. One optimizer step:
+
+- critic: ``Q_i(o, a)`` of the stored joint action against the TD(0) target
+  ``r_i + gamma (1 - d_i) Q'_i(o', mu'(o'))`` of the target critic and target actors (MSE);
+- actors: ``-Q_i(o, mu(o))``, every agent's action a straight-through Gumbel-softmax sample of
+  its actor (one-hot forward, relaxed gradient), the critic's parameters detached;
+- both masked to the agents active at ``t``; targets by soft (Polyak) updates every
+  ``target_update_interval`` steps.
+
+As in BenchMARL's MADDPG on ``DDPGLoss``, the actor loss replaces the actions of all teammates
+by their current actors' samples (the paper keeps the other agents' stored actions for agent
+``i``'s update); in a cooperative team each actor's gradient then also carries its effect on
+its teammates' values.
+
+Exploration: actions sampled from ``softmax(logits)`` (Gumbel noise) and, on top, uniform random
+actions with probability epsilon (the chapter-5 schedule, linear 0.5 -> 0.01). Evaluation:
+each agent's argmax.
+
+The critic's input grows with the team (``n * C`` planes, ``n * (F + A)`` features): measured
+sizes and the largest team this machine trains are in ``docs/baselines.md``. Evaluation needs no
+critic, so it runs on any team size.
+
+Metrics of :meth:`MADDPGLearner.update`: ``train/td_loss`` (critic loss), ``train/actor_loss``,
+``train/td_error`` (mean |delta| of active agents), ``train/q_mean`` (mean ``Q_i`` of the stored
+actions, active agents), ``train/grad_norm`` (critic), ``train/actor_grad_norm``,
+``train/epsilon``, ``train/beta`` (prioritized memory), ``train/buffer_size``, ``train/updates``.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Any, ClassVar
+
+import torch
+from phalanx.collectors.buffer import BufferConfig
+from phalanx.collectors.schedules import ExplorationConfig, PiecewiseLinearSchedule
+from phalanx.collectors.transitions import team_transitions
+from phalanx.losses.algos import group_dims, supports_q_learning
+from phalanx.losses.learner import GroupLearner
+from phalanx.modules.maddpg import CentralCritic, GumbelSoftmaxActor, make_gumbel_policy
+from phalanx.modules.qnet import EXTRA_AGENTS, TRUNKS
+from tensordict import TensorDictBase
+from tensordict.nn import TensorDictModule, TensorDictModuleBase
+from torchrl.envs import EnvBase
+from torchrl.objectives import DDPGLoss, SoftUpdate, ValueEstimators
+
+
+class MADDPGLearner(GroupLearner):
+    """Discrete MADDPG for one group (module docstring for the algorithm).
+
+    Args:
+        env: the env (specs give the group's keys and action space).
+        group: the group trained.
+        actor: the team's :class:`~phalanx.modules.GumbelSoftmaxActor`.
+        critic: the team's :class:`~phalanx.modules.CentralCritic`.
+        gamma: discount.
+        actor_lr, critic_lr: Adam learning rates of the actors and of the critic.
+        tau: soft target update rate (``target <- (1 - tau) target + tau online``).
+        target_update_interval: optimizer steps between soft target updates.
+        updates_per_batch: optimizer steps per :meth:`update` call.
+        learning_starts: team transitions in memory before the first optimizer step.
+        max_grad_norm: gradient-norm clip of the actors and of the critic, each (``<= 0``: none).
+        buffer: the replay memory of team transitions (``[M]``, ``(group, key)`` ``[M, n, ...]``).
+        epsilon: schedule ``frames_seen -> epsilon`` of the random actions added in exploration.
+        eval_epsilon: epsilon of ``policy(explore=False)`` (0: each agent's argmax).
+        seed: seeds the memory's sampling generator.
+        device: where the networks live and minibatches go (the memory stays in CPU memory).
+    """
+
+    trains = True
+
+    def __init__(
+        self,
+        *,
+        env: EnvBase,
+        group: str,
+        actor: GumbelSoftmaxActor,
+        critic: CentralCritic,
+        gamma: float,
+        actor_lr: float,
+        critic_lr: float,
+        tau: float,
+        target_update_interval: int,
+        updates_per_batch: int,
+        learning_starts: int,
+        max_grad_norm: float,
+        buffer: BufferConfig,
+        epsilon: PiecewiseLinearSchedule,
+        eval_epsilon: float = 0.0,
+        seed: int = 0,
+        device: torch.device | str = "cpu",
+    ) -> None:
+        if not 0.0 < tau <= 1.0:
+            raise ValueError(f"tau must be in (0, 1], got {tau}.")
+        if target_update_interval < 1 or updates_per_batch < 0:
+            raise ValueError(
+                f"need target_update_interval >= 1 and updates_per_batch >= 0, got "
+                f"{target_update_interval} and {updates_per_batch}."
+            )
+        self.group, self.actor, self.critic = group, actor, critic
+        self.device = torch.device(device)
+        self.epsilon, self.buffer_config = epsilon, buffer
+        self.beta = buffer.beta_schedule()
+        self.target_update_interval = target_update_interval
+        self.updates_per_batch, self.learning_starts = updates_per_batch, learning_starts
+        self.max_grad_norm = max_grad_norm
+        self.explore_actor = make_gumbel_policy(
+            actor=actor, env=env, group=group, explore=True, epsilon=epsilon(0)
+        )
+        self.greedy_actor = make_gumbel_policy(
+            actor=actor, env=env, group=group, explore=False, epsilon=eval_epsilon or None
+        )
+        self.loss = self._make_loss(gamma)
+        self.target_updater = SoftUpdate(self.loss, tau=tau)
+        fused = self.device.type in ("cpu", "cuda")
+        self.optimizer = torch.optim.Adam(
+            [
+                {"params": list(self.loss.actor_network_params.values(True, True)), "lr": actor_lr},
+                {
+                    "params": list(self.loss.value_network_params.values(True, True)),
+                    "lr": critic_lr,
+                },
+            ],
+            fused=fused,
+        )
+        self.generator = torch.Generator().manual_seed(int(seed))
+        self.buffer = buffer.build(device="cpu", generator=self.generator)
+        self.n_updates = 0
+
+    def _make_loss(self, gamma: float) -> DDPGLoss:
+        group = self.group
+        views = [(group, "observation"), (group, "features")]
+        loss = DDPGLoss(
+            TensorDictModule(self.actor, in_keys=views, out_keys=[(group, "action_onehot")]),
+            TensorDictModule(
+                self.critic,
+                in_keys=[*views, (group, "action_onehot")],
+                out_keys=[(group, "state_action_value")],
+            ),
+            loss_function="l2",
+            delay_actor=True,
+            delay_value=True,
+        )
+        loss.set_keys(
+            state_action_value=(group, "state_action_value"),
+            reward=(group, "reward"),
+            done=(group, "done"),
+            terminated=(group, "terminated"),
+            priority=(group, "td_error"),
+            priority_weight="group_priority_weight",
+        )
+        loss.loss_mask_key = (group, "mask")
+        loss.make_value_estimator(ValueEstimators.TD0, gamma=gamma)
+        return loss
+
+    @property
+    def prioritized(self) -> bool:
+        return self.buffer_config.kind == "prioritized"
+
+    def policy(self, explore: bool) -> TensorDictModuleBase:
+        return self.explore_actor if explore else self.greedy_actor
+
+    def extend(self, batch: TensorDictBase) -> None:
+        transitions = team_transitions(batch, self.group)
+        if transitions.numel():
+            self.buffer.extend(transitions.to("cpu"))
+
+    def clear_memory(self) -> None:
+        self.buffer.empty()
+
+    def update(self, frames_seen: int) -> dict[str, float]:
+        epsilon = self.epsilon(frames_seen)
+        self.explore_actor[-1].eps.fill_(epsilon)
+        metrics = {"train/epsilon": epsilon, "train/buffer_size": float(len(self.buffer))}
+        if self.prioritized:
+            metrics["train/beta"] = self.beta(frames_seen)
+            self.buffer.sampler.beta = metrics["train/beta"]
+        if len(self.buffer) >= max(self.learning_starts, 1):
+            for _ in range(self.updates_per_batch):
+                metrics.update(self._optimizer_step())
+        metrics["train/updates"] = float(self.n_updates)
+        return metrics
+
+    def _minibatch(self) -> TensorDictBase:
+        """A sample with the one-hot stored actions and, if prioritized, the importance weights
+        expanded to ``[batch, n]`` (the loss is per agent)."""
+        sample = self.buffer.sample().to(self.device)
+        action = sample.get((self.group, "action"))
+        one_hot = torch.nn.functional.one_hot(action, self.actor.n_actions)
+        sample.set((self.group, "action_onehot"), one_hot.float())
+        if "priority_weight" in sample:
+            weight = sample.get("priority_weight")[:, None]
+            sample.set("group_priority_weight", weight.expand_as(action).contiguous())
+        return sample
+
+    def _clip(self, parameters) -> torch.Tensor:
+        limit = self.max_grad_norm if self.max_grad_norm > 0 else float("inf")
+        return torch.nn.utils.clip_grad_norm_(list(parameters), limit)
+
+    def _optimizer_step(self) -> dict[str, float]:
+        sample = self._minibatch()
+        losses = self.loss(sample)
+        self.optimizer.zero_grad()
+        (losses["loss_actor"] + losses["loss_value"]).backward()
+        actor_norm = self._clip(self.loss.actor_network_params.values(True, True))
+        critic_norm = self._clip(self.loss.value_network_params.values(True, True))
+        self.optimizer.step()
+        self.n_updates += 1
+        if self.n_updates % self.target_update_interval == 0:
+            self.target_updater.step()
+        mask = sample.get((self.group, "mask"))
+        weight = mask.to(losses["pred_value"].dtype)
+        td_error = sample.get((self.group, "td_error")).reshape(mask.shape).sqrt()
+        per_transition = (td_error * weight).sum(-1) / weight.sum(-1).clamp_min(1)
+        if self.prioritized:
+            index = sample.get("index").reshape(-1).cpu()
+            self.buffer.update_priority(index, per_transition.detach().cpu())
+        return {
+            "train/td_loss": float(losses["loss_value"].detach()),
+            "train/actor_loss": float(losses["loss_actor"].detach()),
+            "train/td_error": float(td_error[mask].mean()),
+            "train/q_mean": float(losses["pred_value"].detach().reshape(mask.shape)[mask].mean()),
+            "train/grad_norm": float(critic_norm),
+            "train/actor_grad_norm": float(actor_norm),
+        }
+
+    def state_dict(self) -> dict[str, Any]:
+        return {
+            "loss": self.loss.state_dict(),
+            "optimizer": self.optimizer.state_dict(),
+            "buffer": self.buffer.state_dict(),
+            "n_updates": self.n_updates,
+            "epsilon": self.explore_actor[-1].eps.clone(),
+            "generator": self.generator.get_state(),
+        }
+
+    def load_state_dict(self, state_dict: dict[str, Any]) -> None:
+        self.loss.load_state_dict(state_dict["loss"])
+        self.optimizer.load_state_dict(state_dict["optimizer"])
+        self.buffer.load_state_dict(state_dict["buffer"])
+        self.n_updates = int(state_dict["n_updates"])
+        self.explore_actor[-1].eps.copy_(state_dict["epsilon"])
+        self.generator.set_state(state_dict["generator"])
+
+
+@dataclass
+class MADDPGConfig:
+    """Discrete MADDPG (ch. 5 baseline): Gumbel-softmax actors on each agent's own view, one
+    centralized critic per team over the team's views, features and actions, ``DDPGLoss`` with
+    target actors and critic (soft updates). Chapter-5 values where they apply (gamma 0.9,
+    batch 128, memory 1e6, epsilon 0.5 -> 0.01, actor lr 1e-4); critic lr 1e-3 (DDPG,
+    Lillicrap et al. 2015) and tau 0.01 (MADDPG, Lowe et al. 2017), which the thesis does not
+    give."""
+
+    name: ClassVar[str] = "maddpg"
+
+    share_actor_params: bool = False
+    """One actor for all agents (``true``) or one per agent (``false``: MADDPG's own actors,
+    stacked and vmapped)."""
+    extra_agents: str = "modulo"
+    """Per-agent actors on a larger team (evaluation): agent ``i`` uses actor ``i mod n``
+    (``modulo``) or, beyond the trained agents, the agents' mean actor (``mean``)."""
+    trunk: str = "mlp"
+    """Actors' trunk: ``mlp`` (flattened view, as ch. 5's nets) or ``cnn``."""
+    critic_trunk: str = "cnn"
+    """Critic's trunk over the ``n * C`` stacked planes: ``cnn`` (the joint CNN) or ``mlp``."""
+    hidden_sizes: list[int] = field(default_factory=lambda: [256, 256])
+    """Widths of the fully connected layers (actors and critic)."""
+    channels: list[int] = field(default_factory=lambda: [32, 32])
+    """Convolution channels (``cnn`` trunks)."""
+    temperature: float = 1.0
+    """Gumbel-softmax temperature of the relaxed action in the loss."""
+    actor_lr: float = 1e-4
+    """Adam learning rate of the actors."""
+    critic_lr: float = 1e-3
+    """Adam learning rate of the critic."""
+    gamma: float = 0.9
+    """Discount factor."""
+    tau: float = 0.01
+    """Soft target update rate."""
+    target_update_interval: int = 1
+    """Optimizer steps between soft target updates."""
+    updates_per_batch: int = 1
+    """Optimizer steps per collector batch."""
+    learning_starts: int = 1_000
+    """Team transitions in memory before the first optimizer step."""
+    max_grad_norm: float = 10.0
+    """Gradient-norm clip of the actors and of the critic (<= 0: none)."""
+    buffer: BufferConfig = field(default_factory=lambda: BufferConfig(kind="uniform"))
+    """Replay memory of team transitions (MADDPG samples uniformly)."""
+    exploration: ExplorationConfig = field(
+        default_factory=lambda: ExplorationConfig(kind="linear", values=[0.5, 0.01])
+    )
+    """Epsilon of the uniform random actions added to the Gumbel sampling."""
+
+    def supports_env(self, env: EnvBase) -> bool:
+        """Views, features and discrete actions in every group."""
+        return supports_q_learning(env)
+
+    def _check(self) -> None:
+        for key, value in (("trunk", self.trunk), ("critic_trunk", self.critic_trunk)):
+            if value not in TRUNKS:
+                raise ValueError(f"maddpg {key} must be one of {TRUNKS}, got {value!r}.")
+        if self.extra_agents not in EXTRA_AGENTS:
+            raise ValueError(
+                f"maddpg extra_agents must be one of {EXTRA_AGENTS}, got {self.extra_agents!r}."
+            )
+
+    def build(
+        self, *, env: EnvBase, group: str, device: torch.device | str = "cpu", seed: int = 0
+    ) -> MADDPGLearner:
+        """The learner of ``group`` (actors and critic initialised from ``seed``)."""
+        self._check()
+        dims = group_dims(env, group)
+        with torch.random.fork_rng(devices=[]):
+            torch.manual_seed(seed)
+            actor = GumbelSoftmaxActor(
+                **dims,
+                share_params=self.share_actor_params,
+                temperature=self.temperature,
+                trunk=self.trunk,
+                hidden_sizes=self.hidden_sizes,
+                channels=self.channels,
+                extra_agents=self.extra_agents,
+                device=device,
+            )
+            critic = CentralCritic(
+                **dims,
+                trunk=self.critic_trunk,
+                hidden_sizes=self.hidden_sizes,
+                channels=self.channels,
+                device=device,
+            )
+        return MADDPGLearner(
+            env=env,
+            group=group,
+            actor=actor,
+            critic=critic,
+            gamma=self.gamma,
+            actor_lr=self.actor_lr,
+            critic_lr=self.critic_lr,
+            tau=self.tau,
+            target_update_interval=self.target_update_interval,
+            updates_per_batch=self.updates_per_batch,
+            learning_starts=self.learning_starts,
+            max_grad_norm=self.max_grad_norm,
+            buffer=self.buffer,
+            epsilon=self.exploration.build(),
+            eval_epsilon=self.exploration.eval_epsilon,
+            seed=seed,
+            device=device,
+        )

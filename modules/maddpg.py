@@ -1,0 +1,216 @@
+"""Discrete MADDPG's networks (thesis ch. 5 baseline; Lowe et al. 2017): Gumbel-softmax actors
+and a centralized critic per team.
+
+- :class:`GumbelSoftmaxActor`: per-agent (stacked, vmapped) or shared networks over each agent's
+  own view ``(*B, n, C, S, S)`` and features ``(*B, n, F)``; they write logits
+  ``(*B, n, A)``. In the loss the action is a straight-through Gumbel-softmax sample: one-hot
+  forward, the gradient of the relaxed sample ``softmax((logits + g) / temperature)`` backward.
+  Decentralized execution: each agent acts on its own view, so any team size works (per-agent
+  nets: agent ``i`` uses network ``i mod n_trained``, or their mean, as ``extra_agents`` says).
+- :class:`CentralCritic`: one joint network per team (the ``joint`` input of
+  :class:`~phalanx.modules.qnet.MultiAgentQNet`: the ``n`` views stacked as channels, the
+  features and one-hot actions of all agents concatenated) that writes every agent's
+  ``Q_i(o_1..o_n, a_1..a_n)`` ``(*B, n, 1)``. Its input grows with the team (``n * C`` planes,
+  ``n * (F + A)`` features), so it is built for exactly the trained team size; it is needed only
+  in training.
+- :func:`make_gumbel_policy`: the torchrl policy (greedy, or Gumbel sampling plus epsilon-random
+  actions) that the collectors run.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+
+import torch
+from phalanx.modules.actor import agent_action_spec
+from phalanx.modules.qnet import MultiAgentQNet
+from tensordict import TensorDictBase
+from tensordict.nn import TensorDictModule, TensorDictModuleBase, TensorDictSequential
+from torch import nn
+from torchrl.envs import EnvBase
+from torchrl.envs.utils import ExplorationType, exploration_type
+from torchrl.modules import EGreedyModule
+
+
+def straight_through_gumbel(logits: torch.Tensor, temperature: float = 1.0) -> torch.Tensor:
+    """A one-hot sample ``(*, A)`` of ``softmax(logits)`` whose gradient is that of the relaxed
+    Gumbel-softmax sample at ``temperature`` (Jang et al. 2017, straight-through estimator)."""
+    return nn.functional.gumbel_softmax(logits, tau=temperature, hard=True, dim=-1)
+
+
+class GumbelSoftmaxActor(nn.Module):
+    """The team's actors: ``(*B, n, C, S, S)`` uint8 + ``(*B, n, F)`` -> logits ``(*B, n, A)``.
+
+    Args:
+        n_agents: agents the per-agent parameters are built for.
+        in_channels, view_size, n_features, n_actions: one agent's view planes, view side,
+            feature length and action count.
+        share_params: one actor for all agents (``True``) or one per agent (``False``).
+        temperature: Gumbel-softmax temperature of :meth:`forward`'s relaxed sample.
+        trunk, hidden_sizes, channels: see :class:`~phalanx.modules.qnet.QNet`.
+        extra_agents: per-agent actors on a larger team: ``"modulo"`` or ``"mean"`` (see
+            :class:`~phalanx.modules.qnet.MultiAgentQNet`).
+        device: where the parameters live.
+
+    :meth:`forward` returns the straight-through one-hot action ``(*B, n, A)`` (what the critic
+    reads in the loss); :meth:`logits` the raw logits.
+    """
+
+    def __init__(
+        self,
+        *,
+        n_agents: int,
+        in_channels: int,
+        view_size: int,
+        n_features: int,
+        n_actions: int,
+        share_params: bool,
+        temperature: float = 1.0,
+        trunk: str = "mlp",
+        hidden_sizes: Sequence[int] = (256, 256),
+        channels: Sequence[int] = (32, 32),
+        extra_agents: str = "modulo",
+        device: torch.device | str | None = None,
+    ) -> None:
+        super().__init__()
+        if temperature <= 0:
+            raise ValueError(f"temperature must be positive, got {temperature}.")
+        self.temperature = float(temperature)
+        self.n_actions = n_actions
+        self.net = MultiAgentQNet(
+            n_agents=n_agents,
+            in_channels=in_channels,
+            view_size=view_size,
+            n_features=n_features,
+            n_actions=n_actions,
+            share_params=share_params,
+            centralized=False,
+            trunk=trunk,
+            hidden_sizes=hidden_sizes,
+            channels=channels,
+            extra_agents=extra_agents,
+            device=device,
+        )
+
+    def logits(self, observation: torch.Tensor, features: torch.Tensor) -> torch.Tensor:
+        """Unnormalized log-probabilities ``(*B, n, A)``."""
+        return self.net(observation, features)
+
+    def forward(self, observation: torch.Tensor, features: torch.Tensor) -> torch.Tensor:
+        return straight_through_gumbel(self.logits(observation, features), self.temperature)
+
+
+class CentralCritic(nn.Module):
+    """Every agent's ``Q_i`` from the whole team's views, features and actions:
+    ``(*B, n, C, S, S)``, ``(*B, n, F)``, one-hot ``(*B, n, A)`` -> ``(*B, n, 1)``.
+
+    Args:
+        n_agents: the team size the joint input is built for (exactly this many agents).
+        in_channels, view_size, n_features, n_actions: one agent's view planes, view side,
+            feature length and action count.
+        trunk, hidden_sizes, channels: see :class:`~phalanx.modules.qnet.QNet` (``cnn``: 3x3
+            convolutions over the ``n * C`` stacked planes).
+        device: where the parameters live.
+
+    Size: the first layer reads ``n * C`` planes (``cnn``: ``9 * n * C * channels[0]`` weights;
+    ``mlp``: ``n * C * S * S * hidden_sizes[0]``), the first fully connected layer also
+    ``n * (F + A)`` features, and the head writes ``n`` values: parameters grow linearly in
+    ``n`` (see ``docs/baselines.md`` for measured sizes).
+    """
+
+    def __init__(
+        self,
+        *,
+        n_agents: int,
+        in_channels: int,
+        view_size: int,
+        n_features: int,
+        n_actions: int,
+        trunk: str = "cnn",
+        hidden_sizes: Sequence[int] = (256, 256),
+        channels: Sequence[int] = (32, 32),
+        device: torch.device | str | None = None,
+    ) -> None:
+        super().__init__()
+        self.n_agents, self.n_actions = n_agents, n_actions
+        self.net = MultiAgentQNet(
+            n_agents=n_agents,
+            in_channels=in_channels,
+            view_size=view_size,
+            n_features=n_features + n_actions,
+            n_actions=1,
+            share_params=True,
+            centralized=True,
+            trunk=trunk,
+            hidden_sizes=hidden_sizes,
+            channels=channels,
+            device=device,
+        )
+
+    def forward(
+        self, observation: torch.Tensor, features: torch.Tensor, action: torch.Tensor
+    ) -> torch.Tensor:
+        if action.shape[:-1] != features.shape[:-1] or action.shape[-1] != self.n_actions:
+            raise ValueError(
+                f"expected one-hot actions (*B, n_agents, {self.n_actions}) beside features "
+                f"{tuple(features.shape)}, got {tuple(action.shape)}."
+            )
+        return self.net(observation, torch.cat([features, action.to(features.dtype)], -1))
+
+
+class GumbelSample(TensorDictModuleBase):
+    """Reads logits ``(group, "action_value")`` ``(*B, n, A)``, writes ``(group, "action")``:
+    the argmax, or (``explore`` and torchrl's exploration type RANDOM, the collectors' default)
+    a sample of ``softmax(logits)`` drawn as ``argmax(logits + Gumbel noise)`` from torch's
+    global RNG."""
+
+    def __init__(self, *, group: str, explore: bool) -> None:
+        super().__init__()
+        self.explore = explore
+        self.in_keys = [(group, "action_value")]
+        self.out_keys = [(group, "action")]
+
+    def forward(self, tensordict: TensorDictBase) -> TensorDictBase:
+        logits = tensordict.get(self.in_keys[0])
+        if self.explore and exploration_type() in (ExplorationType.RANDOM, None):
+            uniform = torch.rand_like(logits).clamp_(torch.finfo(logits.dtype).tiny, 1.0)
+            logits = logits - torch.log(-torch.log(uniform))
+        tensordict.set(self.out_keys[0], logits.argmax(-1))
+        return tensordict
+
+
+def make_gumbel_policy(
+    *,
+    actor: GumbelSoftmaxActor,
+    env: EnvBase,
+    group: str,
+    explore: bool,
+    epsilon: float | None = None,
+) -> TensorDictSequential:
+    """The policy of one group: reads ``(group, "observation")`` and ``(group, "features")``,
+    writes the actor's logits to ``(group, "action_value")`` ``(*B, n, A)`` (the key where the
+    Q-learners put their action values: each agent's greedy action is its argmax) and
+    ``(group, "action")`` ``(*B, n)``. ``explore``: Gumbel sampling; ``epsilon`` adds
+    :class:`~torchrl.modules.EGreedyModule` (uniform random actions with that probability, its
+    ``eps`` buffer set by the learner's schedule)."""
+    modules: list[TensorDictModuleBase] = [
+        TensorDictModule(
+            actor.net,
+            in_keys=[(group, "observation"), (group, "features")],
+            out_keys=[(group, "action_value")],
+        ),
+        GumbelSample(group=group, explore=explore),
+    ]
+    if epsilon is not None:
+        parameter = next(actor.parameters())
+        modules.append(
+            EGreedyModule(
+                spec=agent_action_spec(env, group),
+                eps_init=float(epsilon),
+                eps_end=0.0,
+                annealing_num_steps=1,
+                action_key=(group, "action"),
+                device=parameter.device,
+            )
+        )
+    return TensorDictSequential(*modules)
