@@ -89,6 +89,9 @@ class EvalConfig:
     seed_offset: int = 10_000
     """The evaluation env is seeded with ``seed + seed_offset`` before each evaluation, so every
     evaluation of a run sees the same episodes."""
+    opponent: str | None = None
+    """Two-team envs: the second team during evaluation (``random``, ``scripted`` or a run
+    directory); ``None`` = the training opponent. With self-play, a fixed yardstick."""
     env: dict[str, Any] = field(default_factory=dict)
     """Env fields changed for the evaluation env only: zero-shot evaluation on another grid,
     shape or team size, e.g. ``{height: 40, width: 40, shape: x, n_agents: 120}``."""

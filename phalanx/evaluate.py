@@ -9,9 +9,9 @@ trained agent count).
 
 Options besides ``env.*`` (and any other config key, checked against the schema):
 ``episodes=N`` (default ``eval.final_episodes``), ``opponent=self|random|scripted|<run_dir>``
-(two-team envs; default the training opponent; ``self`` = the run's own second team, or a
-mirror of its first team when that one was a bot), ``gif=true`` (write ``eval.gif``),
-``tag=<name>`` (write ``eval_<name>.json`` / ``eval_<name>.gif`` instead, e.g. one per
+(two-team envs; default ``eval.opponent``, else the training opponent; ``self`` = the run's
+own second team, or a mirror of its first team when that one was a bot), ``gif=true``
+(write ``eval.gif``), ``tag=<name>`` (write ``eval_<name>.json`` / ``eval_<name>.gif`` instead, e.g. one per
 zero-shot shape; ``phalanx report`` shows every tag as columns).
 """
 
@@ -25,7 +25,7 @@ from omegaconf import DictConfig, OmegaConf
 
 from phalanx.checkpoint import checkpoint_path, load_checkpoint
 from phalanx.config import eval_num_envs, load, validate
-from phalanx.evaluation import env_task, run_episodes
+from phalanx.evaluation import env_task, run_episodes, seeded_evaluation
 from phalanx.teams import build_learners, joint_policy
 
 OPTIONS = ("episodes", "opponent", "gif", "tag")
@@ -41,7 +41,8 @@ def evaluation_config(
     cfg = load(Path(run_dir) / "config.yaml")
     cfg.env = OmegaConf.merge(cfg.env, cfg.eval.env)
     cfg.eval.env = {}
-    options: dict[str, Any] = {"episodes": cfg.eval.final_episodes, "opponent": cfg.opponent}
+    opponent = cfg.eval.opponent or cfg.opponent
+    options: dict[str, Any] = {"episodes": cfg.eval.final_episodes, "opponent": opponent}
     options["gif"] = False
     options["tag"] = None
     for override in overrides:
@@ -104,13 +105,16 @@ def evaluate_run(run_dir: str | Path, overrides: list[str] | tuple[str, ...] = (
         source_env=source_env,
     )
     _load_states(learners, checkpoint, opponent=cfg.opponent, task=env_task(env))
-    fields, frames = run_episodes(
-        env,
-        joint_policy(learners, explore=False),
-        options["episodes"],
-        bool(options["gif"]),
-        max_steps=env_cfg.episode_limit,
-    )
+    seed = cfg.seed + cfg.eval.seed_offset
+    env.set_seed(seed)
+    with seeded_evaluation(learners, seed, device):
+        fields, frames = run_episodes(
+            env,
+            joint_policy(learners, explore=False),
+            options["episodes"],
+            bool(options["gif"]),
+            max_steps=env_cfg.episode_limit,
+        )
     stem = "eval" if options["tag"] is None else f"eval_{options['tag']}"
     if frames:
         from phalanx.envs.render import save_gif

@@ -20,6 +20,9 @@ with ``x_std`` (over episodes); ``episodes`` says how many were played.
 
 from __future__ import annotations
 
+import contextlib
+from collections.abc import Iterator
+
 import numpy as np
 import torch
 from tensordict import TensorDictBase
@@ -48,6 +51,21 @@ def scored_groups(env: EnvBase) -> list[str]:
     """Groups whose return is reported: ``red`` in battle, every group otherwise."""
     groups = ordered_groups(env)
     return groups[:1] if env_task(env) == "battle" else groups
+
+
+@contextlib.contextmanager
+def seeded_evaluation(learners: dict, seed: int, device: torch.device) -> Iterator[None]:
+    """Make an evaluation repeatable: inside, torch's global RNG is seeded with ``seed`` (and
+    restored afterwards, so evaluating leaves the training stream alone), and every learner that
+    does not train (bots) restarts its own generator from ``seed``."""
+    devices = [device] if device.type == "cuda" else []
+    with torch.random.fork_rng(devices=devices):
+        torch.manual_seed(seed)
+        state = torch.Generator(device=device).manual_seed(seed).get_state()
+        for learner in learners.values():
+            if not learner.trains:
+                learner.load_state_dict({"generators": {str(device): state}})
+        yield
 
 
 def _alive(td: TensorDictBase, group: str, batch: int) -> torch.Tensor:

@@ -102,6 +102,20 @@ def build_learners(
     return learners
 
 
+def with_opponent(
+    learners: dict, opponent: str | None, *, env: EnvBase, device: torch.device, seed: int
+) -> dict:
+    """``learners`` with the second team replaced by ``opponent`` (a bot or a run directory),
+    built on ``env``; unchanged when ``opponent`` is ``None`` or ``self`` or ``env`` has one
+    team."""
+    if opponent in (None, "self") or env_task(env) != "battle":
+        return learners
+    second = ordered_groups(env)[1]
+    replaced = dict(learners)
+    replaced[second] = _opponent(opponent, env=env, group=second, device=device, seed=seed)
+    return replaced
+
+
 def frozen_groups(env: EnvBase, opponent: str) -> tuple[str, ...]:
     """The second team when it is an earlier run (it acts greedily and never trains)."""
     if env_task(env) == "battle" and opponent not in BUILTIN_OPPONENTS:

@@ -66,9 +66,16 @@ from phalanx.evaluation import (
     ordered_groups,
     run_episodes,
     scored_groups,
+    seeded_evaluation,
 )
 from phalanx.outputs import MetricsLog, make_torchrl_logger, plot_curves
-from phalanx.teams import build_learners, frozen_groups, joint_policy, trained_groups
+from phalanx.teams import (
+    build_learners,
+    frozen_groups,
+    joint_policy,
+    trained_groups,
+    with_opponent,
+)
 
 #: about the most frames kept in ``episode.gif`` (longer episodes are subsampled).
 GIF_FRAMES = 200
@@ -88,7 +95,7 @@ class Run:
     eval_env: EnvBase
     learners: dict
     trained: list[str]
-    eval_policy: Any
+    eval_learners: dict
     collector: Any
     metrics: MetricsLog
     frames_per_batch: int
@@ -213,7 +220,13 @@ def setup(cfg: DictConfig, run_dir: str | Path | None, checkpoint: dict | None =
         eval_env=eval_env,
         learners=learners,
         trained=trained_groups(learners, frozen=frozen),
-        eval_policy=joint_policy(learners, explore=False),
+        eval_learners=with_opponent(
+            learners,
+            cfg.eval.opponent,
+            env=eval_env,
+            device=device,
+            seed=cfg.seed + cfg.eval.seed_offset,
+        ),
         collector=collector,
         metrics=MetricsLog(run_dir / "metrics.csv", logger=logger),
         frames_per_batch=frames_per_batch,
@@ -371,21 +384,24 @@ def episode_metrics(batch: TensorDictBase, env: EnvBase) -> dict[str, float]:
 def evaluate(
     run: Run, episodes: int, *, record_frames: bool = False
 ) -> tuple[dict[str, float], list]:
-    """Deterministic episodes on the evaluation env, reseeded so every evaluation is alike.
+    """Deterministic episodes on the evaluation env; the env, the global RNG and the bots are
+    reseeded (:func:`~phalanx.evaluation.seeded_evaluation`) so every evaluation is alike.
 
     Returns the ``eval/...`` metrics and the frames of one episode (when ``record_frames``).
     """
     cfg = run.cfg
     limit = eval_env_config(cfg).episode_limit
-    run.eval_env.set_seed(cfg.seed + cfg.eval.seed_offset)
-    fields, frames = run_episodes(
-        run.eval_env,
-        run.eval_policy,
-        episodes,
-        record_frames,
-        max_steps=limit,
-        frame_every=max(1, math.ceil(limit / GIF_FRAMES)),
-    )
+    seed = cfg.seed + cfg.eval.seed_offset
+    run.eval_env.set_seed(seed)
+    with seeded_evaluation(run.eval_learners, seed, run.eval_env.device):
+        fields, frames = run_episodes(
+            run.eval_env,
+            joint_policy(run.eval_learners, explore=False),
+            episodes,
+            record_frames,
+            max_steps=limit,
+            frame_every=max(1, math.ceil(limit / GIF_FRAMES)),
+        )
     return {f"eval/{name}": value for name, value in fields.items() if name != "episodes"}, frames
 
 

@@ -1,6 +1,6 @@
 # @package _global_
-# 12 against 12 on a 24x24 grid, self-play (~190 iterations of 8 episodes x 200 steps,
-# ~3 s per iteration here with one thread).
+# 12 against 12 on a 24x24 grid, self-play (200 iterations of 8 episodes x 200 steps,
+# ~3 s per iteration here with one thread); evaluated against the scripted bot.
 env:
   height: 24
   width: 24
@@ -8,4 +8,6 @@ env:
   view_radius: 3
   max_steps: 200
 train:
-  total_frames: 300000
+  total_frames: 320000
+eval:
+  opponent: scripted

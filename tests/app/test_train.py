@@ -122,3 +122,11 @@ def test_bots_skip_training_and_only_evaluate(tmp_path: Path, tiny: dict) -> Non
     assert summary["frames"] == 0 and summary["algo"] == "greedy"
     assert 0.0 <= summary["eval"]["coverage"] <= 1.0
     assert read_metrics(tmp_path / "greedy" / "metrics.csv") == []
+
+
+def test_eval_opponent_is_a_fixed_yardstick(tmp_path: Path, tiny: dict) -> None:
+    cfg = compose([*tiny["battle"], "eval.opponent=scripted"])
+    run = setup(cfg, tmp_path / "run")
+    run.collector.shutdown()
+    assert type(run.eval_learners["blue"].policy(explore=False)).__name__ == "ScriptedBattlePolicy"
+    assert run.learners["blue"].trains and run.eval_learners["red"] is run.learners["red"]
