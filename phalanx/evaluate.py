@@ -11,8 +11,8 @@ Options besides ``env.*`` (and any other config key, checked against the schema)
 ``episodes=N`` (default ``eval.final_episodes``), ``opponent=self|random|scripted|<run_dir>``
 (two-team envs; default ``eval.opponent``, else the training opponent; ``self`` = the run's
 own second team, or a mirror of its first team when that one was a bot), ``gif=true``
-(write ``eval.gif``), ``tag=<name>`` (write ``eval_<name>.json`` / ``eval_<name>.gif`` instead, e.g. one per
-zero-shot shape; ``phalanx report`` shows every tag as columns).
+(write ``eval.gif``), ``tag=<name>`` (write ``eval_<name>.json`` / ``eval_<name>.gif``
+instead, e.g. one per zero-shot shape; ``phalanx report`` shows every tag as columns).
 """
 
 from __future__ import annotations
