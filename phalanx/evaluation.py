@@ -31,6 +31,8 @@ from torchrl.envs import EnvBase, ExplorationType, set_exploration_type
 from torchrl.envs.utils import step_mdp
 
 BATTLE_GROUPS = ("red", "blue")
+#: the summary fields, in the order they are reported.
+SUMMARY_ORDER = ("coverage", "success_rate", "win_rate", "alive_ratio", "return", "steps")
 
 
 def env_task(env: EnvBase) -> str:
@@ -176,14 +178,14 @@ def _n_scored_agents(env: EnvBase) -> int:
 
 
 def summarize(per_episode: dict[str, torch.Tensor], *, n_agents: int) -> dict[str, float]:
-    """Mean and std over episodes of each field, under the names of the module docstring."""
+    """Mean and std over episodes of each field, under the names of the module docstring
+    (the summary fields first, then ``team_return``, the stds and ``episodes``)."""
     renamed = {"success": "success_rate", "win": "win_rate"}
-    columns = dict(per_episode)
+    columns = {renamed.get(name, name): values.double() for name, values in per_episode.items()}
     columns["return"] = columns["team_return"] / max(n_agents, 1)
-    fields: dict[str, float] = {"episodes": float(len(columns["steps"]))}
-    for name, values in columns.items():
-        out = renamed.get(name, name)
-        values = values.double()
-        fields[out] = float(values.mean())
-        fields[f"{out}_std"] = float(values.std(unbiased=False))
+    order = [name for name in SUMMARY_ORDER if name in columns]
+    order += [name for name in columns if name not in order]
+    fields = {name: float(columns[name].mean()) for name in order}
+    fields.update({f"{name}_std": float(columns[name].std(unbiased=False)) for name in order})
+    fields["episodes"] = float(len(columns["steps"]))
     return fields
