@@ -5,7 +5,8 @@
 For each team size ``n`` (a fresh process each, so peak memory is that size's own): FormationEnv
 with one sub-env, view radius 3 and the two-frame history (the thesis's input), on a square grid
 of about ``8 n`` cells; the ``maddpg`` defaults (per-agent MLP actors 2x256, CNN critic 2x32
-channels + 2x256) and minibatches of ``--batch`` team transitions. Reports parameters of the
+channels + 2x256; ``--shared-actor``: one actor for all agents, to see the critic's own
+growth) and minibatches of ``--batch`` team transitions. Reports parameters of the
 critic and of all actors, bytes per stored team transition, seconds per optimizer step and the
 process's peak resident memory after ``--updates`` steps (``peak_rss_mb``; ``idle_rss_mb`` is
 the same process before the first step, after collecting).
@@ -37,7 +38,7 @@ def parameters(module: torch.nn.Module) -> int:
     return sum(p.numel() for p in module.parameters())
 
 
-def measure(n_agents: int, batch: int, updates: int, critic_trunk: str) -> dict:
+def measure(n_agents: int, batch: int, updates: int, critic_trunk: str, shared_actor: bool) -> dict:
     side = max(24, math.ceil(math.sqrt(8 * n_agents)))
     env = FormationEnv(
         num_envs=1,
@@ -50,7 +51,12 @@ def measure(n_agents: int, batch: int, updates: int, critic_trunk: str) -> dict:
         history=True,
         seed=0,
     )
-    config = MADDPGConfig(learning_starts=1, updates_per_batch=0, critic_trunk=critic_trunk)
+    config = MADDPGConfig(
+        learning_starts=1,
+        updates_per_batch=0,
+        critic_trunk=critic_trunk,
+        share_actor_params=shared_actor,
+    )
     config.buffer = dataclasses.replace(config.buffer, capacity=64, batch_size=batch)
     learner = config.build(env=env, group="team0", seed=0)
     collector = make_collector(
@@ -70,6 +76,7 @@ def measure(n_agents: int, batch: int, updates: int, critic_trunk: str) -> dict:
         "n_agents": n_agents,
         "grid": side,
         "critic_trunk": critic_trunk,
+        "shared_actor": shared_actor,
         "critic_params": parameters(learner.critic),
         "actor_params": parameters(learner.actor),
         "bytes_per_team_transition": int(stored.bytes() / len(stored)),
@@ -86,18 +93,22 @@ def main() -> None:
     parser.add_argument("--batch", type=int, default=128)
     parser.add_argument("--updates", type=int, default=3)
     parser.add_argument("--critic-trunk", default="cnn", choices=["cnn", "mlp"])
+    parser.add_argument("--shared-actor", action="store_true", help="one actor for all agents")
     parser.add_argument("--threads", type=int, default=1)
     parser.add_argument("--one", action="store_true", help="measure one size in this process")
     args = parser.parse_args()
     torch.set_num_threads(args.threads)
     if args.one:
-        row = measure(args.agents[0], args.batch, args.updates, args.critic_trunk)
+        row = measure(
+            args.agents[0], args.batch, args.updates, args.critic_trunk, args.shared_actor
+        )
         print(json.dumps(row), flush=True)
         return
     for n_agents in args.agents:
         command = [sys.executable, __file__, "--one", "--agents", str(n_agents)]
         command += ["--batch", str(args.batch), "--updates", str(args.updates)]
         command += ["--critic-trunk", args.critic_trunk, "--threads", str(args.threads)]
+        command += ["--shared-actor"] if args.shared_actor else []
         done = subprocess.run(command, capture_output=True, text=True)
         lines = [line for line in done.stdout.splitlines() if line.startswith("{")]
         if done.returncode or not lines:
