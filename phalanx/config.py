@@ -220,7 +220,8 @@ def validate(cfg: DictConfig) -> None:
         raise ValueError(
             f"logger.backend must be one of {LOGGER_BACKENDS}, got {cfg.logger.backend!r}."
         )
-    for key in ("collector.num_envs", "train.total_frames", "eval.episodes", "eval.final_episodes"):
+    positive = ("collector.num_envs", "train.total_frames", "train.checkpoint_every")
+    for key in (*positive, "eval.episodes", "eval.final_episodes", "eval.gif_fps"):
         value = OmegaConf.select(cfg, key)
         if value < 1:
             raise ValueError(f"{key} must be a positive integer, got {value}.")

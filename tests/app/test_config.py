@@ -106,6 +106,7 @@ def test_python_configs_check_values() -> None:
         (["env=battle", "env.height=10", "env.width=10", "env.n_per_team=100"], "n_per_team=100"),
         (["algo=nope"], "algo/nope"),
         (["device=tpu"], "tpu"),
+        (["train.checkpoint_every=0"], "train.checkpoint_every"),
         (["-m", "seed=0,1", "env.view_radius=2,x"], "env.view_radius=x"),
         (["logger.backend=wandb_typo"], "wandb_typo"),
     ],
