@@ -1,6 +1,8 @@
 # @package _global_
 # At most about 2 hours on a 2-core CPU: MAPF-DQN on random patterns of a 40x40 grid, evaluated
 # zero-shot on the thesis's large case, a 150x150 X with 510 agents (figure 5.9: 94 %).
+# Measured with one thread on a busy 2-core machine: ~18 s per iteration of 1,200 frames
+# (learner 70 %), ~65 s per evaluation episode on the X; 400 iterations + 4 evaluations.
 defaults:
   - override /env: formation
   - override /algo: mapf_dqn
@@ -18,10 +20,10 @@ collector:
   num_envs: 8
   frames_per_batch: null
 train:
-  total_frames: 1200000
+  total_frames: 480000
   checkpoint_every: 10
 eval:
-  every: 50
+  every: 100
   episodes: 2
   final_episodes: 4
   num_envs: 2
