@@ -8,7 +8,9 @@ one-hot actions and writes every agent's ``Q_i``. One optimizer step:
 - critic: ``Q_i(o, a)`` of the stored joint action against the TD(0) target
   ``r_i + gamma (1 - d_i) Q'_i(o', mu'(o'))`` of the target critic and target actors (MSE);
 - actors: ``-Q_i(o, mu(o))``, every agent's action a straight-through Gumbel-softmax sample of
-  its actor (one-hot forward, relaxed gradient), the critic's parameters detached;
+  its actor (one-hot forward, relaxed gradient), the critic's parameters detached, plus
+  ``logit_penalty * mean(logits ** 2)`` (the original MADDPG code's regularizer: it keeps the
+  softmax from saturating, where the straight-through gradient vanishes);
 - both masked to the agents active at ``t``; targets by soft (Polyak) updates every
   ``target_update_interval`` steps.
 
@@ -26,9 +28,10 @@ sizes and the largest team this machine trains are in ``docs/baselines.md``. Eva
 critic, so it runs on any team size.
 
 Metrics of :meth:`MADDPGLearner.update`: ``train/td_loss`` (critic loss), ``train/actor_loss``,
-``train/td_error`` (mean |delta| of active agents), ``train/q_mean`` (mean ``Q_i`` of the stored
-actions, active agents), ``train/grad_norm`` (critic), ``train/actor_grad_norm``,
-``train/epsilon``, ``train/beta`` (prioritized memory), ``train/buffer_size``, ``train/updates``.
+``train/logit_penalty``, ``train/td_error`` (mean |delta| of active agents), ``train/q_mean``
+(mean ``Q_i`` of the stored actions, active agents), ``train/grad_norm`` (critic),
+``train/actor_grad_norm``, ``train/epsilon``, ``train/beta`` (prioritized memory),
+``train/buffer_size``, ``train/updates``.
 """
 
 from __future__ import annotations
@@ -61,6 +64,7 @@ class MADDPGLearner(GroupLearner):
         gamma: discount.
         actor_lr, critic_lr: Adam learning rates of the actors and of the critic.
         tau: soft target update rate (``target <- (1 - tau) target + tau online``).
+        logit_penalty: weight of ``mean(logits ** 2)`` of the active agents in the actor loss.
         target_update_interval: optimizer steps between soft target updates.
         updates_per_batch: optimizer steps per :meth:`update` call.
         learning_starts: team transitions in memory before the first optimizer step.
@@ -85,6 +89,7 @@ class MADDPGLearner(GroupLearner):
         actor_lr: float,
         critic_lr: float,
         tau: float,
+        logit_penalty: float,
         target_update_interval: int,
         updates_per_batch: int,
         learning_starts: int,
@@ -97,6 +102,9 @@ class MADDPGLearner(GroupLearner):
     ) -> None:
         if not 0.0 < tau <= 1.0:
             raise ValueError(f"tau must be in (0, 1], got {tau}.")
+        if logit_penalty < 0:
+            raise ValueError(f"logit_penalty must be >= 0, got {logit_penalty}.")
+        self.logit_penalty = float(logit_penalty)
         if target_update_interval < 1 or updates_per_batch < 0:
             raise ValueError(
                 f"need target_update_interval >= 1 and updates_per_batch >= 0, got "
@@ -198,6 +206,14 @@ class MADDPGLearner(GroupLearner):
             sample.set("group_priority_weight", weight.expand_as(action).contiguous())
         return sample
 
+    def _logit_penalty(self, sample: TensorDictBase) -> torch.Tensor:
+        """``mean(logits ** 2)`` over the active agents' actions (0 when the weight is 0)."""
+        if self.logit_penalty == 0:
+            return torch.zeros((), device=self.device)
+        group = sample.get(self.group)
+        logits = self.actor.logits(group.get("observation"), group.get("features"))
+        return logits.pow(2).mean(-1)[group.get("mask")].mean()
+
     def _clip(self, parameters) -> torch.Tensor:
         limit = self.max_grad_norm if self.max_grad_norm > 0 else float("inf")
         return torch.nn.utils.clip_grad_norm_(list(parameters), limit)
@@ -205,8 +221,9 @@ class MADDPGLearner(GroupLearner):
     def _optimizer_step(self) -> dict[str, float]:
         sample = self._minibatch()
         losses = self.loss(sample)
+        penalty = self._logit_penalty(sample)
         self.optimizer.zero_grad()
-        (losses["loss_actor"] + losses["loss_value"]).backward()
+        (losses["loss_actor"] + losses["loss_value"] + self.logit_penalty * penalty).backward()
         actor_norm = self._clip(self.loss.actor_network_params.values(True, True))
         critic_norm = self._clip(self.loss.value_network_params.values(True, True))
         self.optimizer.step()
@@ -223,6 +240,7 @@ class MADDPGLearner(GroupLearner):
         return {
             "train/td_loss": float(losses["loss_value"].detach()),
             "train/actor_loss": float(losses["loss_actor"].detach()),
+            "train/logit_penalty": float(penalty.detach()),
             "train/td_error": float(td_error[mask].mean()),
             "train/q_mean": float(losses["pred_value"].detach().reshape(mask.shape)[mask].mean()),
             "train/grad_norm": float(critic_norm),
@@ -283,6 +301,8 @@ class MADDPGConfig:
     """Discount factor."""
     tau: float = 0.01
     """Soft target update rate."""
+    logit_penalty: float = 1e-3
+    """Weight of ``mean(logits ** 2)`` in the actor loss (the MADDPG code's regularizer, 1e-3)."""
     target_update_interval: int = 1
     """Optimizer steps between soft target updates."""
     updates_per_batch: int = 1
@@ -351,6 +371,7 @@ class MADDPGConfig:
             actor_lr=self.actor_lr,
             critic_lr=self.critic_lr,
             tau=self.tau,
+            logit_penalty=self.logit_penalty,
             target_update_interval=self.target_update_interval,
             updates_per_batch=self.updates_per_batch,
             learning_starts=self.learning_starts,

@@ -14,6 +14,7 @@ actor_lr: 0.0001
 critic_lr: 0.001
 gamma: 0.9
 tau: 0.01
+logit_penalty: 0.001
 target_update_interval: 1
 updates_per_batch: 1
 learning_starts: 1000

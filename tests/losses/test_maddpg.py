@@ -10,6 +10,7 @@ import torch
 from phalanx.collectors import ExplorationConfig, make_collector
 from phalanx.envs.formation import FormationEnv
 from phalanx.losses import ALGOS, MADDPGConfig, MADDPGLearner
+from tensordict import TensorDict
 from torchrl.envs.utils import ExplorationType, set_exploration_type
 
 from phalanx.config import compose
@@ -141,6 +142,39 @@ def test_state_dict_round_trip_gives_identical_outputs(share_actor_params, kind)
     torch.manual_seed(3)
     assert collect(resumed, tiny_env(), iterations=1, start=16) == after
     assert after[-1]["train/updates"] == 3
+
+
+def test_maddpg_learns_each_agents_rewarded_action_in_a_one_step_game():
+    """Agent ``i`` gets +1 for action ``i + 1`` and ends: each per-agent actor must learn its own
+    action through its own ``Q_i`` (the DDPGLoss signs, targets and gradient path)."""
+    torch.manual_seed(0)
+    env = tiny_env(num_envs=64)
+    learner = tiny_learner(
+        env, updates_per_batch=120, actor_lr=1e-2, critic_lr=1e-2, tau=0.1, hidden_sizes=[16]
+    )
+    team = env.reset().get("team0")
+    action = torch.randint(0, 5, (64, 3))
+    rewarded = torch.arange(1, 4)
+    end = torch.ones(64, 3, 1, dtype=torch.bool)
+    views = {"observation": team.get("observation"), "features": team.get("features")}
+    mask = torch.ones(64, 3, dtype=torch.bool)
+    reward = (action == rewarded).float()[..., None]
+    learner.buffer.extend(
+        TensorDict(
+            {
+                "team0": {**views, "action": action, "mask": mask},
+                "next": {"team0": {**views, "reward": reward, "done": end, "terminated": end}},
+            },
+            batch_size=[64],
+        )
+    )
+    probe = env.reset()
+    before = learner.policy(explore=False)(probe.clone()).get(("team0", "action"))
+    metrics = learner.update(10**6)
+    after = learner.policy(explore=False)(probe.clone()).get(("team0", "action"))
+    assert float((before == rewarded).float().mean()) < 0.6
+    assert torch.equal(after, rewarded.expand_as(after))
+    assert metrics["train/q_mean"] > 0 and metrics["train/actor_loss"] < -0.5
 
 
 def test_bad_values_stop_with_one_clear_error():
