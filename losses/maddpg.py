@@ -272,8 +272,8 @@ class MADDPGConfig:
     centralized critic per team over the team's views, features and actions, ``DDPGLoss`` with
     target actors and critic (soft updates). Chapter-5 values where they apply (gamma 0.9,
     batch 128, memory 1e6, epsilon 0.5 -> 0.01, actor lr 1e-4); critic lr 1e-3 (DDPG,
-    Lillicrap et al. 2015) and tau 0.01 (MADDPG, Lowe et al. 2017), which the thesis does not
-    give."""
+    Lillicrap et al. 2015), tau 0.01 and the logits penalty 1e-3 (MADDPG, Lowe et al. 2017),
+    which the thesis does not give."""
 
     name: ClassVar[str] = "maddpg"
 
