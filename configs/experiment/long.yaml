@@ -1,8 +1,12 @@
 # @package _global_
-# At most about 2 hours on a 2-core CPU: MAPF-DQN on random patterns of a 40x40 grid, evaluated
-# zero-shot on the thesis's large case, a 150x150 X with 510 agents (figure 5.9: 94 %).
-# Measured with one thread on a busy 2-core machine: ~18 s per iteration of 1,200 frames
-# (learner 70 %), ~65 s per evaluation episode on the X; 400 iterations + 4 evaluations.
+# At most about 2 hours of one CPU core: the main job's policy (MAPF-DQN with the quick learner
+# settings of experiment_algo/long_mapf_dqn.yaml, two-frame views, the team term) trained on
+# random patterns of 80 landmarks on a 40x40 grid, evaluated zero-shot on the thesis's large
+# case, a 150x150 X with 510 agents (figure 5.9: 94 %).
+# Measured with one thread on a busy 2-core machine, with quick_dqn's learner steps (20 x 128
+# per agent): ~18 s per iteration of 1,200 frames (learner 70 %), ~65 s per evaluation episode
+# on the X; 400 iterations + 4 evaluations. The quick_mapf_dqn steps (32 x 32 per agent) cost
+# ~60 % of those learner steps, so this stays under 2 hours.
 defaults:
   - override /env: formation
   - override /algo: mapf_dqn
@@ -16,6 +20,7 @@ env:
   view_radius: 3
   max_steps: 150
   history: true
+  team_reward: 10.0
 collector:
   num_envs: 8
   frames_per_batch: null

@@ -1,6 +1,8 @@
 # @package _global_
-# Main job: random patterns of 30 landmarks on a 24x24 grid, one agent per landmark
-# (150 iterations of 8 episodes x 100 steps; ~3-4 s per iteration here with one thread).
+# Main job: random patterns of 30 landmarks on a 24x24 grid, one agent per landmark, views of
+# steps t and t-1, and the team term (team_reward=10: the whole team earns per agent as much
+# for covering every landmark as one commit; env.team_reward=0 is the thesis's reward).
+# 125 iterations of 8 episodes x 100 steps: about 6 minutes of one CPU core for MAPF-DQN.
 env:
   height: 24
   width: 24
@@ -10,5 +12,6 @@ env:
   view_radius: 3
   max_steps: 100
   history: true
+  team_reward: 10.0
 train:
-  total_frames: 120000
+  total_frames: 100000
