@@ -326,12 +326,6 @@ class MADDPGConfig:
         for key, value in (("trunk", self.trunk), ("critic_trunk", self.critic_trunk)):
             if value not in TRUNKS:
                 raise ValueError(f"maddpg {key} must be one of {TRUNKS}, got {value!r}.")
-        guide = getattr(self.exploration, "guide", None)
-        if guide is not None:
-            raise ValueError(
-                f"maddpg explores by Gumbel sampling and epsilon; exploration.guide={guide!r} "
-                "steers only the DQN learners' exploration, set it to null."
-            )
         if self.extra_agents not in EXTRA_AGENTS:
             raise ValueError(
                 f"maddpg extra_agents must be one of {EXTRA_AGENTS}, got {self.extra_agents!r}."

@@ -7,7 +7,7 @@ import io
 
 import pytest
 import torch
-from phalanx.collectors import ExplorationConfig, make_collector
+from phalanx.collectors import make_collector
 from phalanx.envs.formation import FormationEnv
 from phalanx.losses import ALGOS, MADDPGConfig, MADDPGLearner
 from tensordict import TensorDict
@@ -185,10 +185,6 @@ def test_bad_values_stop_with_one_clear_error():
         tiny_learner(env, tau=0.0)
     with pytest.raises(ValueError, match="temperature"):
         tiny_learner(env, temperature=0.0)
-    if "guide" in {f.name for f in dataclasses.fields(ExplorationConfig)}:
-        # bot-guided exploration belongs to the DQN learners: refused, not ignored
-        with pytest.raises(ValueError, match="guide"):
-            tiny_learner(env, exploration=ExplorationConfig(guide="greedy"))
 
 
 @pytest.mark.parametrize("overrides", [FORMATION, BATTLE], ids=["formation", "battle"])
