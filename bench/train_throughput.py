@@ -3,7 +3,10 @@
 Runs a few training iterations of each preset (no evaluation, no GIF) and prints one JSON line
 per preset: env frames and agent transitions per second, and the share of the time spent in
 the env + policy (collector), the replay memory (extend) and the learner (optimizer steps).
-The first iteration (allocation, first memory fill) is left out of the means.
+The first iteration (allocation, first memory fill) is left out of the means. On a shared
+machine wall-clock rates depend on the neighbours: ``agent_steps_per_cpu_s`` divides every
+agent transition collected by the process CPU time of the whole run (set-up and first
+iteration included), which does not.
 
     python bench/train_throughput.py                       # formation/mapf_dqn, battle/dueling_ddqn
     python bench/train_throughput.py --iterations 6 --presets formation:ddqn
@@ -16,6 +19,7 @@ import argparse
 import json
 import statistics
 import tempfile
+import time
 from pathlib import Path
 
 import torch
@@ -43,11 +47,14 @@ def measure(env: str, algo: str, *, iterations: int, overrides: list[str]) -> di
         ]
     )
     with tempfile.TemporaryDirectory() as run_dir:
+        cpu_start = time.process_time()
         train(cfg, Path(run_dir))
+        cpu_s = time.process_time() - cpu_start
         rows = read_metrics(Path(run_dir) / "metrics.csv")
     timed = rows[1:] or rows
     seconds = {part: sum(row[f"perf/time_{part}"] for row in timed) for part in PARTS}
     total = sum(seconds.values())
+    agents_per_frame = rows[-1]["perf/agent_steps_per_s"] / rows[-1]["perf/fps"]
     return {
         "env": env,
         "algo": algo,
@@ -57,6 +64,8 @@ def measure(env: str, algo: str, *, iterations: int, overrides: list[str]) -> di
         "agent_steps_per_s": statistics.mean(row["perf/agent_steps_per_s"] for row in timed),
         "seconds_per_iteration": total / len(timed),
         "time_share": {part: seconds[part] / total for part in PARTS},
+        "cpu_s": cpu_s,
+        "agent_steps_per_cpu_s": rows[-1]["frames"] * agents_per_frame / cpu_s,
         "torch_threads": torch.get_num_threads(),
     }
 
