@@ -5,8 +5,9 @@
 # case, a 150x150 X with 510 agents (figure 5.9: 94 %).
 # Measured with one thread on a busy 2-core machine, with quick_dqn's learner steps (20 x 128
 # per agent): ~18 s per iteration of 1,200 frames (learner 70 %), ~65 s per evaluation episode
-# on the X; 400 iterations + 4 evaluations. The quick_mapf_dqn steps (32 x 32 per agent) cost
-# ~60 % of those learner steps, so this stays under 2 hours.
+# on the X; 400 iterations + 4 evaluations. quick_mapf_dqn's steps train on 1,024 transitions
+# per agent and iteration (32 x 32) instead of 2,560, so this stays under 2 hours (not run
+# in full yet).
 defaults:
   - override /env: formation
   - override /algo: mapf_dqn
