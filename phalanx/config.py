@@ -132,7 +132,12 @@ class PhalanxConfig:
     run on CPU with a fixed seed)."""
     opponent: str = "self"
     """Two-team envs: the second team is ``self`` (its own learner, self-play), ``random``,
-    ``scripted`` (the hand-written bot) or a run directory (its trained team, frozen)."""
+    ``scripted`` (the hand-written bot), ``self+scripted`` (the bot in a share ``opponent_mix``
+    of the training sub-envs, self-play in the rest) or a run directory (its trained team,
+    frozen)."""
+    opponent_mix: float = 0.5
+    """``opponent=self+scripted``: the share of the training sub-envs (the first
+    ``ceil(opponent_mix * collector.num_envs)``) where the scripted bot plays the second team."""
     threads: int | None = None
     """torch threads of this process; ``None`` = 1 inside a multirun (jobs may run side by side),
     else torch's default."""
@@ -229,6 +234,8 @@ def validate(cfg: DictConfig) -> None:
         value = OmegaConf.select(cfg, key)
         if value is not None and value < 1:
             raise ValueError(f"{key} must be a positive integer or null, got {value}.")
+    if not 0.0 <= cfg.opponent_mix <= 1.0:
+        raise ValueError(f"opponent_mix must be in [0, 1], got {cfg.opponent_mix}.")
     if cfg.eval.every < 0:
         raise ValueError(f"eval.every must be >= 0, got {cfg.eval.every}.")
     OmegaConf.to_object(cfg.env)

@@ -26,7 +26,7 @@ from omegaconf import DictConfig, OmegaConf
 from phalanx.checkpoint import checkpoint_path, load_checkpoint
 from phalanx.config import eval_num_envs, load, validate
 from phalanx.evaluation import env_task, run_episodes, seeded_evaluation
-from phalanx.teams import build_learners, joint_policy
+from phalanx.teams import SELF_PLAY, build_learners, joint_policy
 
 OPTIONS = ("episodes", "opponent", "gif", "tag")
 
@@ -68,7 +68,7 @@ def _load_states(learners: dict, checkpoint: dict, *, opponent: str, task: str) 
     states = checkpoint["learners"]
     groups = list(learners)  # built in ordered_groups order: the scored team first
     for index, group in enumerate(groups):
-        if task == "battle" and index == 1 and opponent != "self":
+        if task == "battle" and index == 1 and opponent not in SELF_PLAY:
             continue
         state = states.get(group) or {}
         if not state and index > 0:

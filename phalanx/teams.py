@@ -5,22 +5,109 @@
   ``opponent``: ``self`` (its own learner from ``algo``, its own network, memory and optimizer:
   self-play as chapter 4), ``random`` or ``scripted`` (the ``algo`` entries of those names,
   which learn nothing), or the path of an earlier run directory (that run's first team, loaded
-  from its ``checkpoint.pt`` and frozen).
+  from its ``checkpoint.pt`` and frozen), or ``self+scripted``: self-play in most sub-envs and
+  the scripted bot in the first ``ceil(opponent_mix * B)`` of the ``B`` sub-envs
+  (:class:`MixedOpponent`).
 """
 
 from __future__ import annotations
 
+import math
 from pathlib import Path
+from typing import Any
 
 import torch
 from omegaconf import DictConfig, OmegaConf
+from tensordict import TensorDictBase
 from tensordict.nn import TensorDictModuleBase, TensorDictSequential
 from torchrl.envs import EnvBase
 
 from phalanx.checkpoint import load_checkpoint
 from phalanx.evaluation import env_task, ordered_groups
 
-BUILTIN_OPPONENTS = ("self", "random", "scripted")
+MIXED_OPPONENT = "self+scripted"
+BUILTIN_OPPONENTS = ("self", "random", "scripted", MIXED_OPPONENT)
+#: opponents whose second team is a learner built from ``algo`` (its state is in checkpoints).
+SELF_PLAY = ("self", MIXED_OPPONENT)
+
+
+def bot_envs(num_envs: int, fraction: float, device: torch.device | str = "cpu") -> torch.Tensor:
+    """``[num_envs]`` bool: the first ``ceil(fraction * num_envs)`` sub-envs (the bot's)."""
+    return torch.arange(num_envs, device=device) < math.ceil(fraction * num_envs)
+
+
+class MaskedPolicy(TensorDictModuleBase):
+    """Runs ``bot`` and ``learned`` on the whole batch ``[B]`` and keeps the bot's
+    ``(group, "action")`` ``[B, n]`` in the sub-envs of :func:`bot_envs`, the learner's in the
+    others (the learner's other outputs, e.g. action values, stay as it wrote them)."""
+
+    def __init__(
+        self,
+        *,
+        group: str,
+        learned: TensorDictModuleBase,
+        bot: TensorDictModuleBase,
+        fraction: float,
+    ) -> None:
+        super().__init__()
+        self.group, self.learned, self.bot, self.fraction = group, learned, bot, fraction
+        self.in_keys = list(dict.fromkeys([*learned.in_keys, *bot.in_keys]))
+        self.out_keys = list(dict.fromkeys([*learned.out_keys, *bot.out_keys]))
+
+    def forward(self, tensordict: TensorDictBase) -> TensorDictBase:
+        key = (self.group, "action")
+        bot_action = self.bot(tensordict).get(key).clone()
+        tensordict = self.learned(tensordict)
+        action = tensordict.get(key)
+        mask = bot_envs(action.shape[0], self.fraction, action.device)
+        mask = mask.reshape(-1, *([1] * (action.dim() - 1)))
+        tensordict.set(key, torch.where(mask, bot_action, action))
+        return tensordict
+
+
+class MixedOpponent:
+    """``opponent=self+scripted``: the second team's self-play ``learner`` acts in most
+    sub-envs, the scripted ``bot`` in the first ``ceil(fraction * B)`` (:class:`MaskedPolicy`).
+
+    Only the self-play sub-envs' transitions go into the learner's memory (the bot's actions
+    are not the learner's). ``state_dict`` is the learner's (so a ``self`` run can continue
+    with ``self+scripted`` and back) plus the bot's generators under ``"mix_bot"``.
+    """
+
+    trains = True
+
+    def __init__(self, *, learner, bot, fraction: float) -> None:
+        self.group, self.learner, self.bot, self.fraction = learner.group, learner, bot, fraction
+
+    def policy(self, explore: bool) -> TensorDictModuleBase:
+        return MaskedPolicy(
+            group=self.group,
+            learned=self.learner.policy(explore=explore),
+            bot=self.bot.policy(explore=explore),
+            fraction=self.fraction,
+        )
+
+    def extend(self, batch: TensorDictBase) -> None:
+        """Store the self-play sub-envs of a ``[B, T]`` batch."""
+        keep = ~bot_envs(batch.batch_size[0], self.fraction, batch.device)
+        if bool(keep.any()):
+            self.learner.extend(batch[keep])
+
+    def update(self, frames_seen: int) -> dict[str, float]:
+        return self.learner.update(frames_seen)
+
+    def clear_memory(self) -> None:
+        self.learner.clear_memory()
+
+    def state_dict(self) -> dict[str, Any]:
+        return {**self.learner.state_dict(), "mix_bot": self.bot.state_dict()}
+
+    def load_state_dict(self, state_dict: dict[str, Any]) -> None:
+        state = dict(state_dict)
+        bot_state = state.pop("mix_bot", None)
+        self.learner.load_state_dict(state)
+        if bot_state is not None:
+            self.bot.load_state_dict(bot_state)
 
 
 def _algos() -> dict[str, type]:
@@ -58,6 +145,11 @@ def build_frozen(run_dir: str | Path, *, group: str, device: torch.device, seed:
 
 def _opponent(opponent: str, *, env: EnvBase, group: str, device, seed: int):
     """The learner of the second team for a bot or run-directory ``opponent``."""
+    if opponent == MIXED_OPPONENT:
+        raise ValueError(
+            f"opponent {MIXED_OPPONENT!r} is a training opponent; evaluate against 'self', "
+            "'random', 'scripted' or a run directory."
+        )
     if opponent in BUILTIN_OPPONENTS:
         bot = _algos()[opponent]()
         _check_supported(bot, env, f"{opponent} (as opponent)")
@@ -78,12 +170,14 @@ def build_learners(
     device: torch.device,
     seed: int,
     source_env: EnvBase | None = None,
+    opponent_mix: float = 0.5,
 ) -> dict:
     """``group -> GroupLearner`` for every group of ``env`` (module docstring for the rules).
 
     ``source_env`` (default ``env``) is the env the ``algo`` learners are built on: evaluation
     passes the training env so that networks keep their trained sizes on a larger grid or team.
-    Bots are always built on ``env``.
+    Bots are always built on ``env``. ``opponent_mix``: the bot's share of the sub-envs with
+    ``opponent=self+scripted``.
     """
     algo = OmegaConf.to_object(algo_cfg)
     source_env = env if source_env is None else source_env
@@ -91,14 +185,16 @@ def build_learners(
     learners = {}
     for index, group in enumerate(ordered_groups(env)):
         group_seed = seed + 1000 * index
-        if env_task(env) == "battle" and index == 1 and opponent != "self":
+        second = env_task(env) == "battle" and index == 1
+        if second and opponent not in SELF_PLAY:
             learners[group] = _opponent(
                 opponent, env=env, group=group, device=device, seed=group_seed
             )
-        else:
-            learners[group] = algo.build(
-                env=source_env, group=group, device=device, seed=group_seed
-            )
+            continue
+        learners[group] = algo.build(env=source_env, group=group, device=device, seed=group_seed)
+        if second and opponent == MIXED_OPPONENT:
+            bot = _opponent("scripted", env=env, group=group, device=device, seed=group_seed)
+            learners[group] = MixedOpponent(learner=learners[group], bot=bot, fraction=opponent_mix)
     return learners
 
 

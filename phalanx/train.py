@@ -190,6 +190,7 @@ def setup(cfg: DictConfig, run_dir: str | Path | None, checkpoint: dict | None =
         opponent=cfg.opponent,
         device=device,
         seed=cfg.seed,
+        opponent_mix=cfg.opponent_mix,
     )
     frozen = frozen_groups(env, cfg.opponent)
     for group, state in (checkpoint or {}).get("learners", {}).items():

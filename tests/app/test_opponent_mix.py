@@ -1,0 +1,83 @@
+"""``opponent=self+scripted``: the bot drives blue in the first sub-envs, self-play elsewhere."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import pytest
+import torch
+from omegaconf import OmegaConf
+from tensordict import TensorDict
+from tensordict.nn import TensorDictModuleBase
+
+from phalanx.config import compose, validate
+from phalanx.teams import MaskedPolicy, MixedOpponent, bot_envs
+
+
+class _Constant(TensorDictModuleBase):
+    """Writes ``value`` as every agent's action of ``group``."""
+
+    def __init__(self, value: int) -> None:
+        super().__init__()
+        self.value = value
+        self.in_keys = [("blue", "observation")]
+        self.out_keys = [("blue", "action")]
+
+    def forward(self, tensordict):
+        batch, n = tensordict.get(("blue", "observation")).shape[:2]
+        tensordict.set(("blue", "action"), torch.full((batch, n), self.value))
+        return tensordict
+
+
+def _batch(num_envs: int) -> TensorDict:
+    obs = torch.zeros(num_envs, 3, 1)
+    return TensorDict({("blue", "observation"): obs}, batch_size=[num_envs])
+
+
+def test_bot_envs_are_the_first_ceil_share() -> None:
+    assert bot_envs(8, 0.5).tolist() == [True] * 4 + [False] * 4
+    assert bot_envs(5, 0.5).tolist() == [True] * 3 + [False] * 2
+    assert not bot_envs(4, 0.0).any() and bot_envs(4, 1.0).all()
+
+
+def test_mask_keeps_the_bots_actions_in_its_envs_and_the_learners_elsewhere() -> None:
+    policy = MaskedPolicy(group="blue", learned=_Constant(1), bot=_Constant(3), fraction=0.25)
+    action = policy(_batch(8)).get(("blue", "action"))
+    assert action.shape == (8, 3)
+    assert (action[:2] == 3).all() and (action[2:] == 1).all()
+
+
+def test_only_self_play_envs_reach_the_learners_memory() -> None:
+    class _Recorder:
+        group = "blue"
+
+        def extend(self, batch):
+            self.seen = batch.get(("blue", "observation"))[:, 0, 0, 0]
+
+    recorder = _Recorder()
+    mixed = MixedOpponent(learner=recorder, bot=None, fraction=0.5)
+    obs = torch.arange(4.0).reshape(4, 1, 1, 1).expand(4, 2, 3, 1)
+    mixed.extend(TensorDict({("blue", "observation"): obs}, batch_size=[4, 2]))
+    assert recorder.seen.tolist() == [2.0, 3.0]
+
+
+def test_bad_share_is_one_clear_error(tiny: dict) -> None:
+    cfg = compose([*tiny["battle"], "opponent=self+scripted", "opponent_mix=1.5"])
+    with pytest.raises(ValueError, match="opponent_mix.*1.5"):
+        validate(cfg)
+
+
+def test_mixed_run_trains_both_teams_and_evaluates(tmp_path: Path, tiny: dict) -> None:
+    run_dir = tmp_path / "run"
+    overrides = [*tiny["battle"], "opponent=self+scripted", "eval.opponent=scripted"]
+    summary = tiny["train"](run_dir, overrides)
+    assert summary["opponent"] == "self+scripted" and summary["frames"] == 120
+    states = torch.load(run_dir / "checkpoint.pt", weights_only=False)["learners"]
+    assert states["blue"]["n_updates"] > 0 and states["red"]["n_updates"] > 0
+    assert "mix_bot" in states["blue"]
+    assert OmegaConf.load(run_dir / "config.yaml").opponent_mix == 0.5
+    from phalanx.evaluate import evaluate_run
+
+    fields = evaluate_run(run_dir, ["opponent=random", "episodes=2"])
+    assert json.loads((run_dir / "eval.json").read_text()) == fields
