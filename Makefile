@@ -14,7 +14,7 @@ run: install
 	OMP_NUM_THREADS=2 $(PYTHON) -m phalanx train
 
 test: install-test
-	$(PYTHON) -m pytest -q -p no:cacheprovider tests
+	$(PYTHON) -m pytest -p no:cacheprovider tests
 	$(PYTHON) -m ruff check .
 
 lint:

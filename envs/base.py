@@ -108,6 +108,6 @@ class GridEnvBase(EnvBase):
 
     def reset_mask(self, tensordict) -> torch.Tensor:
         """``[B]`` bool: sub-envs to reset (all when no root ``_reset`` is given)."""
-        if tensordict is not None and "_reset" in tensordict.keys():
+        if tensordict is not None and "_reset" in tensordict:
             return tensordict.get("_reset").reshape(self.num_envs).clone()
         return torch.ones(self.num_envs, dtype=torch.bool, device=self.device)
