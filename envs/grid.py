@@ -143,9 +143,7 @@ def resolve_moves(
     return new_pos, moved
 
 
-def random_free_cells(
-    free: Tensor, count: int, generator: torch.Generator | None = None
-) -> Tensor:
+def random_free_cells(free: Tensor, count: int, generator: torch.Generator | None = None) -> Tensor:
     """Draw ``count`` distinct cells per env among ``free`` (``[B, H*W]`` bool).
 
     Returns ``[B, count]`` flat indices. Callers check beforehand that every env has at least
