@@ -7,7 +7,11 @@
 # self -> scripted, two commands with the same preset:
 #   phalanx train env=battle algo=dueling_ddqn experiment=quick train.stop_after_iterations=50
 #   phalanx train resume=<that run> opponent=scripted train.stop_after_iterations=null
-# (50 iterations = 80k frames of self-play, then 50 against the bot).
+# (50 iterations = 80k frames of self-play, then 50 against the bot). Phase 2 with
+# opponent=self+scripted (the bot in half of the sub-envs, self-play in the rest) won 1.00 and
+# 1.00 against random, 0.92 and 0.42 against scripted (seeds 0, 1; 50 episodes each); from
+# scratch, opponent=self+scripted stays passive (<= 0.08 against scripted at opponent_mix 0.5,
+# 0.25, 0.125), so it is not the default.
 env:
   height: 24
   width: 24
