@@ -27,6 +27,8 @@ from phalanx.modules.actor import make_q_actor
 from phalanx.modules.qnet import MultiAgentQNet
 from tensordict import TensorDictBase
 from tensordict.nn import TensorDictModule, TensorDictModuleBase, TensorDictSequential
+from torch import nn
+from torchrl.data import TensorDictReplayBuffer
 from torchrl.envs import EnvBase
 from torchrl.modules import QValueModule
 from torchrl.objectives import DQNLoss, HardUpdate
@@ -127,7 +129,38 @@ def _agent_mean(params):
     return params.apply(mean) if isinstance(params, TensorDictBase) else mean(params)
 
 
-class QLearner(GroupLearner):
+class MemoryLearner(GroupLearner):
+    """A learner that owns ``loss``, ``optimizer``, ``buffer`` (replay memory), an exploring
+    actor whose last module holds ``eps``, a sampling ``generator`` and ``n_updates``: their
+    state is everything an exact resume needs (subclasses add what else they own)."""
+
+    loss: nn.Module
+    optimizer: torch.optim.Optimizer
+    buffer: TensorDictReplayBuffer
+    explore_actor: TensorDictSequential
+    generator: torch.Generator
+    n_updates: int
+
+    def state_dict(self) -> dict[str, Any]:
+        return {
+            "loss": self.loss.state_dict(),
+            "optimizer": self.optimizer.state_dict(),
+            "buffer": self.buffer.state_dict(),
+            "n_updates": self.n_updates,
+            "epsilon": self.explore_actor[-1].eps.clone(),
+            "generator": self.generator.get_state(),
+        }
+
+    def load_state_dict(self, state_dict: dict[str, Any]) -> None:
+        self.loss.load_state_dict(state_dict["loss"])
+        self.optimizer.load_state_dict(state_dict["optimizer"])
+        self.buffer.load_state_dict(state_dict["buffer"])
+        self.n_updates = int(state_dict["n_updates"])
+        self.explore_actor[-1].eps.copy_(state_dict["epsilon"])
+        self.generator.set_state(state_dict["generator"])
+
+
+class QLearner(MemoryLearner):
     """The DQN family for one group, on torchrl's :class:`~torchrl.objectives.DQNLoss`.
 
     Args:
@@ -338,21 +371,8 @@ class QLearner(GroupLearner):
         return float(chosen[group.get("mask")].mean())
 
     def state_dict(self) -> dict[str, Any]:
-        return {
-            "loss": self.loss.state_dict(),
-            "optimizer": self.optimizer.state_dict(),
-            "buffer": self.buffer.state_dict(),
-            "target_updater": self.target_updater.state_dict(),
-            "n_updates": self.n_updates,
-            "epsilon": self.explore_actor[-1].eps.clone(),
-            "generator": self.generator.get_state(),
-        }
+        return {**super().state_dict(), "target_updater": self.target_updater.state_dict()}
 
     def load_state_dict(self, state_dict: dict[str, Any]) -> None:
-        self.loss.load_state_dict(state_dict["loss"])
-        self.optimizer.load_state_dict(state_dict["optimizer"])
-        self.buffer.load_state_dict(state_dict["buffer"])
+        super().load_state_dict(state_dict)
         self.target_updater.load_state_dict(state_dict["target_updater"])
-        self.n_updates = int(state_dict["n_updates"])
-        self.explore_actor[-1].eps.copy_(state_dict["epsilon"])
-        self.generator.set_state(state_dict["generator"])

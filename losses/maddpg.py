@@ -37,14 +37,14 @@ Metrics of :meth:`MADDPGLearner.update`: ``train/td_loss`` (critic loss), ``trai
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from typing import Any, ClassVar
+from typing import ClassVar
 
 import torch
 from phalanx.collectors.buffer import BufferConfig
 from phalanx.collectors.schedules import ExplorationConfig, PiecewiseLinearSchedule
 from phalanx.collectors.transitions import team_transitions
 from phalanx.losses.algos import group_dims, supports_q_learning
-from phalanx.losses.learner import GroupLearner
+from phalanx.losses.learner import MemoryLearner
 from phalanx.modules.maddpg import CentralCritic, GumbelSoftmaxActor, make_gumbel_policy
 from phalanx.modules.qnet import EXTRA_AGENTS, TRUNKS
 from tensordict import TensorDictBase
@@ -53,7 +53,7 @@ from torchrl.envs import EnvBase
 from torchrl.objectives import DDPGLoss, SoftUpdate, ValueEstimators
 
 
-class MADDPGLearner(GroupLearner):
+class MADDPGLearner(MemoryLearner):
     """Discrete MADDPG for one group (module docstring for the algorithm).
 
     Args:
@@ -246,24 +246,6 @@ class MADDPGLearner(GroupLearner):
             "train/grad_norm": float(critic_norm),
             "train/actor_grad_norm": float(actor_norm),
         }
-
-    def state_dict(self) -> dict[str, Any]:
-        return {
-            "loss": self.loss.state_dict(),
-            "optimizer": self.optimizer.state_dict(),
-            "buffer": self.buffer.state_dict(),
-            "n_updates": self.n_updates,
-            "epsilon": self.explore_actor[-1].eps.clone(),
-            "generator": self.generator.get_state(),
-        }
-
-    def load_state_dict(self, state_dict: dict[str, Any]) -> None:
-        self.loss.load_state_dict(state_dict["loss"])
-        self.optimizer.load_state_dict(state_dict["optimizer"])
-        self.buffer.load_state_dict(state_dict["buffer"])
-        self.n_updates = int(state_dict["n_updates"])
-        self.explore_actor[-1].eps.copy_(state_dict["epsilon"])
-        self.generator.set_state(state_dict["generator"])
 
 
 @dataclass
