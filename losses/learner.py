@@ -227,7 +227,7 @@ class QLearner(MemoryLearner):
         self.max_grad_norm = max_grad_norm
         self.explore_actor = make_q_actor(net=net, env=env, group=group, epsilon=epsilon(0))
         self.greedy_actor = make_q_actor(
-            net=net, env=env, group=group, epsilon=eval_epsilon or None
+            net=net, env=env, group=group, epsilon=eval_epsilon or None, always_explore=True
         )
         self.loss = self._make_loss(env, double_dqn, gamma)
         self.target_updater = self._make_target_updater(target_update_interval)

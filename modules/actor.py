@@ -6,7 +6,21 @@ from tensordict.nn import TensorDictModule, TensorDictModuleBase, TensorDictSequ
 from torch import nn
 from torchrl.data import Categorical, Composite
 from torchrl.envs import EnvBase
+from torchrl.envs.utils import ExplorationType, set_exploration_type
 from torchrl.modules import EGreedyModule, QValueModule
+
+
+class FixedEGreedyModule(EGreedyModule):
+    """:class:`~torchrl.modules.EGreedyModule` that acts under every exploration type.
+
+    torchrl's module explores only under ``ExplorationType.RANDOM``; evaluations run under
+    ``DETERMINISTIC``, where a fixed evaluation epsilon (``exploration.eval_epsilon``) must
+    still act. Its draws come from torch's global RNG, which evaluations seed.
+    """
+
+    def forward(self, tensordict):
+        with set_exploration_type(ExplorationType.RANDOM):
+            return super().forward(tensordict)
 
 
 def group_action_spec(env: EnvBase, group: str) -> Composite:
@@ -37,6 +51,7 @@ def make_q_actor(
     group: str,
     epsilon: float | None = None,
     in_keys: tuple[str, ...] = ("observation", "features"),
+    always_explore: bool = False,
 ) -> TensorDictSequential:
     """Greedy (``epsilon=None``) or epsilon-greedy policy of one group.
 
@@ -45,7 +60,8 @@ def make_q_actor(
     and ``(group, "chosen_action_value")``. Exploration draws, for each agent independently, a
     uniform random action with probability ``epsilon`` (:class:`~torchrl.modules.EGreedyModule`,
     whose ``eps`` buffer the learner sets from its schedule; it acts only under the RANDOM
-    exploration type, the collectors' default).
+    exploration type, the collectors' default; ``always_explore=True``: under every type, for a
+    fixed evaluation epsilon).
     """
     spec = group_action_spec(env, group)
     modules: list[TensorDictModuleBase] = [
@@ -60,8 +76,9 @@ def make_q_actor(
     ]
     if epsilon is not None:
         parameter = next(net.parameters(), None)
+        egreedy = FixedEGreedyModule if always_explore else EGreedyModule
         modules.append(
-            EGreedyModule(
+            egreedy(
                 spec=agent_action_spec(env, group),
                 eps_init=float(epsilon),
                 eps_end=0.0,

@@ -4,6 +4,7 @@ import pytest
 import torch
 from phalanx.envs.battle import BattleEnv
 from phalanx.modules import MultiAgentQNet, RandomGroupPolicy, make_q_actor
+from torchrl.envs.utils import ExplorationType, set_exploration_type
 
 
 @pytest.fixture
@@ -55,3 +56,18 @@ def test_random_policy_covers_the_action_space(env):
     td = RandomGroupPolicy(env=env, group="blue")(env.reset().expand(100, 4).clone())
     assert td["blue", "action"].shape == (100, 4, 3)
     assert set(td["blue", "action"].unique().tolist()) == set(range(7))
+
+
+def test_evaluation_epsilon_acts_under_deterministic_exploration(env):
+    net = net_for(env)
+    td = env.reset().expand(200, 4).clone()
+    with set_exploration_type(ExplorationType.DETERMINISTIC):
+        greedy = make_q_actor(net=net, env=env, group="red")(td.clone())["red", "action"]
+        plain = make_q_actor(net=net, env=env, group="red", epsilon=1.0)(td.clone())
+        fixed = make_q_actor(net=net, env=env, group="red", epsilon=1.0, always_explore=True)(
+            td.clone()
+        )
+    # torchrl's EGreedyModule is silent under DETERMINISTIC; the fixed one still explores.
+    assert torch.equal(plain["red", "action"], greedy)
+    changed = fixed["red", "action"].ne(greedy).float().mean()
+    assert changed > 0.7  # uniform over 7 actions differs from the argmax 6/7 of the time
