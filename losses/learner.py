@@ -138,8 +138,39 @@ class MemoryLearner(GroupLearner):
     optimizer: torch.optim.Optimizer
     buffer: TensorDictReplayBuffer
     explore_actor: TensorDictSequential
+    greedy_actor: TensorDictSequential
+    buffer_config: BufferConfig
     generator: torch.Generator
     n_updates: int
+    updates_per_batch: int
+    learning_starts: int
+
+    @property
+    def prioritized(self) -> bool:
+        return self.buffer_config.kind == "prioritized"
+
+    def policy(self, explore: bool) -> TensorDictModuleBase:
+        return self.explore_actor if explore else self.greedy_actor
+
+    def clear_memory(self) -> None:
+        self.buffer.empty()
+
+    def update(self, frames_seen: int) -> dict[str, float]:
+        epsilon = self.epsilon(frames_seen)
+        self.explore_actor[-1].eps.fill_(epsilon)
+        metrics = {"train/epsilon": epsilon, "train/buffer_size": float(len(self.buffer))}
+        if self.prioritized:
+            metrics["train/beta"] = self.beta(frames_seen)
+            self.buffer.sampler.beta = metrics["train/beta"]
+        if len(self.buffer) >= max(self.learning_starts, 1):
+            for _ in range(self.updates_per_batch):
+                metrics.update(self._optimizer_step())
+        metrics["train/updates"] = float(self.n_updates)
+        return metrics
+
+    @abc.abstractmethod
+    def _optimizer_step(self) -> dict[str, float]:
+        """One minibatch: loss, gradient step, target and priority updates; its metrics."""
 
     def state_dict(self) -> dict[str, Any]:
         return {
@@ -284,36 +315,11 @@ class QLearner(MemoryLearner):
         loss.make_value_estimator(gamma=gamma)
         return loss
 
-    @property
-    def prioritized(self) -> bool:
-        return self.buffer_config.kind == "prioritized"
-
-    def policy(self, explore: bool) -> TensorDictModuleBase:
-        return self.explore_actor if explore else self.greedy_actor
-
     def extend(self, batch: TensorDictBase) -> None:
         convert = agent_transitions if self.layout == "agent" else team_transitions
         transitions = convert(batch, self.group)
         if transitions.numel():
             self.buffer.extend(transitions.to("cpu"))
-
-    def clear_memory(self) -> None:
-        self.buffer.empty()
-
-    def update(self, frames_seen: int) -> dict[str, float]:
-        epsilon = self.epsilon(frames_seen)
-        self.explore_actor[-1].eps.fill_(epsilon)
-        metrics = {"train/epsilon": epsilon, "train/buffer_size": float(len(self.buffer))}
-        if self.prioritized:
-            metrics["train/beta"] = self.beta(frames_seen)
-            self.buffer.sampler.beta = metrics["train/beta"]
-        if len(self.buffer) < max(self.learning_starts, 1):
-            metrics["train/updates"] = float(self.n_updates)
-            return metrics
-        for _ in range(self.updates_per_batch):
-            metrics.update(self._optimizer_step())
-        metrics["train/updates"] = float(self.n_updates)
-        return metrics
 
     def _sample(self) -> TensorDictBase:
         """``[batch]``, or ``[batch, n_agents]`` for per-agent nets (column i: agent i's own

@@ -48,7 +48,7 @@ from phalanx.losses.learner import MemoryLearner
 from phalanx.modules.maddpg import CentralCritic, GumbelSoftmaxActor, make_gumbel_policy
 from phalanx.modules.qnet import EXTRA_AGENTS, TRUNKS
 from tensordict import TensorDictBase
-from tensordict.nn import TensorDictModule, TensorDictModuleBase
+from tensordict.nn import TensorDictModule
 from torchrl.envs import EnvBase
 from torchrl.objectives import DDPGLoss, SoftUpdate, ValueEstimators
 
@@ -166,33 +166,10 @@ class MADDPGLearner(MemoryLearner):
         loss.make_value_estimator(ValueEstimators.TD0, gamma=gamma)
         return loss
 
-    @property
-    def prioritized(self) -> bool:
-        return self.buffer_config.kind == "prioritized"
-
-    def policy(self, explore: bool) -> TensorDictModuleBase:
-        return self.explore_actor if explore else self.greedy_actor
-
     def extend(self, batch: TensorDictBase) -> None:
         transitions = team_transitions(batch, self.group)
         if transitions.numel():
             self.buffer.extend(transitions.to("cpu"))
-
-    def clear_memory(self) -> None:
-        self.buffer.empty()
-
-    def update(self, frames_seen: int) -> dict[str, float]:
-        epsilon = self.epsilon(frames_seen)
-        self.explore_actor[-1].eps.fill_(epsilon)
-        metrics = {"train/epsilon": epsilon, "train/buffer_size": float(len(self.buffer))}
-        if self.prioritized:
-            metrics["train/beta"] = self.beta(frames_seen)
-            self.buffer.sampler.beta = metrics["train/beta"]
-        if len(self.buffer) >= max(self.learning_starts, 1):
-            for _ in range(self.updates_per_batch):
-                metrics.update(self._optimizer_step())
-        metrics["train/updates"] = float(self.n_updates)
-        return metrics
 
     def _minibatch(self) -> TensorDictBase:
         """A sample with the one-hot stored actions and, if prioritized, the importance weights
