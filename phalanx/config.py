@@ -8,7 +8,7 @@ Structure (Hydra groups in ``configs/``; each YAML file holds values only)::
     train:      TrainConfig       budget, checkpoints, memory clearing
     eval:       EvalConfig        deterministic evaluation
     logger:     LoggerConfig      csv / tensorboard / wandb / mlflow
-    seed, device, resume, opponent, threads
+    seed, device, resume, opponent, opponent_mix, opponent_schedule, threads
 
 ``experiment=<name>`` presets (``configs/experiment/*.yaml``, ``# @package _global_``) set sizes
 and budgets; ``configs/experiment_env/<experiment>_<env>.yaml`` and
@@ -95,6 +95,15 @@ class EvalConfig:
     env: dict[str, Any] = field(default_factory=dict)
     """Env fields changed for the evaluation env only: zero-shot evaluation on another grid,
     shape or team size, e.g. ``{height: 40, width: 40, shape: x, n_agents: 120}``."""
+    zero_shot: list[str] = field(default_factory=list)
+    """Shapes evaluated zero-shot at the end of training, one ``phalanx evaluate <run>
+    env.shape=<shape> tag=<shape>`` each (``eval_<shape>.json``, a column of ``phalanx
+    report``), on the evaluation env with the ``zero_shot_env`` changes."""
+    zero_shot_env: dict[str, Any] = field(default_factory=dict)
+    """Env fields of the zero-shot evaluations, e.g. ``{height: 40, width: 40, n_agents: null,
+    n_landmarks: null, max_steps: 200}`` (a larger grid, one agent per landmark)."""
+    zero_shot_episodes: int = 4
+    """Episodes per zero-shot shape."""
 
 
 @dataclass
@@ -109,6 +118,18 @@ class LoggerConfig:
 
 LOGGER_BACKENDS = ("csv", "tensorboard", "wandb", "mlflow", "none")
 DEVICES = ("auto", "cpu", "cuda")
+
+
+@dataclass
+class OpponentPhase:
+    """One step of a training-opponent curriculum (``opponent_schedule``)."""
+
+    from_frames: int = MISSING
+    """From this many frames on (counted as ``train.total_frames``), the second team is..."""
+    opponent: str = MISSING
+    """...this training opponent (any value of ``opponent``)."""
+    opponent_mix: float = 0.5
+    """The bot's share of the sub-envs when ``opponent`` is ``self+scripted``."""
 
 
 @dataclass
@@ -138,6 +159,12 @@ class PhalanxConfig:
     opponent_mix: float = 0.5
     """``opponent=self+scripted``: the share of the training sub-envs (the first
     ``ceil(opponent_mix * collector.num_envs)``) where the scripted bot plays the second team."""
+    opponent_schedule: list[OpponentPhase] = field(default_factory=list)
+    """Two-team envs: a curriculum of training opponents. ``opponent`` (with ``opponent_mix``)
+    plays until the first phase's ``from_frames``, then each phase's opponent in turn (e.g.
+    self-play, then ``self+scripted``: ``[{from_frames: 80000, opponent: self+scripted}]``).
+    At a switch the run checkpoints and continues as ``resume`` does, so one command gives
+    the same run as stopping and resuming with the new opponent."""
     threads: int | None = None
     """torch threads of this process; ``None`` = 1 inside a multirun (jobs may run side by side),
     else torch's default."""
@@ -226,7 +253,8 @@ def validate(cfg: DictConfig) -> None:
             f"logger.backend must be one of {LOGGER_BACKENDS}, got {cfg.logger.backend!r}."
         )
     positive = ("collector.num_envs", "train.total_frames", "train.checkpoint_every")
-    for key in (*positive, "eval.episodes", "eval.final_episodes", "eval.gif_fps"):
+    scalar = ("eval.episodes", "eval.final_episodes", "eval.gif_fps", "eval.zero_shot_episodes")
+    for key in (*positive, *scalar):
         value = OmegaConf.select(cfg, key)
         if value < 1:
             raise ValueError(f"{key} must be a positive integer, got {value}.")
@@ -236,11 +264,47 @@ def validate(cfg: DictConfig) -> None:
             raise ValueError(f"{key} must be a positive integer or null, got {value}.")
     if not 0.0 <= cfg.opponent_mix <= 1.0:
         raise ValueError(f"opponent_mix must be in [0, 1], got {cfg.opponent_mix}.")
+    _validate_schedule(cfg)
+    if cfg.eval.zero_shot and "shape" not in cfg.env:
+        raise ValueError(
+            f"eval.zero_shot={list(cfg.eval.zero_shot)} needs an env with shapes (env=formation)."
+        )
     if cfg.eval.every < 0:
         raise ValueError(f"eval.every must be >= 0, got {cfg.eval.every}.")
     OmegaConf.to_object(cfg.env)
     eval_env_config(cfg)
     OmegaConf.to_object(cfg.algo)
+
+
+def _validate_schedule(cfg: DictConfig) -> None:
+    previous = 0
+    for index, phase in enumerate(cfg.opponent_schedule):
+        if phase.from_frames <= previous:
+            raise ValueError(
+                f"opponent_schedule[{index}].from_frames must be positive and above the "
+                f"previous phase's ({previous}), got {phase.from_frames}."
+            )
+        if not 0.0 <= phase.opponent_mix <= 1.0:
+            raise ValueError(
+                f"opponent_schedule[{index}].opponent_mix must be in [0, 1], "
+                f"got {phase.opponent_mix}."
+            )
+        previous = phase.from_frames
+
+
+def training_opponent(cfg: DictConfig, frames: int) -> tuple[str, float]:
+    """``(opponent, opponent_mix)`` of the training opponent after ``frames`` frames."""
+    opponent, mix = cfg.opponent, cfg.opponent_mix
+    for phase in cfg.opponent_schedule:
+        if frames >= phase.from_frames:
+            opponent, mix = phase.opponent, phase.opponent_mix
+    return str(opponent), float(mix)
+
+
+def next_switch(cfg: DictConfig, frames: int) -> int | None:
+    """Frames of the next ``opponent_schedule`` phase after ``frames``, ``None`` when none."""
+    later = [phase.from_frames for phase in cfg.opponent_schedule if phase.from_frames > frames]
+    return min(later) if later else None
 
 
 def eval_num_envs(cfg: DictConfig) -> int:

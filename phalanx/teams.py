@@ -4,8 +4,9 @@
 - Two-team envs (``red``/``blue``): ``red`` learns with ``algo``; the second is chosen by
   ``opponent``: ``self`` (its own learner from ``algo``, its own network, memory and optimizer:
   self-play as chapter 4), ``random`` or ``scripted`` (the ``algo`` entries of those names,
-  which learn nothing), or the path of an earlier run directory (that run's first team, loaded
-  from its ``checkpoint.pt`` and frozen), or ``self+scripted``: self-play in most sub-envs and
+  which learn nothing), or the path of an earlier run directory (its team of the same side when
+  that one learned by self-play, else its first team, loaded from its ``checkpoint.pt`` and
+  frozen: :func:`build_frozen`), or ``self+scripted``: self-play in most sub-envs and
   the scripted bot in the first ``ceil(opponent_mix * B)`` of the ``B`` sub-envs
   (:class:`MixedOpponent`).
 """
@@ -125,21 +126,25 @@ def _check_supported(algo, env: EnvBase, name: str) -> None:
 
 
 def build_frozen(run_dir: str | Path, *, group: str, device: torch.device, seed: int):
-    """The first team of the run in ``run_dir``, as the learner of ``group`` (not trained).
+    """A trained team of the run in ``run_dir``, as the learner of ``group`` (not trained).
 
-    The learner is built on that run's own env (one sub-env), so its networks have the sizes
-    they were trained with; its policy then acts on any env with the same view and features
-    (per-agent and shared networks handle other agent counts).
+    The run's own ``group`` when that team learned by self-play to the end of the run (so a
+    second team plays from the side it trained on), else the run's first team. The learner is
+    built on that run's own env (one sub-env), so its networks have the sizes they were trained
+    with; its policy then acts on any env with the same view and features (per-agent and shared
+    networks handle other agent counts).
     """
-    from phalanx.config import load
+    from phalanx.config import load, training_opponent
 
     checkpoint = load_checkpoint(run_dir, map_location=device)
     saved = load(Path(run_dir) / "config.yaml")
     source_env = OmegaConf.to_object(saved.env).build(num_envs=1, device=device, seed=seed)
     algo = OmegaConf.to_object(saved.algo)
     learner = algo.build(env=source_env, group=group, device=device, seed=seed)
-    first_group = next(iter(checkpoint["learners"]))
-    learner.load_state_dict(checkpoint["learners"][first_group])
+    states = checkpoint["learners"]
+    last_opponent, _ = training_opponent(saved, checkpoint["frames"])
+    source = group if group in states and last_opponent in SELF_PLAY else next(iter(states))
+    learner.load_state_dict({k: v for k, v in states[source].items() if k != "mix_bot"})
     return learner
 
 

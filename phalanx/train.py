@@ -30,6 +30,7 @@ from __future__ import annotations
 import json
 import math
 import random
+import re
 import time
 from dataclasses import dataclass
 from datetime import datetime
@@ -56,8 +57,10 @@ from phalanx.config import (
     eval_env_config,
     eval_num_envs,
     load,
+    next_switch,
     schema_name,
     to_saved,
+    training_opponent,
     validate,
 )
 from phalanx.evaluation import (
@@ -99,6 +102,8 @@ class Run:
     collector: Any
     metrics: MetricsLog
     frames_per_batch: int
+    opponent: str = "self"
+    """The training opponent now (``opponent``, or the ``opponent_schedule`` phase)."""
     iteration: int = 0
     frames: int = 0
     wall_time_s: float = 0.0
@@ -183,22 +188,23 @@ def setup(cfg: DictConfig, run_dir: str | Path | None, checkpoint: dict | None =
     run_dir = Path(run_dir) if run_dir is not None else default_run_dir(env_name, algo_name)
     run_dir.mkdir(parents=True, exist_ok=True)
     env_cfg, env, eval_env = build_envs(cfg, device)
+    done_frames = checkpoint["frames"] if checkpoint is not None else 0
+    opponent, opponent_mix = training_opponent(cfg, done_frames)
     learners = build_learners(
         env,
         algo_cfg=cfg.algo,
         algo_name=algo_name,
-        opponent=cfg.opponent,
+        opponent=opponent,
         device=device,
         seed=cfg.seed,
-        opponent_mix=cfg.opponent_mix,
+        opponent_mix=opponent_mix,
     )
-    frozen = frozen_groups(env, cfg.opponent)
+    frozen = frozen_groups(env, opponent)
     for group, state in (checkpoint or {}).get("learners", {}).items():
         learners[group].load_state_dict(state)
     frames_per_batch = (
         cfg.collector.frames_per_batch or cfg.collector.num_envs * env_cfg.episode_limit
     )
-    done_frames = checkpoint["frames"] if checkpoint is not None else 0
     collector = make_collector(
         env=env,
         policy=joint_policy(learners, explore=True, greedy=frozen),
@@ -231,6 +237,7 @@ def setup(cfg: DictConfig, run_dir: str | Path | None, checkpoint: dict | None =
         collector=collector,
         metrics=MetricsLog(run_dir / "metrics.csv", logger=logger),
         frames_per_batch=frames_per_batch,
+        opponent=opponent,
     )
     if checkpoint is not None:
         _restore(run, checkpoint, logger)
@@ -262,13 +269,14 @@ def run_loop(run: Run) -> dict[str, Any]:
     """Iterate the collector until the frame budget (or ``train.stop_after_iterations``).
 
     When no group trains (``random``, ``greedy``, ``scripted`` against a bot), there is nothing
-    to collect for: the run goes straight to its final evaluation (``frames`` = 0).
+    to collect for: the run goes straight to its final evaluation (``frames`` = 0). At each
+    ``opponent_schedule`` switch the run checkpoints and is rebuilt from that checkpoint with
+    the next opponent (:func:`switch_opponent`), exactly as ``resume`` would.
     """
     cfg = run.cfg
     if not run.trained:
         run.collector.shutdown()
         return finish(run)
-    stop_after = cfg.train.stop_after_iterations
     progress = tqdm(
         total=cfg.train.total_frames,
         initial=run.frames,
@@ -277,21 +285,13 @@ def run_loop(run: Run) -> dict[str, Any]:
         disable=not cfg.train.progress,
         desc=f"{run.env_name}/{run.algo_name}",
     )
-    batches = iter(run.collector)
     try:
-        while run.frames < cfg.train.total_frames and (
-            stop_after is None or run.iteration < stop_after
-        ):
-            start = time.perf_counter()
-            batch = next(batches, None)
-            if batch is None:
-                break
-            row = iteration(run, batch, collect_time=time.perf_counter() - start)
-            progress.update(batch.numel())
-            progress.set_postfix(fps=f"{row['perf/fps']:.0f}", refresh=False)
+        while collect_phase(run, progress):
+            run = switch_opponent(run)
     finally:
         progress.close()
         run.collector.shutdown()
+    stop_after = cfg.train.stop_after_iterations
     if (
         stop_after is not None
         and run.iteration >= stop_after
@@ -300,6 +300,38 @@ def run_loop(run: Run) -> dict[str, Any]:
         checkpoint(run)
         return {"stopped_at_iteration": run.iteration, "frames": run.frames}
     return finish(run)
+
+
+def collect_phase(run: Run, progress: tqdm) -> bool:
+    """Iterations with the current opponent; True when they stopped at an opponent switch."""
+    cfg = run.cfg
+    stop_after = cfg.train.stop_after_iterations
+    switch = next_switch(cfg, run.frames)
+    batches = iter(run.collector)
+    while run.frames < cfg.train.total_frames and (
+        stop_after is None or run.iteration < stop_after
+    ):
+        if switch is not None and run.frames >= switch:
+            return True
+        start = time.perf_counter()
+        batch = next(batches, None)
+        if batch is None:
+            break
+        row = iteration(run, batch, collect_time=time.perf_counter() - start)
+        progress.update(batch.numel())
+        progress.set_postfix(fps=f"{row['perf/fps']:.0f}", refresh=False)
+    return False
+
+
+def switch_opponent(run: Run) -> Run:
+    """Checkpoint ``run`` and rebuild it from that checkpoint (the next opponent's phase)."""
+    checkpoint(run)
+    run.collector.shutdown()
+    device = resolve_device(run.cfg.device)
+    saved = load_checkpoint(run.run_dir, map_location=device)
+    switched = setup(run.cfg, run.run_dir, checkpoint=saved)
+    print(f"Opponent: {run.opponent} -> {switched.opponent} at {switched.frames} frames")
+    return switched
 
 
 def iteration(run: Run, batch: TensorDictBase, *, collect_time: float) -> dict[str, float]:
@@ -450,6 +482,7 @@ def finish(run: Run) -> dict[str, Any]:
         "algo": run.algo_name,
         "seed": cfg.seed,
         "opponent": cfg.opponent,
+        **({"opponent_schedule": _schedule(cfg)} if cfg.opponent_schedule else {}),
         "frames": run.frames,
         "iterations": run.iteration,
         "wall_time_s": run.wall_time_s,
@@ -457,6 +490,45 @@ def finish(run: Run) -> dict[str, Any]:
     }
     outputs["Summary"] = run.run_dir / "summary.json"
     outputs["Summary"].write_text(json.dumps(summary, indent=2) + "\n")
+    if cfg.eval.zero_shot:
+        summary["zero_shot"] = zero_shot(run)
+        outputs["Summary"].write_text(json.dumps(summary, indent=2) + "\n")
     for label, path in outputs.items():
         print(f"{label + ':':9s}{Path(path)}")
     return summary
+
+
+def _schedule(cfg: DictConfig) -> list[dict[str, Any]]:
+    return [dict(OmegaConf.to_container(phase)) for phase in cfg.opponent_schedule]
+
+
+def zero_shot_tag(shape: str) -> str:
+    """The ``phalanx evaluate`` tag of a zero-shot shape (``spiral:2`` -> ``spiral_2``)."""
+    return re.sub(r"[^A-Za-z0-9_-]", "_", shape)
+
+
+def zero_shot(run: Run) -> dict[str, dict[str, float]]:
+    """``phalanx evaluate`` of the finished run on every ``eval.zero_shot`` shape (tagged
+    ``eval_<shape>.json``); returns ``{shape: {coverage, success_rate, return, steps}}``."""
+    from phalanx.evaluate import evaluate_run
+
+    cfg = run.cfg
+    changes = [
+        f"env.{key}={'null' if value is None else value}"
+        for key, value in cfg.eval.zero_shot_env.items()
+    ]
+    results = {}
+    for shape in tqdm(cfg.eval.zero_shot, desc="zero-shot", disable=not cfg.train.progress):
+        fields = evaluate_run(
+            run.run_dir,
+            [
+                *changes,
+                f"env.shape={shape}",
+                f"episodes={cfg.eval.zero_shot_episodes}",
+                f"tag={zero_shot_tag(shape)}",
+            ],
+        )
+        results[shape] = {
+            name: fields[name] for name in ("coverage", "success_rate", "return", "steps")
+        }
+    return results

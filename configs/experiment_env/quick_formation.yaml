@@ -3,6 +3,9 @@
 # steps t and t-1, and the team term (team_reward=10: the whole team earns per agent as much
 # for covering every landmark as one commit; env.team_reward=0 is the thesis's reward).
 # 125 iterations of 8 episodes x 100 steps: about 6 minutes of one CPU core for MAPF-DQN.
+# At the end, zero-shot on the thesis's five named shapes (figures 5.9-5.10) at 40x40 with one
+# agent per landmark (68 to 356 agents), 200 steps, 2 episodes each: eval_<shape>.json with the
+# completion curve (coverage_by_step); about 1 CPU-minute more.
 env:
   height: 24
   width: 24
@@ -15,3 +18,12 @@ env:
   team_reward: 10.0
 train:
   total_frames: 100000
+eval:
+  zero_shot: [x, o, house, dolphin, mandala]
+  zero_shot_episodes: 2
+  zero_shot_env:
+    height: 40
+    width: 40
+    n_agents: null
+    n_landmarks: null
+    max_steps: 200

@@ -66,15 +66,19 @@ def test_resume_continues_to_the_same_metrics(tmp_path: Path, tiny: dict) -> Non
     assert json.loads((split / "summary.json").read_text())["eval"] == whole_eval
 
 
-def test_opponents_random_and_frozen_run(tmp_path: Path, battle_run: Path, tiny: dict) -> None:
-    tiny_train, battle = tiny["train"], tiny["battle"]
+def test_random_opponent_trains_only_the_first_team(tmp_path: Path, tiny: dict) -> None:
     random_dir = tmp_path / "random"
-    tiny_train(random_dir, [*battle, "opponent=random", "train.total_frames=60"])
+    tiny["train"](random_dir, [*tiny["battle"], "opponent=random", "train.total_frames=60"])
     rows = read_metrics(random_dir / "metrics.csv")
     assert "train/td_loss" in rows[-1] and not any("blue" in name for name in rows[-1])
-    frozen_dir = tmp_path / "frozen"
-    tiny_train(frozen_dir, [*battle, f"opponent={battle_run}", "train.total_frames=60"])
-    source_red = load_checkpoint(battle_run)["learners"]["red"]["loss"]
+
+
+def test_frozen_run_trained_against_a_bot_plays_its_first_team(tmp_path: Path, tiny: dict) -> None:
+    tiny_train, battle = tiny["train"], tiny["battle"]
+    source_dir, frozen_dir = tmp_path / "source", tmp_path / "frozen"
+    tiny_train(source_dir, [*battle, "opponent=random", "train.total_frames=60"])
+    tiny_train(frozen_dir, [*battle, f"opponent={source_dir}", "train.total_frames=60"])
+    source_red = load_checkpoint(source_dir)["learners"]["red"]["loss"]
     frozen_blue = load_checkpoint(frozen_dir)["learners"]["blue"]["loss"]
     assert source_red.keys() == frozen_blue.keys()
     for name, value in source_red.items():
