@@ -499,11 +499,18 @@ class BattleEnv(GridEnvBase):
         return TensorDict._new_unsafe(out, batch_size=self.batch_size, device=self.device)
 
     # ------------------------------------------------------------------ misc
+    @property
+    def positions(self) -> Tensor:
+        """(row, col) of every agent, ``[B, N, 2]`` int64 (red agents first, then blue; the
+        dead keep the cell where they died)."""
+        pad, width = self._pad, self._padded_width
+        return torch.stack([self._cell // width - pad, self._cell % width - pad], dim=-1)
+
     def snapshot(self) -> dict[str, Tensor]:
         """Copies of the state: ``pos`` ``[B, N, 2]`` (row, col), ``facing``, ``hp``, ``alive``
         ``[B, N]`` (red agents first, then blue) and ``walls`` ``[B, H, W]``."""
         pad, width = self._pad, self._padded_width
-        pos = torch.stack([self._cell // width - pad, self._cell % width - pad], dim=-1)
+        pos = self.positions
         grid = self._owner_template[:, : self._padded_cells] == -2
         grid = grid.view(-1, self.height + 2 * pad, width)
         return {

@@ -12,7 +12,14 @@ Options besides ``env.*`` (and any other config key, checked against the schema)
 (two-team envs; default ``eval.opponent``, else the training opponent; ``self`` = the run's
 own second team, or a mirror of its first team when that one was a bot), ``gif=true``
 (write ``eval.gif``), ``tag=<name>`` (write ``eval_<name>.json`` / ``eval_<name>.gif``
-instead, e.g. one per zero-shot shape; ``phalanx report`` shows every tag as columns).
+instead, e.g. one per zero-shot shape; ``phalanx report`` shows every tag as columns),
+``heatmap=true`` (also record where each group's acting agents stand: ``<stem>_visits.npz``,
+one ``[H, W]`` density per group, and ``<stem>_heatmap.png``, one panel per group; the thesis's
+figure 4.10). ``<stem>`` is ``eval`` or ``eval_<tag>``.
+
+The JSON always carries the per-step curve of the episodes (``coverage_by_step`` or
+``alive_by_step``, see :mod:`phalanx.evaluation`; figures 5.9-5.10), which
+``phalanx report`` draws as ``report_steps.png``.
 """
 
 from __future__ import annotations
@@ -21,6 +28,7 @@ import json
 from pathlib import Path
 from typing import Any
 
+import numpy as np
 from omegaconf import DictConfig, OmegaConf
 
 from phalanx.checkpoint import checkpoint_path, load_checkpoint
@@ -28,7 +36,7 @@ from phalanx.config import eval_num_envs, load, validate
 from phalanx.evaluation import env_task, run_episodes, seeded_evaluation
 from phalanx.teams import SELF_PLAY, build_learners, joint_policy
 
-OPTIONS = ("episodes", "opponent", "gif", "tag")
+OPTIONS = ("episodes", "opponent", "gif", "tag", "heatmap")
 
 
 def evaluation_config(
@@ -43,8 +51,7 @@ def evaluation_config(
     cfg.eval.env = {}
     opponent = cfg.eval.opponent or cfg.opponent
     options: dict[str, Any] = {"episodes": cfg.eval.final_episodes, "opponent": opponent}
-    options["gif"] = False
-    options["tag"] = None
+    options.update(gif=False, tag=None, heatmap=False)
     for override in overrides:
         key, sep, value = override.partition("=")
         if not sep:
@@ -59,6 +66,8 @@ def evaluation_config(
         raise ValueError(f"tag must be letters, digits, '-' or '_', got {tag!r}.")
     if not isinstance(options["episodes"], int) or options["episodes"] < 1:
         raise ValueError(f"episodes must be a positive integer, got {options['episodes']!r}.")
+    if not isinstance(options["heatmap"], bool):
+        raise ValueError(f"heatmap must be true or false, got {options['heatmap']!r}.")
     validate(cfg)
     return cfg, options
 
@@ -77,7 +86,8 @@ def _load_states(learners: dict, checkpoint: dict, *, opponent: str, task: str) 
 
 
 def evaluate_run(run_dir: str | Path, overrides: list[str] | tuple[str, ...] = ()) -> dict:
-    """Evaluate the run in ``run_dir``; writes ``<run_dir>/eval.json`` and returns its fields."""
+    """Evaluate the run in ``run_dir``; writes ``<run_dir>/<stem>.json`` (and the gif and visit
+    maps when asked, see the module docstring) and returns the JSON's fields."""
     from phalanx.train import resolve_device, seed_everything
 
     run_dir = Path(run_dir)
@@ -114,11 +124,28 @@ def evaluate_run(run_dir: str | Path, overrides: list[str] | tuple[str, ...] = (
             options["episodes"],
             bool(options["gif"]),
             max_steps=env_cfg.episode_limit,
+            per_step=True,
+            visits=options["heatmap"],
         )
     stem = "eval" if options["tag"] is None else f"eval_{options['tag']}"
+    visits = fields.pop("visits", None)
+    if visits is not None:
+        write_visits(visits, run_dir, stem)
     if frames:
         from phalanx.envs.render import save_gif
 
         save_gif(frames, run_dir / f"{stem}.gif", fps=cfg.eval.gif_fps)
     (run_dir / f"{stem}.json").write_text(json.dumps(fields, indent=2) + "\n")
     return fields
+
+
+def write_visits(visits: dict[str, list], run_dir: Path, stem: str) -> tuple[Path, Path]:
+    """``<stem>_visits.npz`` (one ``[H, W]`` density per group) and ``<stem>_heatmap.png``."""
+    from phalanx.report import plot_heatmaps
+
+    arrays = {group: np.asarray(grid, dtype=np.float64) for group, grid in visits.items()}
+    archive = run_dir / f"{stem}_visits.npz"
+    np.savez(archive, **arrays)
+    title = f"{run_dir.parent.name}/{run_dir.name} [{stem}]: visit density"
+    figure = plot_heatmaps({"": arrays}, run_dir / f"{stem}_heatmap.png", title=title)
+    return archive, figure

@@ -16,6 +16,20 @@ the team. ``steps`` is the episode length. ``alive_ratio`` is the thesis's phi =
 opponent has no living agent it counts as one (phi = v / max(w, 1)), so wiping out the opponent
 with v survivors scores v, and 0 survivors on both sides scores 0. Each field ``x`` also comes
 with ``x_std`` (over episodes); ``episodes`` says how many were played.
+
+Two optional records (thesis figures 5.9-5.10 and 4.10):
+
+- ``per_step=True`` adds curves, lists of floats with one value per step ``1..T`` (``T`` the
+  longest episode played), each the mean over episodes of the value after that step; an episode
+  that ended keeps its final value. Formation: ``coverage_by_step``; battle: ``alive_by_step``
+  (living agents of the scored team / its size). Curves have no ``_std`` twin.
+- ``visits=True`` adds ``visits``: ``{group: [H][W] list}``, the density (sums to 1 per group,
+  all zeros if no agent was ever counted) of the cells where the group's *acting* agents stood
+  after each step, summed over all steps and episodes: in battle the living agents, in
+  formation the agents not committed yet (a committed agent counts on the step it arrives on
+  its landmark, not while it sits there, so the map shows the paths rather than the final
+  pattern). Needs an env with a ``positions`` accessor (FormationEnv, BattleEnv). It is not
+  JSON-summary material: callers pop it (``phalanx evaluate`` writes it to an ``.npz``).
 """
 
 from __future__ import annotations
@@ -101,34 +115,126 @@ def _team_reward(td: TensorDictBase, groups: list[str], batch: int) -> torch.Ten
     return sum(td.get((group, "reward")).reshape(batch, -1).sum(-1) for group in groups)
 
 
+def _acting(task: str, td: TensorDictBase, group: str, batch: int) -> torch.Tensor:
+    """``[B, n]`` agents of ``group`` still acting: not committed (formation), else living."""
+    if task == "formation":
+        return ~td.get((group, "committed")).reshape(batch, -1)
+    return td.get((group, "alive")).reshape(batch, -1)
+
+
+def step_values(env: EnvBase, td: TensorDictBase) -> dict[str, torch.Tensor]:
+    """``[B]`` values of the per-step curves after one step (``td`` is the ``next`` tensordict):
+    ``coverage_by_step`` (formation) or ``alive_by_step`` (battle), none for other envs."""
+    task, batch = env_task(env), td.batch_size[0]
+    if task == "formation":
+        return {"coverage_by_step": td.get("coverage").reshape(batch).float()}
+    if task == "battle":
+        scored = scored_groups(env)[0]
+        return {"alive_by_step": _alive(td, scored, batch) / len(env.group_map[scored])}
+    return {}
+
+
+def _held(previous: torch.Tensor | None, value: torch.Tensor, done: torch.Tensor) -> torch.Tensor:
+    """``value``, except in sub-envs whose episode is ``done``, which keep ``previous``."""
+    return value if previous is None else torch.where(done, previous, value)
+
+
+class VisitCounter:
+    """How often an acting agent (see :func:`_acting`) of each group stood on each cell, over
+    every step :meth:`add` is given: ``counts`` ``[G * H * W]`` int64, groups in
+    :func:`ordered_groups` order (the order of the env's ``positions``), cells row-major."""
+
+    def __init__(self, env: EnvBase) -> None:
+        if not hasattr(env, "positions"):
+            raise ValueError(
+                f"visits need an env with agent positions (FormationEnv, BattleEnv); "
+                f"{type(env).__name__} has no 'positions'."
+            )
+        self.task, self.groups = env_task(env), ordered_groups(env)
+        self.height, self.width = env.height, env.width
+        sizes = torch.tensor([len(env.group_map[group]) for group in self.groups])
+        group_of_agent = torch.repeat_interleave(torch.arange(len(self.groups)), sizes)
+        self._offset = (group_of_agent * self.height * self.width).to(env.device)
+        cells = len(self.groups) * self.height * self.width
+        self.counts = torch.zeros(cells, dtype=torch.int64, device=env.device)
+
+    def add(self, env: EnvBase, td: TensorDictBase, counted: torch.Tensor) -> None:
+        """Count the acting agents after one step (``td``: the ``next`` tensordict) of the
+        sub-envs ``counted`` ``[B]``."""
+        batch = td.batch_size[0]
+        positions = env.positions
+        index = positions[..., 0] * self.width + positions[..., 1] + self._offset
+        acting = torch.cat([_acting(self.task, td, group, batch) for group in self.groups], 1)
+        weight = (acting & counted.unsqueeze(1)).long()
+        self.counts.scatter_add_(0, index.flatten(), weight.flatten())
+
+    def densities(self) -> dict[str, list[list[float]]]:
+        """``{group: [H][W]}``: the counts divided by the group's total (all zeros if none)."""
+        grids = self.counts.cpu().double().view(len(self.groups), self.height, self.width)
+        grids = grids / grids.sum((1, 2), keepdim=True).clamp_min(1.0)
+        return dict(zip(self.groups, grids.tolist(), strict=True))
+
+
+class _Round:
+    """One episode per sub-env, recorded step by step: ``[B]`` ``values`` (``team_return``,
+    ``steps``, final metrics), per-step ``curves`` (lists of ``[B]``, when asked) and, into
+    ``visits``, the visits of the first ``keep`` sub-envs (the episodes that are kept)."""
+
+    def __init__(
+        self, env: EnvBase, *, per_step: bool, visits: VisitCounter | None, keep: int
+    ) -> None:
+        self.env, self.batch = env, env.batch_size[0]
+        self.task, self.groups, self.scored = env_task(env), ordered_groups(env), scored_groups(env)
+        self.done = torch.zeros(self.batch, dtype=torch.bool, device=env.device)
+        zeros = torch.zeros(self.batch, device=env.device)
+        self.values: dict[str, torch.Tensor] = {"team_return": zeros, "steps": zeros.clone()}
+        self.curves: dict[str, list[torch.Tensor]] | None = {} if per_step else None
+        self.visits = visits
+        self.kept = torch.arange(self.batch, device=env.device) < keep
+
+    def record(self, td: TensorDictBase) -> torch.Tensor:
+        """Add one step (``td``: the ``next`` tensordict); returns ``[B]`` the episodes it ends."""
+        running = ~self.done
+        self.values["team_return"] += _team_reward(td, self.scored, self.batch) * running
+        self.values["steps"] += running
+        for name, value in final_metrics(self.task, td, self.groups).items():
+            self.values[name] = _held(self.values.get(name), value, self.done)
+        if self.curves is not None:
+            for name, value in step_values(self.env, td).items():
+                history = self.curves.setdefault(name, [])
+                history.append(_held(history[-1] if history else None, value, self.done))
+        if self.visits is not None:
+            self.visits.add(self.env, td, running & self.kept)
+        ends = td.get("done").reshape(self.batch) & running
+        self.done |= ends
+        return ends
+
+
 def _play_round(
-    env: EnvBase, policy: TensorDictModuleBase, max_steps: int, record_every: int
-) -> tuple[dict[str, torch.Tensor], list[np.ndarray]]:
-    """One episode per sub-env: ``[B]`` tensors of ``team_return``, ``steps`` and final metrics."""
-    task, groups = env_task(env), scored_groups(env)
-    batch = env.batch_size[0]
-    done = torch.zeros(batch, dtype=torch.bool, device=env.device)
-    totals = {"team_return": torch.zeros(batch, device=env.device)}
-    totals["steps"] = torch.zeros(batch, device=env.device)
-    final: dict[str, torch.Tensor] = {}
+    env: EnvBase, policy: TensorDictModuleBase, max_steps: int, record_every: int, played: _Round
+) -> list[np.ndarray]:
+    """Play one episode per sub-env into ``played``; returns sub-env 0's frames when
+    ``record_every`` (every this many steps, and the last one)."""
     td = env.reset()
     frames = [env.render(0)] if record_every else []
     for step in range(max_steps):
         td = env.step(policy(td))
-        nxt = td.get("next")
-        active = (~done).float()
-        totals["team_return"] += _team_reward(nxt, groups, batch) * active
-        totals["steps"] += active
-        ends = nxt.get("done").reshape(batch) & ~done
-        if record_every and not done[0] and (step % record_every == 0 or ends[0]):
+        first_running = record_every and not bool(played.done[0])
+        ends = played.record(td.get("next"))
+        if first_running and (step % record_every == 0 or bool(ends[0])):
             frames.append(env.render(0))
-        for name, value in final_metrics(task, nxt, ordered_groups(env)).items():
-            final[name] = torch.where(done, final[name], value) if name in final else value
-        done |= ends
-        if bool(done.all()):
+        if bool(played.done.all()):
             break
         td = step_mdp(td)
-    return {**totals, **final}, frames
+    return frames
+
+
+def _padded(parts: list[torch.Tensor]) -> torch.Tensor:
+    """``[E_i, T_i]`` curves -> ``[sum E_i, max T_i]``, each row padded with its last value."""
+    length = max(part.shape[1] for part in parts)
+    return torch.cat(
+        [torch.cat([part, part[:, -1:].expand(-1, length - part.shape[1])], 1) for part in parts]
+    )
 
 
 def run_episodes(
@@ -139,7 +245,9 @@ def run_episodes(
     *,
     max_steps: int = 10_000,
     frame_every: int = 1,
-) -> tuple[dict[str, float], list[np.ndarray]]:
+    per_step: bool = False,
+    visits: bool = False,
+) -> tuple[dict, list[np.ndarray]]:
     """Play ``episodes`` deterministic episodes (greedy actions) and summarize them.
 
     Args:
@@ -151,26 +259,40 @@ def run_episodes(
             episode (``env.render(0)``), the reset frame included.
         max_steps: safety bound on an episode's length when the env never ends one.
         frame_every: record every this many steps (the last frame always), to bound memory.
+        per_step: add the per-step curves (``coverage_by_step`` / ``alive_by_step``).
+        visits: add ``visits``, the per-group cell densities (pop it before writing JSON).
 
     Returns:
-        ``(fields, frames)``: the summary fields of the module docstring, and the frames.
+        ``(fields, frames)``: the fields of the module docstring (floats, and the lists asked
+        for), and the frames.
     """
     if episodes < 1:
         raise ValueError(f"episodes must be a positive integer, got {episodes}.")
+    if max_steps < 1:
+        raise ValueError(f"max_steps must be a positive integer, got {max_steps}.")
     columns: dict[str, list[torch.Tensor]] = {}
+    curves: dict[str, list[torch.Tensor]] = {}
+    counter = VisitCounter(env) if visits else None
     frames: list[np.ndarray] = []
     played = 0
     with torch.no_grad(), set_exploration_type(ExplorationType.DETERMINISTIC):
         while played < episodes:
             record_every = frame_every if record_frames and not frames else 0
-            values, round_frames = _play_round(env, policy, max_steps, record_every)
-            frames.extend(round_frames)
             keep = min(env.batch_size[0], episodes - played)
-            for name, value in values.items():
+            round_ = _Round(env, per_step=per_step, visits=counter, keep=keep)
+            frames.extend(_play_round(env, policy, max_steps, record_every, round_))
+            for name, value in round_.values.items():
                 columns.setdefault(name, []).append(value[:keep].cpu())
+            for name, history in (round_.curves or {}).items():
+                curves.setdefault(name, []).append(torch.stack(history, 1)[:keep].cpu())
             played += keep
     per_episode = {name: torch.cat(parts) for name, parts in columns.items()}
-    return summarize(per_episode, n_agents=_n_scored_agents(env)), frames
+    fields: dict = summarize(per_episode, n_agents=_n_scored_agents(env))
+    for name, parts in curves.items():
+        fields[name] = _padded(parts).double().mean(0).tolist()
+    if counter is not None:
+        fields["visits"] = counter.densities()
+    return fields, frames
 
 
 def _n_scored_agents(env: EnvBase) -> int:

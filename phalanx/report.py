@@ -7,11 +7,22 @@ same algo, and the same values of the config keys that vary between runs of that
 per algorithm. Each row shows, for every final-evaluation field, ``mean ± std`` over the seeds
 (std: sample standard deviation, n - 1 in the denominator; 0 for a single seed), and the main
 field of every tagged evaluation (``phalanx evaluate <run> tag=x ...`` -> ``eval_x.json`` ->
-column ``x: coverage``).
+column ``x: coverage``). List-valued fields (the per-step curves) are not table cells.
 
 Writes ``<dir>/report.md`` (the table), ``<dir>/report.png`` (the main evaluation metric and
-the training return against frames, mean and ±1 std band over seeds per setting) and
-``<dir>/marl_eval.json``: the evaluations in the JSON layout of InstaDeep's marl-eval (the one
+the training return against frames, mean and ±1 std band over seeds per setting), and, when the
+runs recorded them:
+
+- ``<dir>/report_steps.png`` (thesis figures 5.9-5.10): one panel per evaluation (the final one
+  of ``summary.json`` when it has a curve, then every tag), one line per setting: the per-step
+  curve ``coverage_by_step`` (completion) or ``alive_by_step`` (alive fraction of the scored
+  team) against the episode step, mean and ±1 sample std band over seeds; every curve runs to
+  the longest of its panel, a shorter one holding its last value (its episodes had all ended);
+- ``<dir>/report_heatmaps.png`` (thesis figure 4.10): from the runs' ``<stem>_visits.npz``
+  (``phalanx evaluate ... heatmap=true``), one row per setting and evaluation, one column per
+  group: the visit density averaged over seeds;
+
+and ``<dir>/marl_eval.json``: the evaluations in the JSON layout of InstaDeep's marl-eval (the one
 BenchMARL exports), ``{env: {task: {algo: {"run_<seed>": {"step_<i>": {"step_count": frames,
 <metric>: [value]}, "absolute_metrics": {<metric>: [value]}}}}}}``, with the task named by the
 setting's varying keys (``default`` when none) and one value per evaluation (its mean over
@@ -51,6 +62,13 @@ PLOTTED = (
     ("eval/coverage", "eval/win_rate", "eval/return"),
     ("train/episode_return", "train/reward"),
 )
+#: per-step curves of an evaluation (the first present is drawn) and their y-axis labels.
+STEP_CURVES = {
+    "coverage_by_step": "completion (landmark coverage)",
+    "alive_by_step": "alive fraction of the scored team",
+}
+#: panel title of the final evaluation (``summary.json``); tags are titled ``tag=<name>``.
+FINAL_EVALUATION = "final evaluation"
 
 
 @dataclass
@@ -61,8 +79,10 @@ class Run:
     summary: dict[str, Any]
     config: dict[str, Any]
     metrics: list[dict[str, float]] = field(default_factory=list)
-    tagged: dict[str, dict[str, float]] = field(default_factory=dict)
+    tagged: dict[str, dict[str, Any]] = field(default_factory=dict)
     """Tag -> fields of ``eval_<tag>.json`` (``phalanx evaluate ... tag=<tag>``)."""
+    visits: dict[str, dict[str, np.ndarray]] = field(default_factory=dict)
+    """Evaluation stem (``eval``, ``eval_<tag>``) -> group -> ``[H, W]`` visit density."""
 
 
 @dataclass
@@ -105,11 +125,20 @@ def find_runs(root: str | Path) -> list[Run]:
                     path.stem.removeprefix("eval_"): json.loads(path.read_text())
                     for path in sorted(run_dir.glob("eval_*.json"))
                 },
+                visits={
+                    path.name.removesuffix("_visits.npz"): _read_npz(path)
+                    for path in sorted(run_dir.glob("*_visits.npz"))
+                },
             )
         )
     if not runs:
         raise ValueError(f"no run (a folder with summary.json) found under {str(root)!r}.")
     return runs
+
+
+def _read_npz(path: Path) -> dict[str, np.ndarray]:
+    with np.load(path) as archive:
+        return {name: archive[name] for name in archive.files}
 
 
 def _ignored(key: str) -> bool:
@@ -194,13 +223,19 @@ def _band(runs: list[Run], names: tuple[str, ...]):
     return curves[0][0], frames, values.mean(0), values.std(0)
 
 
-def plot_settings(settings: dict[str, list[Run]], path: Path) -> Path:
-    """``report.png``: per setting, mean curve and ±1 std band over seeds."""
+def _pyplot():
+    """matplotlib's pyplot on the file-only Agg backend."""
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
+    return plt
+
+
+def plot_settings(settings: dict[str, list[Run]], path: Path) -> Path:
+    """``report.png``: per setting, mean curve and ±1 std band over seeds."""
+    plt = _pyplot()
     figure, axes = plt.subplots(1, len(PLOTTED), figsize=(6 * len(PLOTTED), 4))
     for axis, names in zip(axes, PLOTTED, strict=False):
         titles = set()
@@ -218,6 +253,126 @@ def plot_settings(settings: dict[str, list[Run]], path: Path) -> Path:
         if titles:
             axis.legend(fontsize=7)
     figure.tight_layout()
+    figure.savefig(path, dpi=100)
+    plt.close(figure)
+    return path
+
+
+def step_band(
+    curves: list[list[float]], length: int | None = None
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Steps ``1..T``, mean and sample std (0 for one curve) over per-seed per-step curves,
+    each padded with its last value to ``T``: ``length``, by default the longest curve's."""
+    length = max(len(values) for values in curves) if length is None else length
+    padded = np.asarray(
+        [list(values) + [values[-1]] * (length - len(values)) for values in curves],
+        dtype=np.float64,
+    )
+    std = padded.std(0, ddof=1) if len(curves) > 1 else np.zeros(length)
+    return np.arange(1, length + 1), padded.mean(0), std
+
+
+def step_curves(settings: dict[str, list[Run]]) -> dict[str, dict[str, tuple[str, list]]]:
+    """Panel title -> setting label -> ``(curve name, one curve per seed)``, for every
+    evaluation with a per-step curve (the final one first, then the tags in order)."""
+    panels: dict[str, dict[str, tuple[str, list]]] = {}
+    for label, runs in settings.items():
+        for run in runs:
+            evaluations = {FINAL_EVALUATION: run.summary["eval"]}
+            evaluations.update({f"tag={tag}": fields for tag, fields in run.tagged.items()})
+            for title, fields in evaluations.items():
+                name = next((name for name in STEP_CURVES if name in fields), None)
+                if name is not None:
+                    panel = panels.setdefault(title, {})
+                    panel.setdefault(label, (name, []))[1].append(fields[name])
+    order = sorted(panels, key=lambda title: (title != FINAL_EVALUATION, title))
+    return {title: panels[title] for title in order}
+
+
+def plot_steps(panels: dict[str, dict[str, tuple[str, list]]], path: Path) -> Path:
+    """``report_steps.png``: the panels of :func:`step_curves`, mean and ±1 std band; every
+    line of a panel runs to the panel's longest curve (shorter ones hold their last value)."""
+    plt = _pyplot()
+    from matplotlib.ticker import MaxNLocator
+
+    columns = min(len(panels), 3)
+    rows = -(-len(panels) // columns)
+    figure, axes = plt.subplots(
+        rows, columns, figsize=(6 * columns, 4 * rows), squeeze=False, layout="constrained"
+    )
+    for axis, (title, lines) in zip(axes.flat, panels.items(), strict=False):
+        longest = max(len(curve) for _, curves in lines.values() for curve in curves)
+        for label, (_, curves) in lines.items():
+            steps, mean, std = step_band(curves, longest)
+            seeds = f"{len(curves)} seed" + ("s" if len(curves) > 1 else "")
+            axis.plot(steps, mean, label=f"{label} ({seeds})")
+            axis.fill_between(steps, mean - std, mean + std, alpha=0.2)
+        names = dict.fromkeys(name for name, _ in lines.values())
+        axis.set_ylabel(" / ".join(STEP_CURVES[name] for name in names))
+        axis.set_title(title)
+        axis.set_xlabel("episode step")
+        axis.xaxis.set_major_locator(MaxNLocator(integer=True))
+        axis.set_ylim(-0.02, None if "alive_by_step" in names else 1.02)
+        axis.grid(alpha=0.3)
+        axis.legend(fontsize=7)
+    for axis in axes.flat[len(panels) :]:
+        axis.axis("off")
+    figure.savefig(path, dpi=100)
+    plt.close(figure)
+    return path
+
+
+def visit_maps(settings: dict[str, list[Run]]) -> dict[str, dict[str, np.ndarray]]:
+    """Row label (setting and evaluation stem) -> group -> visit density averaged over the
+    seeds that recorded it."""
+    rows: dict[str, dict[str, np.ndarray]] = {}
+    for label, runs in settings.items():
+        for stem in sorted({stem for run in runs for stem in run.visits}):
+            maps = [run.visits[stem] for run in runs if stem in run.visits]
+            groups = dict.fromkeys(group for entry in maps for group in entry)
+            row = f"{label} [{stem}]"
+            rows[row] = {
+                group: _mean_map([entry[group] for entry in maps if group in entry], row)
+                for group in groups
+            }
+    return rows
+
+
+def _mean_map(maps: list[np.ndarray], row: str) -> np.ndarray:
+    if len({grid.shape for grid in maps}) > 1:
+        shapes = sorted({grid.shape for grid in maps})
+        raise ValueError(f"visit maps of {row} have different grid sizes {shapes}.")
+    return np.mean(maps, axis=0)
+
+
+def plot_heatmaps(rows: dict[str, dict[str, np.ndarray]], path: Path, *, title: str) -> Path:
+    """One row of panels per entry of ``rows`` (label -> group -> ``[H, W]`` density), one
+    column per group, each with its own color scale; panels are titled label and group (group
+    alone for an empty label)."""
+    plt = _pyplot()
+    from matplotlib.ticker import MaxNLocator
+
+    groups = list(dict.fromkeys(group for maps in rows.values() for group in maps))
+    figure, axes = plt.subplots(
+        len(rows),
+        len(groups),
+        figsize=(max(4.5 * len(groups), 6), 4 * len(rows)),
+        squeeze=False,
+        layout="constrained",
+    )
+    for axis_row, (label, maps) in zip(axes, rows.items(), strict=True):
+        for axis, group in zip(axis_row, groups, strict=True):
+            if group not in maps:
+                axis.axis("off")
+                continue
+            image = axis.imshow(maps[group], cmap="inferno", interpolation="nearest")
+            figure.colorbar(image, ax=axis, fraction=0.046, pad=0.04, label="visit density")
+            axis.set_title(f"{label}\n{group}" if label else group, fontsize=9)
+            axis.set_xlabel("column")
+            axis.set_ylabel("row")
+            axis.xaxis.set_major_locator(MaxNLocator(integer=True))
+            axis.yaxis.set_major_locator(MaxNLocator(integer=True))
+    figure.suptitle(title)
     figure.savefig(path, dpi=100)
     plt.close(figure)
     return path
@@ -249,14 +404,16 @@ def marl_eval_data(settings: dict[str, list[Run]]) -> dict[str, Any]:
             entry["absolute_metrics"] = {
                 name: [value]
                 for name, value in run.summary["eval"].items()
-                if not name.endswith("_std")
+                if not name.endswith("_std") and not isinstance(value, list)
             }
             task.setdefault(algo, {})[f"run_{run.summary['seed']}"] = entry
     return data
 
 
 def report(root: str | Path) -> Report:
-    """Build the report of every run under ``root``; writes ``report.md`` and ``report.png``."""
+    """Build the report of every run under ``root``; writes the files of the module docstring
+    (``Report.files``: ``table``, ``plot``, ``marl_eval``, and ``steps`` / ``heatmaps`` when
+    the runs recorded per-step curves / visit maps)."""
     root = Path(root)
     settings = group_settings(find_runs(root))
     rows = summarize_settings(settings)
@@ -269,4 +426,11 @@ def report(root: str | Path) -> Report:
     files["table"].write_text(table + "\n")
     plot_settings(settings, files["plot"])
     files["marl_eval"].write_text(json.dumps(marl_eval_data(settings), indent=1) + "\n")
+    panels = step_curves(settings)
+    if panels:
+        files["steps"] = plot_steps(panels, root / "report_steps.png")
+    heatmaps = visit_maps(settings)
+    if heatmaps:
+        title = "Where each team goes: visit density (mean over seeds)"
+        files["heatmaps"] = plot_heatmaps(heatmaps, root / "report_heatmaps.png", title=title)
     return Report(rows=rows, table=table, files=files)

@@ -3,8 +3,10 @@
 from __future__ import annotations
 
 import json
+import math
 from pathlib import Path
 
+import numpy as np
 import pytest
 import torch
 from tensordict import TensorDict
@@ -25,9 +27,35 @@ def test_evaluate_on_a_larger_grid_with_more_agents(formation_run: Path, capsys)
     fields = json.loads(capsys.readouterr().out.strip().splitlines()[-1])
     assert fields["episodes"] == 3
     assert 0.0 <= fields["coverage"] <= 1.0 and 1 <= fields["steps"] <= 6
+    assert 1 <= len(fields["coverage_by_step"]) <= 6
     assert json.loads((formation_run / "eval.json").read_text()) == fields
     tagged = evaluate_run(formation_run, ["env.shape=x", "env.n_agents=5", "episodes=2", "tag=x"])
     assert json.loads((formation_run / "eval_x.json").read_text()) == tagged
+
+
+def test_evaluate_writes_the_step_curve_and_on_request_the_visit_maps(
+    formation_run: Path,
+) -> None:
+    fields = evaluate_run(formation_run, ["episodes=3", "heatmap=true", "tag=h"])
+    saved = json.loads((formation_run / "eval_h.json").read_text())
+    assert saved == fields and "visits" not in saved
+    curve = fields["coverage_by_step"]
+    assert 1 <= len(curve) <= 10 and curve == sorted(curve)  # coverage never drops
+    assert math.isclose(curve[-1], fields["coverage"])  # every episode ended: final values
+    with np.load(formation_run / "eval_h_visits.npz") as archive:
+        assert archive.files == ["team0"]
+        assert archive["team0"].shape == (8, 8)
+        assert math.isclose(archive["team0"].sum(), 1.0)
+    assert (formation_run / "eval_h_heatmap.png").stat().st_size > 0
+
+
+def test_battle_visit_maps_have_one_density_per_team(battle_run: Path) -> None:
+    fields = evaluate_run(battle_run, ["episodes=2", "heatmap=true", "opponent=scripted"])
+    assert 1 <= len(fields["alive_by_step"]) <= 15
+    with np.load(battle_run / "eval_visits.npz") as archive:
+        assert archive.files == ["red", "blue"]
+        assert all(math.isclose(archive[team].sum(), 1.0) for team in archive.files)
+    assert (battle_run / "eval_heatmap.png").stat().st_size > 0
 
 
 @pytest.mark.parametrize("opponent", ["random", "scripted", "self"])
@@ -55,9 +83,10 @@ def test_evaluate_dir_without_checkpoint(tmp_path: Path, capsys) -> None:
     assert "has no checkpoint.pt" in capsys.readouterr().err
 
 
-def test_evaluate_bad_override(formation_run: Path, capsys) -> None:
-    assert main(["evaluate", str(formation_run), "env.heigth=3"]) == 2
-    assert "heigth" in capsys.readouterr().err
+@pytest.mark.parametrize("override", ["env.heigth=3", "heatmap=maybe"])
+def test_evaluate_bad_override(formation_run: Path, override: str, capsys) -> None:
+    assert main(["evaluate", str(formation_run), override]) == 2
+    assert override.split("=")[0].removeprefix("env.") in capsys.readouterr().err
 
 
 def test_alive_ratio_and_win_at_episode_end() -> None:

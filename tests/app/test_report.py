@@ -6,11 +6,25 @@ import json
 import math
 from pathlib import Path
 
+import numpy as np
+import pytest
+
 from phalanx.cli import main
-from phalanx.report import report
+from phalanx.report import find_runs, group_settings, report, step_band, step_curves, visit_maps
 
 
-def _fake_run(path: Path, *, algo: str, seed: int, view: int, coverage: float) -> None:
+def _fake_run(
+    path: Path,
+    *,
+    algo: str,
+    seed: int,
+    view: int,
+    coverage: float,
+    curve: list[float] | None = None,
+    visits: np.ndarray | None = None,
+) -> None:
+    """A run folder as ``phalanx train`` + ``phalanx evaluate ... tag=x`` leave it; ``curve``
+    is the tagged evaluation's ``coverage_by_step``, ``visits`` its ``team0`` visit map."""
     path.mkdir(parents=True)
     config = f"env_name: formation\nalgo_name: {algo}\nseed: {seed}\nenv:\n  view_radius: {view}\n"
     (path / "config.yaml").write_text(config)
@@ -27,7 +41,12 @@ def _fake_run(path: Path, *, algo: str, seed: int, view: int, coverage: float) -
         f"{i},{10 * i},{coverage * i / 3}\n" for i in range(1, 4)
     )
     (path / "metrics.csv").write_text(rows)
-    (path / "eval_x.json").write_text(json.dumps({"coverage": coverage / 2, "steps": 9.0}))
+    tagged = {"coverage": coverage / 2, "steps": 9.0}
+    if curve is not None:
+        tagged["coverage_by_step"] = curve
+    (path / "eval_x.json").write_text(json.dumps(tagged))
+    if visits is not None:
+        np.savez(path / "eval_x_visits.npz", team0=visits)
 
 
 def test_report_means_and_std_over_seeds(tmp_path: Path, capsys) -> None:
@@ -62,6 +81,7 @@ def test_report_means_and_std_over_seeds(tmp_path: Path, capsys) -> None:
     assert "x: coverage" in result.table.splitlines()[0]
     assert (tmp_path / "report.md").read_text().strip() == result.table
     assert (tmp_path / "report.png").stat().st_size > 0
+    assert set(result.files) == {"table", "plot", "marl_eval"}  # no curves, no visit maps
     exported = json.loads((tmp_path / "marl_eval.json").read_text())
     random_runs = exported["formation"]["default"]["random"]
     assert sorted(random_runs) == ["run_0", "run_1", "run_2"]
@@ -81,3 +101,76 @@ def test_report_on_one_real_run(formation_run: Path) -> None:
 def test_report_without_runs_is_one_sentence(tmp_path: Path, capsys) -> None:
     assert main(["report", str(tmp_path)]) == 2
     assert "no run" in capsys.readouterr().err
+
+
+def test_step_band_pads_short_curves_with_their_last_value() -> None:
+    steps, mean, std = step_band([[0.0, 0.5, 1.0], [0.2, 0.4]])
+    assert steps.tolist() == [1, 2, 3]
+    assert np.allclose(mean, [0.1, 0.45, 0.7])  # the second curve holds 0.4 on step 3
+    assert np.allclose(std, np.array([0.2, 0.1, 0.6]) / np.sqrt(2))  # sample std of two
+    assert step_band([[0.3, 0.6]])[2].tolist() == [0.0, 0.0]
+
+
+def test_report_draws_step_curves_and_visit_maps(tmp_path: Path, capsys) -> None:
+    curves = {
+        "mapf_dqn": [[0.0, 0.5, 1.0], [0.0, 0.25]],
+        "random": [[0.0, 0.1]],
+    }
+    corner, centre = np.zeros((3, 3)), np.zeros((3, 3))
+    corner[0, 0] = centre[1, 1] = 1.0
+    for job, (algo, seed) in enumerate([("mapf_dqn", 0), ("mapf_dqn", 1), ("random", 0)]):
+        _fake_run(
+            tmp_path / str(job),
+            algo=algo,
+            seed=seed,
+            view=3,
+            coverage=0.5,
+            curve=curves[algo][seed],
+            visits=(corner, centre)[seed] if algo == "mapf_dqn" else None,
+        )
+    # a random run without curve: its seed is missing from the band, not a zero curve
+    _fake_run(tmp_path / "3", algo="random", seed=1, view=3, coverage=0.5)
+    result = report(tmp_path)
+    settings = group_settings(find_runs(tmp_path))
+    panels = step_curves(settings)
+    assert list(panels) == ["tag=x"]
+    name, seeds = panels["tag=x"]["formation / mapf_dqn"]
+    assert name == "coverage_by_step" and len(seeds) == 2
+    steps, mean, std = step_band(seeds)
+    assert steps.tolist() == [1, 2, 3] and np.allclose(mean, [0.0, 0.375, 0.625])
+    assert np.allclose(std, [0.0, 0.25 / np.sqrt(2), 0.75 / np.sqrt(2)])
+    assert panels["tag=x"]["formation / random"][1] == curves["random"]
+    assert result.files["steps"] == tmp_path / "report_steps.png"
+    assert result.files["steps"].stat().st_size > 0
+    maps = visit_maps(settings)
+    assert list(maps) == ["formation / mapf_dqn [eval_x]"]
+    expected = np.zeros((3, 3))
+    expected[0, 0] = expected[1, 1] = 0.5
+    assert np.allclose(maps["formation / mapf_dqn [eval_x]"]["team0"], expected)
+    assert result.files["heatmaps"].stat().st_size > 0
+    assert "by_step" not in result.table
+    assert main(["report", str(tmp_path)]) == 0
+    assert capsys.readouterr().out.strip() == result.table
+
+
+def test_report_takes_the_final_curve_and_keeps_lists_out_of_the_table(tmp_path: Path) -> None:
+    _fake_run(tmp_path / "0", algo="random", seed=0, view=3, coverage=0.5)
+    summary_path = tmp_path / "0" / "summary.json"
+    summary = json.loads(summary_path.read_text())
+    summary["eval"]["alive_by_step"] = [1.0, 0.5]
+    summary_path.write_text(json.dumps(summary))
+    result = report(tmp_path)
+    panels = step_curves(group_settings(find_runs(tmp_path)))
+    assert panels == {"final evaluation": {"formation / random": ("alive_by_step", [[1.0, 0.5]])}}
+    assert "alive_by_step" not in result.table and "steps" in result.files
+    exported = json.loads((tmp_path / "marl_eval.json").read_text())
+    metrics = exported["formation"]["default"]["random"]["run_0"]["absolute_metrics"]
+    assert "alive_by_step" not in metrics and metrics["coverage"] == [0.5]
+
+
+def test_visit_maps_of_different_sizes_are_one_sentence(tmp_path: Path) -> None:
+    for seed, side in enumerate((3, 4)):
+        grid = np.full((side, side), 1.0 / side**2)
+        _fake_run(tmp_path / str(seed), algo="random", seed=seed, view=3, coverage=0.5, visits=grid)
+    with pytest.raises(ValueError, match="different grid sizes"):
+        report(tmp_path)

@@ -1,0 +1,89 @@
+"""``run_episodes``' optional records on scripted layouts: per-step curves and visit densities."""
+
+from __future__ import annotations
+
+import torch
+from phalanx.envs.battle import BattleEnv
+from phalanx.envs.formation import FormationEnv
+from tensordict import TensorDictBase
+
+from phalanx.evaluation import run_episodes
+
+STAY, RIGHT = 0, 4
+TURN_LEFT, SHOOT = 4, 6
+
+#: agent 0 stands next to its landmark, agent 1 three cells away: by walking right and staying
+#: on the landmark, agent 0 commits on step 2 and agent 1 on step 4 (the episode then ends).
+RACE = """
+AL..
+A..L
+"""
+
+
+def _walk_right_then_commit(env: FormationEnv):
+    """Formation policy: stay on a free landmark (commit), else step right; sub-env 1 waits
+    (stays on the floor) on the first step of each episode, so it runs one step behind."""
+
+    def policy(td: TensorDictBase) -> TensorDictBase:
+        observation = td.get(("team0", "observation"))
+        radius = observation.shape[-1] // 2
+        on_landmark = observation[:, :, 2, radius, radius].bool()
+        action = torch.where(on_landmark, STAY, RIGHT)
+        waits = (env.step_count == 0) & (torch.arange(env.num_envs) == 1)
+        action = torch.where(waits.unsqueeze(1), STAY, action)
+        return td.set(("team0", "action"), action)
+
+    return policy
+
+
+def test_coverage_by_step_is_the_mean_over_episodes_with_final_values_held() -> None:
+    env = FormationEnv(num_envs=2, layout=RACE, view_radius=1, max_steps=8, seed=0)
+    fields, _ = run_episodes(env, _walk_right_then_commit(env), 2, per_step=True)
+    # sub-env 0: 0, 0.5, 0.5, 1 (ends on step 4, then held); sub-env 1 one step later.
+    assert fields["coverage_by_step"] == [0.0, 0.25, 0.5, 0.75, 1.0]
+    assert fields["steps"] == 4.5 and fields["coverage"] == 1.0
+    assert "coverage_by_step_std" not in fields and "alive_by_step" not in fields
+
+
+def test_curves_and_visits_are_off_by_default() -> None:
+    env = FormationEnv(num_envs=2, layout=RACE, view_radius=1, max_steps=8, seed=0)
+    fields, _ = run_episodes(env, _walk_right_then_commit(env), 3)
+    assert all(isinstance(value, float) for value in fields.values())
+
+
+def test_formation_visits_count_agents_until_they_commit() -> None:
+    env = FormationEnv(num_envs=2, layout=RACE, view_radius=1, max_steps=8, seed=0)
+    fields, _ = run_episodes(env, _walk_right_then_commit(env), 3, visits=True)
+    # After each step: agent 0 stands on (0,1) once (it commits on step 2), agent 1 on (1,1),
+    # (1,2) and (1,3) (it commits on step 4); sub-env 1 also counts both spawns after its
+    # waiting step. Episodes 1 and 3 ran in sub-env 0, episode 2 in sub-env 1 (the second
+    # round's sub-env 1 is dropped): 4 + 6 + 4 = 14 counts.
+    counts = [[1, 3, 0, 0], [1, 3, 3, 3]]
+    assert fields["visits"] == {"team0": [[count / 14 for count in row] for row in counts]}
+
+
+#: red_0 and blue_0 face each other and shoot on the first step (hp 1: both die); the others
+#: only turn, so they stay on their cells for the three steps of the episode.
+STANDOFF = """
+RB...
+.....
+R...B
+"""
+
+
+def _standoff_policy(td: TensorDictBase) -> TensorDictBase:
+    action = torch.tensor([[SHOOT, TURN_LEFT]]).expand(td.batch_size[0], 2)
+    return td.set(("red", "action"), action).set(("blue", "action"), action.clone())
+
+
+def test_battle_visits_and_alive_by_step_on_a_standoff() -> None:
+    env = BattleEnv(num_envs=2, layout=STANDOFF, view_radius=1, max_steps=3, hp=1, seed=0)
+    fields, _ = run_episodes(env, _standoff_policy, 3, per_step=True, visits=True)
+    visits = {group: torch.tensor(grid) for group, grid in fields.pop("visits").items()}
+    expected = {group: torch.zeros(3, 5, dtype=torch.float64) for group in ("red", "blue")}
+    expected["red"][2, 0] = expected["blue"][2, 4] = 1.0
+    assert set(visits) == {"red", "blue"}
+    for group, grid in visits.items():
+        assert torch.equal(grid, expected[group]), group
+    assert fields["alive_by_step"] == [0.5, 0.5, 0.5]
+    assert fields["steps"] == 3.0 and "coverage_by_step" not in fields
