@@ -145,6 +145,7 @@ class DQNConfig:
             buffer=self.buffer,
             epsilon=self.exploration.build(),
             eval_epsilon=self.exploration.eval_epsilon,
+            empty_view=self.exploration.empty_view,
             seed=seed,
             device=device,
         )

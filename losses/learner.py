@@ -24,6 +24,7 @@ from phalanx.collectors.buffer import BufferConfig
 from phalanx.collectors.schedules import PiecewiseLinearSchedule
 from phalanx.collectors.transitions import agent_transitions, team_transitions
 from phalanx.modules.actor import make_q_actor
+from phalanx.modules.greedy import EmptyViewExplorer
 from phalanx.modules.qnet import MultiAgentQNet
 from tensordict import TensorDictBase
 from tensordict.nn import TensorDictModule, TensorDictModuleBase, TensorDictSequential
@@ -102,6 +103,25 @@ class FixedPolicyLearner(GroupLearner):
         for device, state in state_dict.get("generators", {}).items():
             generator = self.module._generator(torch.device(device))
             generator.set_state(state)
+
+
+EMPTY_VIEW = ("policy", "explore")
+
+
+def _empty_view_explorer(
+    actor: TensorDictModuleBase, env: EnvBase, group: str, empty_view: str
+) -> TensorDictModuleBase:
+    """``actor`` wrapped by :class:`EmptyViewExplorer` (``exploration.empty_view=explore``)."""
+    if empty_view not in EMPTY_VIEW:
+        raise ValueError(f"exploration.empty_view must be one of {EMPTY_VIEW}, got {empty_view!r}.")
+    if "coverage" not in env.observation_spec:
+        raise ValueError(
+            "exploration.empty_view=explore needs a formation env (it reads the free-landmark "
+            "plane of the views)."
+        )
+    return EmptyViewExplorer(
+        actor, group=group, view_radius=env.view_radius, n_teams=getattr(env, "n_teams", 1)
+    )
 
 
 class AgentMeanHardUpdate(HardUpdate):
@@ -211,6 +231,8 @@ class QLearner(MemoryLearner):
             for each agent: one ``[batch, n_agents]`` sample per step).
         epsilon: schedule ``frames_seen -> epsilon``.
         eval_epsilon: epsilon of ``policy(explore=False)`` (0: greedy).
+        empty_view: ``policy`` or ``explore`` (formation envs: agents with no free landmark in
+            view take the greedy bot's exploring move, :class:`EmptyViewExplorer`).
         seed: seeds the memory's sampling generator.
         device: where the networks live and minibatches go; the replay memory stays in CPU
             memory (or a memmap file), so its size is not bounded by GPU memory.
@@ -238,6 +260,7 @@ class QLearner(MemoryLearner):
         buffer: BufferConfig,
         epsilon: PiecewiseLinearSchedule,
         eval_epsilon: float = 0.0,
+        empty_view: str = "policy",
         seed: int = 0,
         device: torch.device | str = "cpu",
     ) -> None:
@@ -260,6 +283,9 @@ class QLearner(MemoryLearner):
         self.greedy_actor = make_q_actor(
             net=net, env=env, group=group, epsilon=eval_epsilon or None, always_explore=True
         )
+        if empty_view != "policy":
+            self.explore_actor = _empty_view_explorer(self.explore_actor, env, group, empty_view)
+            self.greedy_actor = _empty_view_explorer(self.greedy_actor, env, group, empty_view)
         self.loss = self._make_loss(env, double_dqn, gamma)
         self.target_updater = self._make_target_updater(target_update_interval)
         self.optimizer = torch.optim.Adam(

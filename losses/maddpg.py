@@ -315,6 +315,11 @@ class MADDPGConfig:
                 channels=self.channels,
                 device=device,
             )
+        if self.exploration.empty_view != "policy":
+            raise ValueError(
+                "algo=maddpg has no exploration.empty_view option (it is for the DQN family); "
+                f"got {self.exploration.empty_view!r}."
+            )
         return MADDPGLearner(
             env=env,
             group=group,

@@ -101,16 +101,32 @@ class GreedyFormationPolicy(TensorDictModuleBase):
 
     def act(self, obs: Tensor, last_action: Tensor | None = None) -> Tensor:
         """Actions ``[m]`` for ``m`` flat observations ``[m, C, S, S]``."""
-        m, generator = obs.shape[0], self._generator(obs.device)
-        side = 2 * self.view_radius + 1
+        generator = self._generator(obs.device)
+        targets, open_step, on_landmark = self._read(obs)
+        toward = self._toward(targets, open_step, generator)
+        action = torch.where(toward.ne(0), toward, self._explore(open_step, last_action, generator))
+        return torch.where(on_landmark, 0, action)
+
+    def explore_empty(
+        self, obs: Tensor, last_action: Tensor | None, generator: torch.Generator | None = None
+    ) -> tuple[Tensor, Tensor]:
+        """``(empty, action)`` ``[m]``: whether an agent neither stands on nor sees a free own
+        landmark, and the exploring move it would make (step 3 of the module docstring;
+        ``generator=None`` draws from torch's global generator)."""
+        targets, open_step, on_landmark = self._read(obs)
+        empty = ~targets.any(1) & ~on_landmark
+        return empty, self._explore(open_step, last_action, generator)
+
+    def _read(self, obs: Tensor) -> tuple[Tensor, Tensor, Tensor]:
+        """Free target cells ``[m, S*S]``, open moves ``[m, 4]`` and standing on a free
+        landmark ``[m]`` of flat observations ``[m, C, S, S]``."""
+        m, side = obs.shape[0], 2 * self.view_radius + 1
         flat = obs[:, : 2 + self.n_teams].reshape(m, -1, side * side).bool()
         walls, landmarks = flat[:, 0], flat[:, 2]
         agents = flat[:, [1, *range(3, 2 + self.n_teams)]].any(1)
         open_step = ~(walls | agents)[:, self._neighbours.to(obs.device)]
-        toward = self._toward(landmarks & ~agents, open_step, generator)
-        action = torch.where(toward.ne(0), toward, self._explore(open_step, last_action, generator))
         on_landmark = landmarks[:, self.view_radius * side + self.view_radius]
-        return torch.where(on_landmark, 0, action)
+        return landmarks & ~agents, open_step, on_landmark
 
     def _toward(self, targets: Tensor, open_step: Tensor, generator: torch.Generator) -> Tensor:
         """First step ``[m]`` (1-4) toward the nearest of ``targets`` ``[m, S*S]``, 0 if none
@@ -145,3 +161,44 @@ class GreedyFormationPolicy(TensorDictModuleBase):
         keep = moving & keep_open
         keep &= torch.rand(m, generator=generator, device=device) >= self.turn_probability
         return torch.where(keep, last_action, turn)
+
+
+class EmptyViewExplorer(TensorDictModuleBase):
+    """A formation policy whose agents explore when their view holds no free own landmark.
+
+    Runs ``policy`` (e.g. a learned Q-policy), then, for every agent that neither stands on nor
+    sees a free landmark of its team, replaces the action by the greedy bot's exploring move
+    (keep the last move while it is open, turn to a random open direction when blocked or with
+    probability ``turn_probability``), drawn from torch's global generator (so evaluations
+    seeded by :func:`phalanx.evaluation.seeded_evaluation` and checkpoints' RNG states cover it).
+    Agents that see a free landmark keep ``policy``'s action. ``algo.exploration.empty_view``.
+    """
+
+    def __init__(
+        self,
+        policy: TensorDictModuleBase,
+        *,
+        group: str,
+        view_radius: int,
+        n_teams: int = 1,
+        turn_probability: float = 0.05,
+    ) -> None:
+        super().__init__()
+        self.policy, self.group = policy, group
+        self.rules = GreedyFormationPolicy(
+            group=group, view_radius=view_radius, n_teams=n_teams, turn_probability=turn_probability
+        )
+        self.in_keys = list(dict.fromkeys([*policy.in_keys, *self.rules.in_keys]))
+        self.out_keys = list(policy.out_keys)
+
+    def forward(self, tensordict: TensorDictBase) -> TensorDictBase:
+        tensordict = self.policy(tensordict)
+        obs = tensordict.get((self.group, "observation"))
+        features = tensordict.get((self.group, "features"))
+        last = features[..., :5].argmax(-1).reshape(-1)
+        empty, explore = self.rules.explore_empty(obs.reshape(-1, *obs.shape[-3:]), last)
+        action = tensordict.get((self.group, "action"))
+        shape = action.shape
+        action = torch.where(empty, explore, action.reshape(-1)).reshape(shape)
+        tensordict.set((self.group, "action"), action)
+        return tensordict

@@ -5,8 +5,9 @@ from __future__ import annotations
 import pytest
 import torch
 from phalanx.envs.formation import FormationEnv
-from phalanx.modules.greedy import GreedyFormationPolicy
+from phalanx.modules.greedy import EmptyViewExplorer, GreedyFormationPolicy
 from tensordict import TensorDict
+from tensordict.nn import TensorDictModuleBase
 
 STAY, UP, DOWN, LEFT, RIGHT = range(5)
 RADIUS, SIDE = 2, 5
@@ -106,3 +107,63 @@ def test_greedy_beats_random(n_teams, history):
     greedy = sum(mean_coverage("greedy", seed, n_teams, history) for seed in seeds) / 3
     random = sum(mean_coverage("random", seed, n_teams, history) for seed in seeds) / 3
     assert greedy > random + 0.25, (greedy, random)
+
+
+class _Constant(TensorDictModuleBase):
+    """Writes ``value`` as every agent's action of ``team0`` (a stand-in for a learned policy)."""
+
+    def __init__(self, value: int) -> None:
+        super().__init__()
+        self.value = value
+        self.in_keys, self.out_keys = [("team0", "observation")], [("team0", "action")]
+
+    def forward(self, tensordict):
+        batch, n = tensordict.get(("team0", "observation")).shape[:2]
+        tensordict.set(("team0", "action"), torch.full((batch, n), self.value))
+        return tensordict
+
+
+def test_empty_view_explorer_overrides_only_agents_with_nothing_in_view():
+    views = [view(landmarks=[(2, 2)]), view(), view(landmarks=[(0, 0)]), view(walls=[(0, 1)])]
+    obs = torch.stack(views).unsqueeze(0)
+    features = torch.zeros(1, 4, 9)
+    features[0, :, RIGHT] = 1
+    td = TensorDict(
+        {"team0": TensorDict({"observation": obs, "features": features}, batch_size=(1, 4))},
+        batch_size=(1,),
+    )
+    explorer = EmptyViewExplorer(
+        _Constant(DOWN), group="team0", view_radius=RADIUS, turn_probability=0.0
+    )
+    actions = explorer(td)["team0", "action"][0].tolist()
+    # sees a landmark / standing on one: the policy's DOWN; empty views: keep moving RIGHT, or
+    # turn to an open direction (not RIGHT, walled) when blocked.
+    assert actions[:3] == [DOWN, RIGHT, DOWN]
+    assert actions[3] in (UP, DOWN, LEFT)
+
+
+def test_empty_view_option_needs_a_formation_env():
+    from phalanx.envs.battle import BattleEnv
+    from phalanx.losses import ALGOS
+
+    env = BattleEnv(num_envs=1, height=8, width=8, n_per_team=2, view_radius=1, max_steps=5)
+    algo = ALGOS["ddqn"]()
+    algo.exploration.empty_view = "explore"
+    with pytest.raises(ValueError, match="empty_view=explore needs a formation env"):
+        algo.build(env=env, group="red")
+    algo.exploration.empty_view = "sometimes"
+    with pytest.raises(ValueError, match="empty_view must be one of.*'sometimes'"):
+        algo.build(env=env, group="red")
+
+
+def test_empty_view_learner_acts_and_trains_on_formation():
+    from phalanx.losses import ALGOS
+
+    env = FormationEnv(num_envs=2, height=8, width=8, n_landmarks=3, view_radius=1, max_steps=6)
+    algo = ALGOS["mapf_dqn"]()
+    algo.exploration.empty_view = "explore"
+    algo.hidden_sizes = [8]
+    learner = algo.build(env=env, group="team0")
+    rollout = env.rollout(6, learner.policy(explore=True), break_when_any_done=False)
+    assert isinstance(learner.policy(explore=False), EmptyViewExplorer)
+    assert rollout["team0", "action"].shape == (2, 6, 3)

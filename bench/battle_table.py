@@ -1,0 +1,95 @@
+"""Battle runs against fixed yardsticks and a DQN team: tables 4.2/4.3 and figure 4.6 (prints JSON).
+
+Every battle run below the given directories (e.g. the multirun of
+``phalanx train -m env=battle experiment=quick algo=dqn,ddqn,dueling_dqn,dueling_ddqn,ctdt
+seed=0,1,2``) is evaluated with ``phalanx evaluate`` (:func:`phalanx.evaluate.evaluate_run`)
+against ``random``, ``scripted`` and the ``dqn`` run trained with the same seed (its own blue
+team when it learned by self-play: :func:`phalanx.teams.build_frozen`), ``--episodes`` each,
+tagged ``vs_random`` / ``vs_scripted`` / ``vs_dqn`` (``eval_<tag>.json``, columns of
+``phalanx report``). ``--heatmap`` also writes the visit densities of the ``vs_dqn`` episodes
+(figure 4.10). The output holds, per algorithm and opponent, the mean and sample std over seeds
+of ``win_rate``, ``alive_ratio`` (phi), ``return`` (per agent), ``team_return`` and ``steps``
+(``runs`` lists the per-seed values).
+
+    python bench/battle_table.py /work/sweeps/battle_t42 --episodes 50
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import statistics
+import time
+from pathlib import Path
+
+import torch
+from omegaconf import OmegaConf
+
+from phalanx.evaluate import evaluate_run
+
+FIELDS = ("win_rate", "alive_ratio", "return", "team_return", "steps")
+OPPONENTS = ("random", "scripted", "dqn")
+
+
+def battle_runs(roots: list[Path]) -> dict[tuple[str, int], Path]:
+    """``(algo, seed) -> run dir`` of every finished battle run below ``roots``."""
+    runs = {}
+    for root in roots:
+        for summary in sorted(root.rglob("summary.json")):
+            run_dir = summary.parent
+            saved = OmegaConf.load(run_dir / "config.yaml")
+            if saved.env_name == "battle":
+                runs[(str(saved.algo_name), int(saved.seed))] = run_dir
+    return runs
+
+
+def summarize(values: list[float]) -> dict:
+    std = statistics.stdev(values) if len(values) > 1 else 0.0
+    return {"mean": round(statistics.fmean(values), 4), "std": round(std, 4), "runs": values}
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("roots", nargs="+", type=Path, help="directories holding battle runs")
+    parser.add_argument("--episodes", type=int, default=50)
+    parser.add_argument("--opponents", nargs="+", default=list(OPPONENTS), choices=OPPONENTS)
+    parser.add_argument("--heatmap", action="store_true", help="visit densities against dqn")
+    args = parser.parse_args()
+    torch.set_num_threads(1)
+    runs = battle_runs(args.roots)
+    if not runs:
+        raise SystemExit(f"no finished battle runs below {[str(r) for r in args.roots]}.")
+    started = time.perf_counter()
+    results: dict[str, dict[str, dict[str, list[float]]]] = {}
+    for (algo, seed), run_dir in sorted(runs.items()):
+        for opponent in args.opponents:
+            if opponent == "dqn":
+                if ("dqn", seed) not in runs:
+                    continue
+                target = str(runs[("dqn", seed)])
+            else:
+                target = opponent
+            overrides = [f"opponent={target}", f"episodes={args.episodes}", f"tag=vs_{opponent}"]
+            if args.heatmap and opponent == "dqn":
+                overrides.append("heatmap=true")
+            fields = evaluate_run(run_dir, overrides)
+            per_field = results.setdefault(algo, {}).setdefault(opponent, {})
+            for name in FIELDS:
+                per_field.setdefault(name, []).append(fields[name])
+    report = {
+        "episodes": args.episodes,
+        "runs": {f"{algo}/seed{seed}": str(path) for (algo, seed), path in sorted(runs.items())},
+        "results": {
+            algo: {
+                opponent: {name: summarize(values) for name, values in per_field.items()}
+                for opponent, per_field in per_opponent.items()
+            }
+            for algo, per_opponent in results.items()
+        },
+        "wall_time_s": round(time.perf_counter() - started, 1),
+    }
+    print(json.dumps(report))
+
+
+if __name__ == "__main__":
+    main()
