@@ -415,12 +415,14 @@ def episode_metrics(batch: TensorDictBase, env: EnvBase) -> dict[str, float]:
 
 
 def evaluate(
-    run: Run, episodes: int, *, record_frames: bool = False
-) -> tuple[dict[str, float], list]:
+    run: Run, episodes: int, *, record_frames: bool = False, per_step: bool = False
+) -> tuple[dict[str, Any], list]:
     """Deterministic episodes on the evaluation env; the env, the global RNG and the bots are
     reseeded (:func:`~phalanx.evaluation.seeded_evaluation`) so every evaluation is alike.
 
-    Returns the ``eval/...`` metrics and the frames of one episode (when ``record_frames``).
+    Returns the ``eval/...`` metrics (with ``per_step``, also the per-step curve lists of
+    :func:`~phalanx.evaluation.run_episodes`) and the frames of one episode (when
+    ``record_frames``).
     """
     cfg = run.cfg
     limit = eval_env_config(cfg).episode_limit
@@ -434,6 +436,7 @@ def evaluate(
             record_frames,
             max_steps=limit,
             frame_every=max(1, math.ceil(limit / GIF_FRAMES)),
+            per_step=per_step,
         )
     return {f"eval/{name}": value for name, value in fields.items() if name != "episodes"}, frames
 
@@ -467,7 +470,9 @@ def finish(run: Run) -> dict[str, Any]:
     """Final evaluation, ``episode.gif``, ``curves.png``, ``summary.json``; prints the paths."""
     cfg = run.cfg
     checkpoint(run)
-    metrics, frames = evaluate(run, cfg.eval.final_episodes, record_frames=cfg.eval.gif)
+    metrics, frames = evaluate(
+        run, cfg.eval.final_episodes, record_frames=cfg.eval.gif, per_step=True
+    )
     outputs = {}
     if cfg.eval.gif and frames:
         from phalanx.envs.render import save_gif
