@@ -10,6 +10,7 @@ coverage (``runs`` lists the per-run values).
 
     python bench/zero_shot.py runs/a runs/b runs/c
     python bench/zero_shot.py multirun/<date>/* --episodes 8 --thin spiral spiral2 --thick letter_f
+    python bench/zero_shot.py runs/a --set algo.exploration.empty_view=explore
 """
 
 from __future__ import annotations
@@ -92,6 +93,13 @@ def main() -> None:
         "--seeds", type=int, nargs="*", default=[0, 1, 2], help="training seeds (no runs given)"
     )
     parser.add_argument("--no-yardsticks", action="store_true")
+    parser.add_argument(
+        "--set",
+        nargs="*",
+        default=[],
+        metavar="KEY=VALUE",
+        help="extra phalanx evaluate overrides, e.g. algo.exploration.empty_view=explore",
+    )
     args = parser.parse_args()
     torch.set_num_threads(1)
     shapes = [*args.thin, *args.thick]
@@ -101,11 +109,13 @@ def main() -> None:
     started = time.perf_counter()
     for run_dir in args.runs:
         label, _, eval_seed = run_label(run_dir)
+        label = " ".join([label, *args.set])
         eval_seeds.add(eval_seed)
         view = int(load(run_dir / "config.yaml").env.view_radius)
         for shape in shapes:
             overrides = zero_shot_overrides(shape, size=args.size, max_steps=args.max_steps)
-            overrides += [f"episodes={args.episodes}", f"tag=zs_{shape.replace(':', '_')}"]
+            overrides += [*args.set, f"episodes={args.episodes}"]
+            overrides.append(f"tag=zs_{shape.replace(':', '_')}{'_set' if args.set else ''}")
             fields = evaluate_run(run_dir, overrides)
             results.setdefault(label, {}).setdefault(shape, []).append(fields["coverage"])
     if not args.no_yardsticks:

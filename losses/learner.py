@@ -170,6 +170,9 @@ class MemoryLearner(GroupLearner):
         return self.buffer_config.kind == "prioritized"
 
     def policy(self, explore: bool) -> TensorDictModuleBase:
+        wrapped = getattr(self, "wrapped_policies", None)
+        if wrapped:
+            return wrapped[explore]
         return self.explore_actor if explore else self.greedy_actor
 
     def clear_memory(self) -> None:
@@ -283,9 +286,13 @@ class QLearner(MemoryLearner):
         self.greedy_actor = make_q_actor(
             net=net, env=env, group=group, epsilon=eval_epsilon or None, always_explore=True
         )
+        self.wrapped_policies = {}
+        """``explore -> policy`` when ``empty_view`` wraps the actors."""
         if empty_view != "policy":
-            self.explore_actor = _empty_view_explorer(self.explore_actor, env, group, empty_view)
-            self.greedy_actor = _empty_view_explorer(self.greedy_actor, env, group, empty_view)
+            self.wrapped_policies = {
+                explore: _empty_view_explorer(actor, env, group, empty_view)
+                for explore, actor in ((True, self.explore_actor), (False, self.greedy_actor))
+            }
         self.loss = self._make_loss(env, double_dqn, gamma)
         self.target_updater = self._make_target_updater(target_update_interval)
         self.optimizer = torch.optim.Adam(

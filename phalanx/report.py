@@ -220,7 +220,8 @@ def _band(runs: list[Run], names: tuple[str, ...]):
     length = min(len(found[1]) for found in curves)
     frames = np.asarray(curves[0][1][:length])
     values = np.asarray([found[2][:length] for found in curves])
-    return curves[0][0], frames, values.mean(0), values.std(0)
+    spread = values.std(0, ddof=1) if len(values) > 1 else np.zeros(length)
+    return curves[0][0], frames, values.mean(0), spread
 
 
 def _pyplot():

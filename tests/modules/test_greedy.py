@@ -167,3 +167,6 @@ def test_empty_view_learner_acts_and_trains_on_formation():
     rollout = env.rollout(6, learner.policy(explore=True), break_when_any_done=False)
     assert isinstance(learner.policy(explore=False), EmptyViewExplorer)
     assert rollout["team0", "action"].shape == (2, 6, 3)
+    learner.extend(rollout)
+    learner.update(frames_seen=12)
+    learner.load_state_dict(learner.state_dict())
