@@ -11,7 +11,8 @@ tagged ``vs_random`` / ``vs_scripted`` / ``vs_dqn`` (``eval_<tag>.json``, column
 of ``win_rate``, ``alive_ratio`` (phi), ``return`` (per agent), ``team_return`` and ``steps``
 (``runs`` lists the per-seed values).
 
-    python bench/battle_table.py /work/sweeps/battle_t42 --episodes 50
+    python bench/battle_table.py multirun/<date_time> --episodes 50 --heatmap
+    python bench/battle_table.py multirun/<date_time> --algos ctdt     # only the ctdt runs
 """
 
 from __future__ import annotations
@@ -54,6 +55,7 @@ def main() -> None:
     parser.add_argument("--episodes", type=int, default=50)
     parser.add_argument("--opponents", nargs="+", default=list(OPPONENTS), choices=OPPONENTS)
     parser.add_argument("--heatmap", action="store_true", help="visit densities against dqn")
+    parser.add_argument("--algos", nargs="*", help="evaluate only these algorithms' runs")
     args = parser.parse_args()
     torch.set_num_threads(1)
     runs = battle_runs(args.roots)
@@ -62,6 +64,8 @@ def main() -> None:
     started = time.perf_counter()
     results: dict[str, dict[str, dict[str, list[float]]]] = {}
     for (algo, seed), run_dir in sorted(runs.items()):
+        if args.algos and algo not in args.algos:
+            continue
         for opponent in args.opponents:
             if opponent == "dqn":
                 if ("dqn", seed) not in runs:

@@ -17,6 +17,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import re
 import statistics
 import time
 from pathlib import Path
@@ -46,6 +47,12 @@ def zero_shot_overrides(shape: str, *, size: int, max_steps: int) -> list[str]:
         "env.n_landmarks=null",
         f"env.max_steps={max_steps}",
     ]
+
+
+def zero_shot_tag(shape: str, changes: list[str]) -> str:
+    """``zs_<shape>`` plus the values of the ``--set`` overrides (``zs_spiral_explore``)."""
+    parts = ["zs", shape, *(change.split("=", 1)[-1] for change in changes)]
+    return re.sub(r"[^A-Za-z0-9_-]", "_", "_".join(parts))
 
 
 def run_label(run_dir: Path) -> tuple[str, int, int]:
@@ -115,7 +122,7 @@ def main() -> None:
         for shape in shapes:
             overrides = zero_shot_overrides(shape, size=args.size, max_steps=args.max_steps)
             overrides += [*args.set, f"episodes={args.episodes}"]
-            overrides.append(f"tag=zs_{shape.replace(':', '_')}{'_set' if args.set else ''}")
+            overrides.append(f"tag={zero_shot_tag(shape, args.set)}")
             fields = evaluate_run(run_dir, overrides)
             results.setdefault(label, {}).setdefault(shape, []).append(fields["coverage"])
     if not args.no_yardsticks:
