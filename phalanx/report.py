@@ -357,7 +357,7 @@ def plot_heatmaps(rows: dict[str, dict[str, np.ndarray]], path: Path, *, title: 
     figure, axes = plt.subplots(
         len(rows),
         len(groups),
-        figsize=(max(4.5 * len(groups), 6), 4 * len(rows)),
+        figsize=(max(5.5 * len(groups), 6), 4 * len(rows)),
         squeeze=False,
         layout="constrained",
     )
