@@ -19,7 +19,6 @@ from __future__ import annotations
 
 import argparse
 import json
-import statistics
 import time
 from pathlib import Path
 
@@ -27,6 +26,7 @@ import torch
 from omegaconf import OmegaConf
 
 from phalanx.evaluate import evaluate_run
+from phalanx.report import mean_std
 
 FIELDS = ("win_rate", "alive_ratio", "return", "team_return", "steps")
 OPPONENTS = ("random", "scripted", "dqn")
@@ -45,8 +45,9 @@ def battle_runs(roots: list[Path]) -> dict[tuple[str, int], Path]:
 
 
 def summarize(values: list[float]) -> dict:
-    std = statistics.stdev(values) if len(values) > 1 else 0.0
-    return {"mean": round(statistics.fmean(values), 4), "std": round(std, 4), "runs": values}
+    """Mean and sample std over seeds (:func:`phalanx.report.mean_std`), and the values."""
+    mean, std = mean_std(values)
+    return {"mean": round(mean, 4), "std": round(std, 4), "runs": values}
 
 
 def main() -> None:
