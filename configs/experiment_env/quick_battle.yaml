@@ -10,6 +10,8 @@
 # against scripted (5 seeds); self -> self+scripted 1.00 and 1.00 against random, 0.92 and
 # 0.42 against scripted (seeds 0, 1). From scratch, self+scripted stays passive (<= 0.08
 # against scripted at opponent_mix 0.5, 0.25, 0.125). opponent_schedule=[] = self-play only.
+# This preset as one command (dueling_ddqn, seeds 0-4, 50 episodes): 0.91 +- 0.19 wins against
+# random (one seed 0.56, the others 0.98-1.00) and 0.70 +- 0.22 against scripted (RESULTS.md).
 env:
   height: 24
   width: 24
