@@ -17,7 +17,6 @@ from __future__ import annotations
 
 import argparse
 import json
-import re
 import statistics
 import time
 from pathlib import Path
@@ -30,6 +29,7 @@ from phalanx.losses import ALGOS
 from phalanx.config import load
 from phalanx.evaluate import evaluate_run
 from phalanx.evaluation import run_episodes
+from phalanx.train import zero_shot_tag
 
 THIN = ("spiral", "spiral2")
 THICK = ("letter_f", "letter_e")
@@ -49,10 +49,10 @@ def zero_shot_overrides(shape: str, *, size: int, max_steps: int) -> list[str]:
     ]
 
 
-def zero_shot_tag(shape: str, changes: list[str]) -> str:
+def bench_tag(shape: str, changes: list[str]) -> str:
     """``zs_<shape>`` plus the values of the ``--set`` overrides (``zs_spiral_explore``)."""
     parts = ["zs", shape, *(change.split("=", 1)[-1] for change in changes)]
-    return re.sub(r"[^A-Za-z0-9_-]", "_", "_".join(parts))
+    return zero_shot_tag("_".join(parts))
 
 
 def run_label(run_dir: Path) -> tuple[str, int, int]:
@@ -122,7 +122,7 @@ def main() -> None:
         for shape in shapes:
             overrides = zero_shot_overrides(shape, size=args.size, max_steps=args.max_steps)
             overrides += [*args.set, f"episodes={args.episodes}"]
-            overrides.append(f"tag={zero_shot_tag(shape, args.set)}")
+            overrides.append(f"tag={bench_tag(shape, args.set)}")
             fields = evaluate_run(run_dir, overrides)
             results.setdefault(label, {}).setdefault(shape, []).append(fields["coverage"])
     if not args.no_yardsticks:

@@ -170,9 +170,6 @@ class MemoryLearner(GroupLearner):
         return self.buffer_config.kind == "prioritized"
 
     def policy(self, explore: bool) -> TensorDictModuleBase:
-        wrapped = getattr(self, "wrapped_policies", None)
-        if wrapped:
-            return wrapped[explore]
         return self.explore_actor if explore else self.greedy_actor
 
     def clear_memory(self) -> None:
@@ -287,7 +284,8 @@ class QLearner(MemoryLearner):
             net=net, env=env, group=group, epsilon=eval_epsilon or None, always_explore=True
         )
         self.wrapped_policies = {}
-        """``explore -> policy`` when ``empty_view`` wraps the actors."""
+        """``explore -> policy`` when ``empty_view`` wraps the actors (which stay as they are:
+        the epsilon schedule writes into ``explore_actor``)."""
         if empty_view != "policy":
             self.wrapped_policies = {
                 explore: _empty_view_explorer(actor, env, group, empty_view)
@@ -302,6 +300,11 @@ class QLearner(MemoryLearner):
         samples = buffer.batch_size * (net.n_agents if self.per_agent else 1)
         self.buffer = buffer.build(device="cpu", generator=self.generator, batch_size=samples)
         self.n_updates = 0
+
+    def policy(self, explore: bool) -> TensorDictModuleBase:
+        if self.wrapped_policies:
+            return self.wrapped_policies[explore]
+        return super().policy(explore)
 
     def _make_target_updater(self, target_update_interval: int) -> HardUpdate:
         """torchrl's HardUpdate counts ``interval + 1`` steps between copies: ask for tau - 1."""

@@ -289,6 +289,11 @@ class MADDPGConfig:
             raise ValueError(
                 f"maddpg extra_agents must be one of {EXTRA_AGENTS}, got {self.extra_agents!r}."
             )
+        if self.exploration.empty_view != "policy":
+            raise ValueError(
+                "algo=maddpg has no exploration.empty_view option (it is for the DQN family); "
+                f"got {self.exploration.empty_view!r}."
+            )
 
     def build(
         self, *, env: EnvBase, group: str, device: torch.device | str = "cpu", seed: int = 0
@@ -314,11 +319,6 @@ class MADDPGConfig:
                 hidden_sizes=self.hidden_sizes,
                 channels=self.channels,
                 device=device,
-            )
-        if self.exploration.empty_view != "policy":
-            raise ValueError(
-                "algo=maddpg has no exploration.empty_view option (it is for the DQN family); "
-                f"got {self.exploration.empty_view!r}."
             )
         return MADDPGLearner(
             env=env,

@@ -262,8 +262,7 @@ def validate(cfg: DictConfig) -> None:
         value = OmegaConf.select(cfg, key)
         if value is not None and value < 1:
             raise ValueError(f"{key} must be a positive integer or null, got {value}.")
-    if not 0.0 <= cfg.opponent_mix <= 1.0:
-        raise ValueError(f"opponent_mix must be in [0, 1], got {cfg.opponent_mix}.")
+    _check_share("opponent_mix", cfg.opponent_mix)
     _validate_schedule(cfg)
     if cfg.eval.zero_shot and "shape" not in cfg.env:
         raise ValueError(
@@ -276,6 +275,11 @@ def validate(cfg: DictConfig) -> None:
     OmegaConf.to_object(cfg.algo)
 
 
+def _check_share(key: str, value: float) -> None:
+    if not 0.0 <= value <= 1.0:
+        raise ValueError(f"{key} must be in [0, 1], got {value}.")
+
+
 def _validate_schedule(cfg: DictConfig) -> None:
     previous = 0
     for index, phase in enumerate(cfg.opponent_schedule):
@@ -284,11 +288,7 @@ def _validate_schedule(cfg: DictConfig) -> None:
                 f"opponent_schedule[{index}].from_frames must be positive and above the "
                 f"previous phase's ({previous}), got {phase.from_frames}."
             )
-        if not 0.0 <= phase.opponent_mix <= 1.0:
-            raise ValueError(
-                f"opponent_schedule[{index}].opponent_mix must be in [0, 1], "
-                f"got {phase.opponent_mix}."
-            )
+        _check_share(f"opponent_schedule[{index}].opponent_mix", phase.opponent_mix)
         previous = phase.from_frames
 
 

@@ -165,11 +165,15 @@ def group_settings(runs: list[Run]) -> dict[str, list[Run]]:
     return settings
 
 
+def sample_std(values: np.ndarray) -> np.ndarray:
+    """Sample standard deviation over the first axis (seeds); 0 for one row."""
+    return values.std(0, ddof=1) if len(values) > 1 else np.zeros(values.shape[1:])
+
+
 def mean_std(values: list[float]) -> tuple[float, float]:
     """Mean and sample standard deviation (0 for one value)."""
     array = np.asarray(values, dtype=np.float64)
-    std = float(array.std(ddof=1)) if array.size > 1 else 0.0
-    return float(array.mean()), std
+    return float(array.mean()), float(sample_std(array))
 
 
 def _cell(stats: tuple[float, float] | None) -> str:
@@ -220,8 +224,7 @@ def _band(runs: list[Run], names: tuple[str, ...]):
     length = min(len(found[1]) for found in curves)
     frames = np.asarray(curves[0][1][:length])
     values = np.asarray([found[2][:length] for found in curves])
-    spread = values.std(0, ddof=1) if len(values) > 1 else np.zeros(length)
-    return curves[0][0], frames, values.mean(0), spread
+    return curves[0][0], frames, values.mean(0), sample_std(values)
 
 
 def _pyplot():
@@ -269,8 +272,7 @@ def step_band(
         [list(values) + [values[-1]] * (length - len(values)) for values in curves],
         dtype=np.float64,
     )
-    std = padded.std(0, ddof=1) if len(curves) > 1 else np.zeros(length)
-    return np.arange(1, length + 1), padded.mean(0), std
+    return np.arange(1, length + 1), padded.mean(0), sample_std(padded)
 
 
 def step_curves(settings: dict[str, list[Run]]) -> dict[str, dict[str, tuple[str, list]]]:

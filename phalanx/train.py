@@ -493,11 +493,10 @@ def finish(run: Run) -> dict[str, Any]:
         "wall_time_s": run.wall_time_s,
         "eval": {name.removeprefix("eval/"): value for name, value in metrics.items()},
     }
-    outputs["Summary"] = run.run_dir / "summary.json"
-    outputs["Summary"].write_text(json.dumps(summary, indent=2) + "\n")
     if cfg.eval.zero_shot:
         summary["zero_shot"] = zero_shot(run)
-        outputs["Summary"].write_text(json.dumps(summary, indent=2) + "\n")
+    outputs["Summary"] = run.run_dir / "summary.json"
+    outputs["Summary"].write_text(json.dumps(summary, indent=2) + "\n")
     for label, path in outputs.items():
         print(f"{label + ':':9s}{Path(path)}")
     return summary
