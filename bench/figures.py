@@ -8,9 +8,16 @@ stays readable (not a test; prints the paths written as JSON):
   ``final`` is the final evaluation of training.
 - ``--heatmaps STEM ...``: mean visit densities per setting and team of the evaluations with
   that stem (``eval_vs_dqn`` for ``phalanx evaluate ... tag=vs_dqn heatmap=true``; figure 4.10).
+- ``--against KEY``: final-evaluation ``--fields`` (default success rate, coverage, return),
+  mean and ±1 std over seeds against a config key, one line per algo (figures 5.4-5.6).
+- ``--distribution KEY``: histograms of ``--metric`` (default the training episode return)
+  logged in the last half of training, pooled over seeds, one per value of KEY (figure 5.7).
+
+``--algos`` keeps only runs of those algos.
 
     python bench/figures.py multirun/ch5 --steps x o house dolphin --out docs/figures/ch5.png
     python bench/figures.py multirun/battle --heatmaps eval_vs_dqn --out docs/figures/battle.png
+    python bench/figures.py multirun/k --against env.view_radius --out docs/figures/k.png
 """
 
 from __future__ import annotations
@@ -23,6 +30,9 @@ from phalanx.report import (
     FINAL_EVALUATION,
     find_runs,
     group_settings,
+    late_values,
+    plot_against,
+    plot_distributions,
     plot_heatmaps,
     plot_steps,
     step_curves,
@@ -35,13 +45,33 @@ def main() -> None:
     parser.add_argument("root", type=Path, help="a run or multirun directory")
     parser.add_argument("--steps", nargs="*", default=[], metavar="TAG")
     parser.add_argument("--heatmaps", nargs="*", default=[], metavar="STEM")
+    parser.add_argument("--against", metavar="KEY")
+    parser.add_argument("--fields", nargs="+", default=["success_rate", "coverage", "return"])
+    parser.add_argument("--distribution", metavar="KEY")
+    parser.add_argument("--metric", default="train/episode_return")
+    parser.add_argument("--algos", nargs="+", metavar="ALGO")
     parser.add_argument("--out", type=Path, required=True, help="PNG to write")
     args = parser.parse_args()
-    if bool(args.steps) == bool(args.heatmaps):
-        raise SystemExit("give either --steps or --heatmaps.")
-    settings = group_settings(find_runs(args.root))
+    modes = [bool(args.steps), bool(args.heatmaps), bool(args.against), bool(args.distribution)]
+    if sum(modes) != 1:
+        raise SystemExit("give one of --steps, --heatmaps, --against or --distribution.")
+    runs = [
+        run
+        for run in find_runs(args.root)
+        if args.algos is None or run.summary["algo"] in args.algos
+    ]
+    if not runs:
+        raise SystemExit(f"no runs of algos {args.algos} below {args.root}.")
     args.out.parent.mkdir(parents=True, exist_ok=True)
-    if args.steps:
+    settings = group_settings(runs)
+    if args.against:
+        plot_against(runs, args.against, tuple(args.fields), args.out)
+    elif args.distribution:
+        groups = late_values(runs, args.distribution, args.metric)
+        if not groups:
+            raise SystemExit(f"no run below {args.root} logged {args.metric!r}.")
+        plot_distributions(groups, args.distribution, args.metric, args.out)
+    elif args.steps:
         panels = step_curves(settings)
         titles = [FINAL_EVALUATION if tag == "final" else f"tag={tag}" for tag in args.steps]
         missing = [title for title in titles if title not in panels]

@@ -381,6 +381,71 @@ def plot_heatmaps(rows: dict[str, dict[str, np.ndarray]], path: Path, *, title: 
     return path
 
 
+def against(runs: list[Run], key: str, name: str) -> dict[str, tuple[list, np.ndarray, np.ndarray]]:
+    """Algo -> ``(values of config key, mean, sample std)`` over seeds of the final-evaluation
+    field ``name`` (thesis figures 5.4-5.6: success and reward against k or the team count);
+    runs without the field are left out."""
+    points: dict[str, dict[Any, list[float]]] = defaultdict(lambda: defaultdict(list))
+    for run in runs:
+        if key not in run.config:
+            raise ValueError(f"run {str(run.path)!r} has no config key {key!r}.")
+        if name in run.summary["eval"]:
+            points[run.summary["algo"]][run.config[key]].append(run.summary["eval"][name])
+    lines = {}
+    for algo, by_value in points.items():
+        values = sorted(by_value)
+        stats = [mean_std(by_value[value]) for value in values]
+        lines[algo] = (values, np.array([m for m, _ in stats]), np.array([s for _, s in stats]))
+    return lines
+
+
+def plot_against(runs: list[Run], key: str, names: tuple[str, ...], path: Path) -> Path:
+    """One panel per field of ``names``: mean and ±1 sample std (error bars) over seeds against
+    the config ``key``, one line per algo."""
+    plt = _pyplot()
+    figure, axes = plt.subplots(
+        1, len(names), figsize=(5.5 * len(names), 4), squeeze=False, layout="constrained"
+    )
+    for axis, name in zip(axes.flat, names, strict=True):
+        for algo, (values, mean, std) in sorted(against(runs, key, name).items()):
+            axis.errorbar(values, mean, yerr=std, marker="o", capsize=3, label=algo)
+        axis.set_xlabel(key)
+        axis.set_ylabel(name)
+        axis.set_xticks(sorted({run.config[key] for run in runs}))
+        axis.grid(alpha=0.3)
+        axis.legend(fontsize=7)
+    figure.savefig(path, dpi=100)
+    plt.close(figure)
+    return path
+
+
+def late_values(runs: list[Run], key: str, name: str, share: float = 0.5) -> dict[Any, np.ndarray]:
+    """Config value of ``key`` -> every logged value of metric ``name`` in the last ``share``
+    of each run's iterations, pooled over the runs (thesis figure 5.7: reward distributions)."""
+    pooled: dict[Any, list[float]] = defaultdict(list)
+    for run in runs:
+        logged = [row[name] for row in run.metrics if name in row and not np.isnan(row[name])]
+        pooled[run.config.get(key)].extend(logged[int(len(logged) * (1 - share)) :])
+    return {value: np.asarray(pooled[value]) for value in sorted(pooled) if pooled[value]}
+
+
+def plot_distributions(groups: dict[Any, np.ndarray], key: str, name: str, path: Path) -> Path:
+    """Normalized histograms (step outlines, shared bins) of ``groups``, one per key value."""
+    plt = _pyplot()
+    figure, axis = plt.subplots(figsize=(6, 4), layout="constrained")
+    edges = np.histogram_bin_edges(np.concatenate(list(groups.values())), bins=30)
+    for value, samples in groups.items():
+        label = f"{key}={value} ({len(samples)} values)"
+        axis.hist(samples, bins=edges, density=True, histtype="step", linewidth=1.5, label=label)
+    axis.set_xlabel(name)
+    axis.set_ylabel("density")
+    axis.grid(alpha=0.3)
+    axis.legend(fontsize=7)
+    figure.savefig(path, dpi=100)
+    plt.close(figure)
+    return path
+
+
 def _task_name(label: str) -> str:
     return label.split(" (", 1)[1].rstrip(")") if " (" in label else "default"
 

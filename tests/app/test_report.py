@@ -10,7 +10,18 @@ import numpy as np
 import pytest
 
 from phalanx.cli import main
-from phalanx.report import find_runs, group_settings, report, step_band, step_curves, visit_maps
+from phalanx.report import (
+    against,
+    find_runs,
+    group_settings,
+    late_values,
+    plot_against,
+    plot_distributions,
+    report,
+    step_band,
+    step_curves,
+    visit_maps,
+)
 
 
 def _fake_run(
@@ -174,3 +185,35 @@ def test_visit_maps_of_different_sizes_are_one_sentence(tmp_path: Path) -> None:
         _fake_run(tmp_path / str(seed), algo="random", seed=seed, view=3, coverage=0.5, visits=grid)
     with pytest.raises(ValueError, match="different grid sizes"):
         report(tmp_path)
+
+
+def test_against_gives_mean_and_std_per_algo_and_value(tmp_path: Path) -> None:
+    values = {("mapf_dqn", 2): [0.2, 0.4], ("mapf_dqn", 4): [0.9, 0.7], ("random", 4): [0.3]}
+    job = 0
+    for (algo, view), coverages in values.items():
+        for seed, coverage in enumerate(coverages):
+            _fake_run(tmp_path / str(job), algo=algo, seed=seed, view=view, coverage=coverage)
+            job += 1
+    runs = find_runs(tmp_path)
+    lines = against(runs, "env.view_radius", "coverage")
+    assert lines["mapf_dqn"][0] == [2, 4]
+    np.testing.assert_allclose(lines["mapf_dqn"][1], [0.3, 0.8])
+    np.testing.assert_allclose(lines["mapf_dqn"][2], [math.sqrt(0.02)] * 2)
+    assert lines["random"][0] == [4] and lines["random"][2][0] == 0.0
+    assert against(runs, "env.view_radius", "win_rate") == {}
+    assert plot_against(runs, "env.view_radius", ("coverage",), tmp_path / "k.png").is_file()
+    with pytest.raises(ValueError, match="no config key 'env.n_teams'"):
+        against(runs, "env.n_teams", "coverage")
+
+
+def test_late_values_pool_the_last_half_of_each_run(tmp_path: Path) -> None:
+    for seed in range(2):
+        _fake_run(tmp_path / str(seed), algo="mapf_dqn", seed=seed, view=3, coverage=0.5)
+    _fake_run(tmp_path / "2", algo="mapf_dqn", seed=0, view=5, coverage=0.9)
+    # _fake_run logs eval/coverage = coverage * i / 3 at iterations 1..3: the last half is i = 2
+    # and 3 (int(3 * 0.5) = 1 row skipped).
+    groups = late_values(find_runs(tmp_path), "env.view_radius", "eval/coverage")
+    np.testing.assert_allclose(groups[3], [1 / 3, 0.5, 1 / 3, 0.5])
+    np.testing.assert_allclose(groups[5], [0.6, 0.9])
+    path = plot_distributions(groups, "env.view_radius", "eval/coverage", tmp_path / "d.png")
+    assert path.stat().st_size > 0
