@@ -131,6 +131,8 @@ class FormationConfig(EnvConfig):
     and the agents."""
     team_reward: float = 0.0
     """Share of the team's coverage gain added to every teammate's reward (0 = the thesis)."""
+    approach_reward: float = 0.0
+    """Potential-based shaping toward the nearest free landmark in view (0 = the thesis)."""
     success_threshold: float = 0.85
     """Coverage at the episode end that counts as a success."""
     history: bool = False

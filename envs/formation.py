@@ -16,7 +16,8 @@ Observation          ``(team, "observation")`` uint8 ``[B, n, C, 2k+1, 2k+1]`` 0
 Actions              ``(team, "action")`` int64 ``[B, n]``: 0 stay, 1 up, 2 down, 3 left, 4 right.
 Rewards              ``(team, "reward")`` ``[B, n, 1]``: +10 on the step an agent commits (it
                      stays on a free landmark of its own team), -0.05 for every step it ends
-                     uncommitted, 0 once committed; plus the optional team term.
+                     uncommitted, 0 once committed; plus the optional team and approach
+                     terms.
 Episode end          terminated when every landmark or every agent is committed, truncated at
                      ``max_steps``. Root ``done``/``terminated``/``truncated`` ``[B, 1]``;
                      per agent ``terminated = committed | terminated`` and
@@ -39,6 +40,12 @@ and is done. Choices written down here (DESIGN.md is silent on them):
   the start of the step also gets ``c x`` (landmarks of its team newly covered this step) /
   (landmarks of its team), i.e. ``c`` is what the whole team earns, per agent, for covering all
   of its landmarks. ``c = 0`` (default) is the thesis's reward.
+- Approach term: with ``approach_reward = c``, each agent not committed at the start of a step
+  also gets ``c x (phi' - phi)``, a potential-based shaping (Ng et al. 1999, with discount 1):
+  ``phi = -d / (2k+1)``, ``d`` the Manhattan distance from the agent to the nearest free
+  landmark of its team in its view (``2k+1`` when none is in view), and ``phi = 0`` once
+  committed. It pays for closing in on a visible landmark and charges for moving away; over an
+  episode it adds up to ``c x (phi_end - phi_start)``. ``c = 0`` (default) is the thesis.
 - Landmarks of several teams are split spatially: landmarks sorted in column-major order
   (left to right, then top to bottom), cut into ``n_teams`` runs of near-equal size, so team 0
   gets the left part of the pattern.
@@ -139,6 +146,7 @@ class FormationEnv(GridEnvBase):
         layout: ASCII map for scripted scenarios (see :func:`parse_layout`).
         n_landmarks: landmarks of a random shape (default ``n_agents`` or ~3.1 % of cells).
         team_reward: coefficient of the team term (0 = the thesis's reward).
+        approach_reward: coefficient of the approach term (0 = the thesis's reward).
         success_threshold: coverage needed at the end of an episode for ``success``.
         history: append the previous frame's planes to the observation (thesis: t and t-1).
         device: torch device of every tensor.
@@ -164,17 +172,20 @@ class FormationEnv(GridEnvBase):
         layout: str | None = None,
         n_landmarks: int | None = None,
         team_reward: float = 0.0,
+        approach_reward: float = 0.0,
         success_threshold: float = 0.85,
         history: bool = False,
         device: torch.device | str = "cpu",
         seed: int | None = None,
     ) -> None:
-        _check_options(n_teams, max_steps, obstacle_density, success_threshold, team_reward)
+        _check_options(n_teams, max_steps, obstacle_density, success_threshold)
+        _check_finite(team_reward=team_reward, approach_reward=approach_reward)
         walls, landmarks, spawn = self._parse_world(layout, height, width, shape, n_teams)
         self.height, self.width = walls.shape
         self.n_teams = n_teams
         self.max_steps = max_steps
         self.team_reward = float(team_reward)
+        self.approach_reward = float(approach_reward)
         self.success_threshold = float(success_threshold)
         self.history = bool(history)
         self.obstacle_density = float(obstacle_density)
@@ -330,6 +341,9 @@ class FormationEnv(GridEnvBase):
         self._committed = torch.zeros(batch, n, dtype=torch.bool, device=device)
         self._last_action = torch.zeros(batch, n, dtype=torch.int64, device=device)
         self._last_reward = torch.zeros(batch, n, dtype=torch.float32, device=device)
+        self._potential = torch.zeros(batch, n, dtype=torch.float32, device=device)
+        offsets = torch.arange(side, device=device) - self.view_radius
+        self._view_distance = offsets.abs().view(-1, 1) + offsets.abs().view(1, -1)  # [S, S]
         self._steps = torch.zeros(batch, dtype=torch.int64, device=device)
         self._present = torch.ones(batch, n, dtype=torch.bool, device=device)
         self._window_index = torch.empty(batch, n, side, side, dtype=torch.int64, device=device)
@@ -345,6 +359,8 @@ class FormationEnv(GridEnvBase):
         if envs.numel():
             self._new_episodes(envs)
         frame = self._frame()
+        if self.approach_reward:
+            self._potential[envs] = self._approach_potential(frame)[envs]
         if self.history:
             fresh = torch.cat([frame[envs], frame[envs]], dim=2)
             obs = self._last_obs.clone()
@@ -420,13 +436,17 @@ class FormationEnv(GridEnvBase):
             gain = (commit.float() @ self._team_onehot) / self._team_landmarks
             reward = reward + self.team_reward * gain[:, self._team] * ~committed
         self._pos, self._committed = new_pos, now_committed
+        frame = self._frame()
+        if self.approach_reward:
+            potential = self._approach_potential(frame)
+            reward = reward + self.approach_reward * (potential - self._potential) * ~committed
+            self._potential = potential
         self._last_action = torch.where(committed, 0, action)
         self._last_reward = reward
         self._steps += 1
         n_committed = now_committed.sum(1)
         terminated = n_committed.eq(self.n_landmarks) | now_committed.all(1)
         truncated = self._steps.ge(self.max_steps) & ~terminated
-        frame = self._frame()
         obs = (
             torch.cat([frame, self._last_obs[:, :, : self.n_obs_channels]], 2)
             if self.history
@@ -473,6 +493,14 @@ class FormationEnv(GridEnvBase):
             torch.bitwise_right_shift(values, self._channel_shift, out=frame)
             return frame.bitwise_and_(1)
         return ((values >> self._channel_shift) & 1).to(torch.uint8)
+
+    def _approach_potential(self, frame: Tensor) -> Tensor:
+        """``phi`` of the approach term, ``[B, n]``: minus the view distance to the nearest
+        free own landmark over ``2k+1`` (-1 with none in view), 0 for committed agents."""
+        side = frame.shape[-1]
+        seen = frame[:, :, 2].bool()
+        distance = torch.where(seen, self._view_distance, side).flatten(2).amin(-1)
+        return torch.where(self._committed, 0.0, -distance.float() / side)
 
     def _output(
         self,
@@ -568,7 +596,7 @@ class FormationEnv(GridEnvBase):
 
 
 def _check_options(
-    n_teams: int, max_steps: int, obstacle_density: float, success_threshold: float, team_reward
+    n_teams: int, max_steps: int, obstacle_density: float, success_threshold: float
 ) -> None:
     if isinstance(n_teams, bool) or not isinstance(n_teams, (int, np.integer)):
         raise ValueError(f"n_teams must be an integer in 1..{MAX_TEAMS}, got {n_teams!r}.")
@@ -579,8 +607,12 @@ def _check_options(
         raise ValueError(f"obstacle_density must be in [0, 1), got {obstacle_density}.")
     if not 0.0 <= success_threshold <= 1.0:
         raise ValueError(f"success_threshold must be in [0, 1], got {success_threshold}.")
-    if not math.isfinite(team_reward):
-        raise ValueError(f"team_reward must be a finite number, got {team_reward}.")
+
+
+def _check_finite(**values: float) -> None:
+    for name, value in values.items():
+        if not math.isfinite(value):
+            raise ValueError(f"{name} must be a finite number, got {value}.")
 
 
 def _count_landmarks(

@@ -13,5 +13,6 @@ max_steps: 100
 obstacle_density: 0.0
 layout: null
 team_reward: 0.0
+approach_reward: 0.0
 success_threshold: 0.85
 history: false

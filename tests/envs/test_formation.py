@@ -33,7 +33,13 @@ def reward(td) -> list[float]:
 
 @pytest.mark.parametrize(
     "kwargs",
-    [{}, {"n_teams": 3}, {"history": True}, {"n_teams": 2, "obstacle_density": 0.1}],
+    [
+        {},
+        {"n_teams": 3},
+        {"history": True},
+        {"n_teams": 2, "obstacle_density": 0.1},
+        {"approach_reward": 1.0},
+    ],
 )
 def test_check_env_specs(kwargs):
     env = FormationEnv(
@@ -200,6 +206,44 @@ def test_team_reward_shares_coverage_gain():
     assert reward(td) == pytest.approx([COMMIT_REWARD + 2.0, STEP_REWARD + 2.0])
     td = act(env, td, [STAY, STAY])
     assert reward(td) == pytest.approx([0.0, STEP_REWARD])
+
+
+def test_approach_reward_is_the_change_of_the_view_distance_potential():
+    # k = 3: views are 7 x 7 and phi = -d / 7 (-1 with no landmark in view). Agent 0 starts
+    # 3 cells left of the landmark; agent 1, at (2, 7), sees it only from column 6 (d = 5).
+    env = make("A..L....\n........\n.......A", view_radius=3, approach_reward=7.0)
+    steps = [
+        ([RIGHT, STAY], [1.0, 0.0]),  # agent 0: d 3 -> 2; agent 1: nothing in view
+        ([UP, LEFT], [0.0, 2.0]),  # agent 0 bumps the border; agent 1: phi -1 -> -5/7
+        ([LEFT, STAY], [-1.0, 0.0]),  # moving away costs what approaching paid
+        ([RIGHT, RIGHT], [1.0, -2.0]),
+        ([RIGHT, STAY], [1.0, 0.0]),
+        ([RIGHT, STAY], [1.0, 0.0]),  # agent 0 on the landmark: d = 0
+    ]
+    td = env.reset()
+    for actions, shaping in steps:
+        td = act(env, td, actions)
+        assert reward(td) == pytest.approx([STEP_REWARD + extra for extra in shaping])
+    td = act(env, td, [STAY, LEFT])  # commit: phi = 0 = phi on the landmark, nothing extra;
+    # the landmark is taken in the same step, so agent 1 still sees none at column 6
+    assert reward(td) == pytest.approx([COMMIT_REWARD, STEP_REWARD])
+    td = act(env, td, [STAY, STAY])
+    assert reward(td) == pytest.approx([0.0, STEP_REWARD])
+
+
+def test_approach_reward_off_leaves_the_thesis_reward():
+    layout = "A..L\n....\n...A"
+    plain, shaped = make(layout), make(layout, approach_reward=0.0)
+    td_plain, td_shaped = plain.reset(), shaped.reset()
+    for actions in ([RIGHT, UP], [RIGHT, LEFT], [STAY, STAY]):
+        td_plain, td_shaped = act(plain, td_plain, actions), act(shaped, td_shaped, actions)
+        assert reward(td_plain) == reward(td_shaped)
+
+
+@pytest.mark.parametrize("name", ["team_reward", "approach_reward"])
+def test_reward_terms_must_be_finite(name):
+    with pytest.raises(ValueError, match=f"{name} must be a finite number, got nan"):
+        make("AL", **{name: float("nan")})
 
 
 def test_each_team_sees_only_its_own_landmarks():
