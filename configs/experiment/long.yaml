@@ -22,6 +22,7 @@ env:
   max_steps: 150
   history: true
   team_reward: 10.0
+  approach_reward: 2.0
 collector:
   num_envs: 8
   frames_per_batch: null
