@@ -231,13 +231,12 @@ def test_approach_reward_is_the_change_of_the_view_distance_potential():
     assert reward(td) == pytest.approx([0.0, STEP_REWARD])
 
 
-def test_approach_reward_off_leaves_the_thesis_reward():
-    layout = "A..L\n....\n...A"
-    plain, shaped = make(layout), make(layout, approach_reward=0.0)
-    td_plain, td_shaped = plain.reset(), shaped.reset()
-    for actions in ([RIGHT, UP], [RIGHT, LEFT], [STAY, STAY]):
-        td_plain, td_shaped = act(plain, td_plain, actions), act(shaped, td_shaped, actions)
-        assert reward(td_plain) == reward(td_shaped)
+def test_without_approach_reward_moving_closer_earns_nothing():
+    env = make("A..L....\n........\n.......A", view_radius=3)  # the layout of the test above
+    td = env.reset()
+    for actions in ([RIGHT, STAY], [UP, LEFT], [LEFT, STAY], [RIGHT, RIGHT]):
+        td = act(env, td, actions)
+        assert reward(td) == pytest.approx([STEP_REWARD, STEP_REWARD])
 
 
 @pytest.mark.parametrize("name", ["team_reward", "approach_reward"])
