@@ -1,13 +1,11 @@
 # @package _global_
 # At most about 2 hours of one CPU core: the main job's policy (MAPF-DQN with the quick learner
-# settings of experiment_algo/long_mapf_dqn.yaml, two-frame views, the team term) trained on
-# random patterns of 80 landmarks on a 40x40 grid, evaluated zero-shot on the thesis's large
-# case, a 150x150 X with 510 agents (figure 5.9: 94 %).
-# Measured with one thread on a busy 2-core machine, with quick_dqn's learner steps (20 x 128
-# per agent): ~18 s per iteration of 1,200 frames (learner 70 %), ~65 s per evaluation episode
-# on the X; 400 iterations + 4 evaluations. quick_mapf_dqn's steps train on 1,024 transitions
-# per agent and iteration (32 x 32) instead of 2,560, so this stays under 2 hours (not run
-# in full yet).
+# settings of experiment_algo/long_mapf_dqn.yaml, two-frame views, the team and approach terms)
+# trained on random patterns of 80 landmarks on a 40x40 grid, evaluated zero-shot on the
+# thesis's large case, a 150x150 X with 510 agents (figure 5.9: 94 %).
+# Measured 2026-12-15, seed 0, one thread with 1-2 other runs on the 2 cores: 59 min of
+# training (per iteration: learner 6.0 s, env 1.4 s, buffer 0.1 s), about 63 min in all;
+# coverage of the X 0.41 at 120k frames, 0.36 at the end (greedy 0.56, random 0.16; RESULTS.md).
 defaults:
   - override /env: formation
   - override /algo: mapf_dqn
