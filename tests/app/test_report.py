@@ -60,17 +60,22 @@ def _fake_run(
         np.savez(path / "eval_x_visits.npz", team0=visits)
 
 
+def _fake_sweep(root: Path, values: dict[tuple[str, int], list[float]]) -> None:
+    """One fake run per seed of every ``(algo, view radius) -> coverages`` entry."""
+    job = 0
+    for (algo, view), coverages in values.items():
+        for seed, coverage in enumerate(coverages):
+            _fake_run(root / str(job), algo=algo, seed=seed, view=view, coverage=coverage)
+            job += 1
+
+
 def test_report_means_and_std_over_seeds(tmp_path: Path, capsys) -> None:
     values = {
         ("mapf_dqn", 3): [0.5, 0.7, 0.9],
         ("mapf_dqn", 5): [0.8, 0.8, 0.8],
         ("random", 3): [0.1, 0.3, 0.2],
     }
-    job = 0
-    for (algo, view), coverages in values.items():
-        for seed, coverage in enumerate(coverages):
-            _fake_run(tmp_path / str(job), algo=algo, seed=seed, view=view, coverage=coverage)
-            job += 1
+    _fake_sweep(tmp_path, values)
     result = report(tmp_path)
     rows = {row["setting"]: row for row in result.rows}
     assert set(rows) == {
@@ -189,11 +194,7 @@ def test_visit_maps_of_different_sizes_are_one_sentence(tmp_path: Path) -> None:
 
 def test_against_gives_mean_and_std_per_algo_and_value(tmp_path: Path) -> None:
     values = {("mapf_dqn", 2): [0.2, 0.4], ("mapf_dqn", 4): [0.9, 0.7], ("random", 4): [0.3]}
-    job = 0
-    for (algo, view), coverages in values.items():
-        for seed, coverage in enumerate(coverages):
-            _fake_run(tmp_path / str(job), algo=algo, seed=seed, view=view, coverage=coverage)
-            job += 1
+    _fake_sweep(tmp_path, values)
     runs = find_runs(tmp_path)
     lines = against(runs, "env.view_radius", "coverage")
     assert lines["mapf_dqn"][0] == [2, 4]
