@@ -63,7 +63,6 @@ def main() -> None:
     if not runs:
         raise SystemExit(f"no runs of algos {args.algos} below {args.root}.")
     args.out.parent.mkdir(parents=True, exist_ok=True)
-    settings = group_settings(runs)
     if args.against:
         plot_against(runs, args.against, tuple(args.fields), args.out)
     elif args.distribution:
@@ -72,7 +71,7 @@ def main() -> None:
             raise SystemExit(f"no run below {args.root} logged {args.metric!r}.")
         plot_distributions(groups, args.distribution, args.metric, args.out)
     elif args.steps:
-        panels = step_curves(settings)
+        panels = step_curves(group_settings(runs))
         titles = [FINAL_EVALUATION if tag == "final" else f"tag={tag}" for tag in args.steps]
         missing = [title for title in titles if title not in panels]
         if missing:
@@ -81,7 +80,7 @@ def main() -> None:
     else:
         rows = {
             label: maps
-            for label, maps in visit_maps(settings).items()
+            for label, maps in visit_maps(group_settings(runs)).items()
             if any(label.endswith(f"[{stem}]") for stem in args.heatmaps)
         }
         if not rows:

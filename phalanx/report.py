@@ -424,7 +424,8 @@ def late_values(runs: list[Run], key: str, name: str, share: float = 0.5) -> dic
     of each run's iterations, pooled over the runs (thesis figure 5.7: reward distributions)."""
     pooled: dict[Any, list[float]] = defaultdict(list)
     for run in runs:
-        logged = [row[name] for row in run.metrics if name in row and not np.isnan(row[name])]
+        found = curve(run.metrics, (name,))
+        logged = found[2] if found is not None else []
         pooled[run.config.get(key)].extend(logged[int(len(logged) * (1 - share)) :])
     return {value: np.asarray(pooled[value]) for value in sorted(pooled) if pooled[value]}
 
