@@ -35,3 +35,16 @@ def test_every_pair_file_composes(stem: str) -> None:
     cfg = compose([f"experiment={experiment}", f"env={env}", f"algo={algo}"])
     OmegaConf.resolve(cfg)
     validate(cfg)
+
+
+@pytest.mark.parametrize("algo", ["mapf_dqn", "centralized", "dqn", "ddqn", "dueling_dqn", "dueling_ddqn"])
+def test_quick_formation_q_learners_explore_when_nothing_is_in_view(algo: str) -> None:
+    assert compose(["env=formation", f"algo={algo}"]).algo.exploration.empty_view == "explore"
+    battle = compose(["env=battle", f"algo={algo}"]) if algo != "mapf_dqn" else None
+    assert battle is None or battle.algo.exploration.empty_view == "policy"
+    off = compose(["env=formation", f"algo={algo}", "algo.exploration.empty_view=policy"])
+    assert off.algo.exploration.empty_view == "policy"
+
+
+def test_maddpg_keeps_its_own_exploration_on_quick_formation() -> None:
+    assert compose(["env=formation", "algo=maddpg"]).algo.exploration.empty_view == "policy"
