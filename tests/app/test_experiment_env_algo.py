@@ -37,7 +37,10 @@ def test_every_pair_file_composes(stem: str) -> None:
     validate(cfg)
 
 
-@pytest.mark.parametrize("algo", ["mapf_dqn", "centralized", "dqn", "ddqn", "dueling_dqn", "dueling_ddqn"])
+Q_LEARNERS = ["mapf_dqn", "centralized", "dqn", "ddqn", "dueling_dqn", "dueling_ddqn"]
+
+
+@pytest.mark.parametrize("algo", Q_LEARNERS)
 def test_quick_formation_q_learners_explore_when_nothing_is_in_view(algo: str) -> None:
     assert compose(["env=formation", f"algo={algo}"]).algo.exploration.empty_view == "explore"
     battle = compose(["env=battle", f"algo={algo}"]) if algo != "mapf_dqn" else None
