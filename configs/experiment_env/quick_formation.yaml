@@ -4,7 +4,8 @@
 # for covering every landmark as one commit) and the approach term (approach_reward=2: a
 # potential-based shaping worth 2 for walking from the view's edge onto a landmark; it lifted
 # zero-shot coverage by 0.03-0.22 over seeds 0-2, RESULTS.md).
-# env.team_reward=0 env.approach_reward=0 is the thesis's reward.
+# env.team_reward=0 env.approach_reward=0 is the thesis's reward. The DQN family also explores
+# when nothing is in view here (experiment_env_algo/quick_formation_dqn.yaml).
 # 125 iterations of 8 episodes x 100 steps: about 6 minutes of one CPU core for MAPF-DQN.
 # At the end, zero-shot on the thesis's five named shapes (figures 5.9-5.10) at 40x40 with one
 # agent per landmark (68 to 356 agents), 200 steps, 2 episodes each: eval_<shape>.json with the
