@@ -3,9 +3,11 @@
 # settings of experiment_algo/long_mapf_dqn.yaml, two-frame views, the team and approach terms)
 # trained on random patterns of 80 landmarks on a 40x40 grid, evaluated zero-shot on the
 # thesis's large case, a 150x150 X with 510 agents (figure 5.9: 94 %).
-# Measured 2026-12-15, seed 0, one thread with 1-2 other runs on the 2 cores: 59 min of
-# training (per iteration: learner 6.0 s, env 1.4 s, buffer 0.1 s), about 63 min in all;
-# coverage of the X 0.41 at 120k frames, 0.36 at the end (greedy 0.56, random 0.16; RESULTS.md).
+# Measured 2026-12-15 (later session), seed 0, one thread beside one other run: 56 min of
+# training (per iteration: learner 5.2 s, env 2.1 s, buffer 0.1 s), about 60 min in all;
+# coverage of the X 0.53 at 120k frames, 0.56 at the end (greedy 0.56, random 0.16; the
+# previous learner, lr 1e-3 without the exploring walk, 0.36). The X has 756 landmarks, so 510
+# agents cover at most 0.67 of it (RESULTS.md).
 defaults:
   - override /env: formation
   - override /algo: mapf_dqn
