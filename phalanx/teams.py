@@ -6,8 +6,8 @@
   self-play as chapter 4), ``random`` or ``scripted`` (the ``algo`` entries of those names,
   which learn nothing), or the path of an earlier run directory (its team of the same side when
   that one learned by self-play, else its first team, loaded from its ``checkpoint.pt`` and
-  frozen: :func:`build_frozen`), or ``self+scripted``: self-play in most sub-envs and
-  the scripted bot in the first ``ceil(opponent_mix * B)`` of the ``B`` sub-envs
+  frozen: :func:`build_frozen`), or ``self+scripted`` / ``self+random``: self-play in most
+  sub-envs and that bot in the first ``ceil(opponent_mix * B)`` of the ``B`` sub-envs
   (:class:`MixedOpponent`).
 """
 
@@ -26,10 +26,11 @@ from torchrl.envs import EnvBase
 from phalanx.checkpoint import load_checkpoint
 from phalanx.evaluation import env_task, ordered_groups
 
-MIXED_OPPONENT = "self+scripted"
-BUILTIN_OPPONENTS = ("self", "random", "scripted", MIXED_OPPONENT)
+#: training opponents that mix self-play with a bot: ``self+<bot>`` -> the bot's ``algo`` name.
+MIXED_OPPONENTS = {"self+scripted": "scripted", "self+random": "random"}
+BUILTIN_OPPONENTS = ("self", "random", "scripted", *MIXED_OPPONENTS)
 #: opponents whose second team is a learner built from ``algo`` (its state is in checkpoints).
-SELF_PLAY = ("self", MIXED_OPPONENT)
+SELF_PLAY = ("self", *MIXED_OPPONENTS)
 
 
 def bot_envs(num_envs: int, fraction: float, device: torch.device | str = "cpu") -> torch.Tensor:
@@ -67,8 +68,9 @@ class MaskedPolicy(TensorDictModuleBase):
 
 
 class MixedOpponent:
-    """``opponent=self+scripted``: the second team's self-play ``learner`` acts in most
-    sub-envs, the scripted ``bot`` in the first ``ceil(fraction * B)`` (:class:`MaskedPolicy`).
+    """``opponent=self+scripted`` (or ``self+random``): the second team's self-play
+    ``learner`` acts in most sub-envs, the ``bot`` in the first ``ceil(fraction * B)``
+    (:class:`MaskedPolicy`).
 
     Only the self-play sub-envs' transitions go into the learner's memory (the bot's actions
     are not the learner's). ``state_dict`` is the learner's (so a ``self`` run can continue
@@ -150,9 +152,9 @@ def build_frozen(run_dir: str | Path, *, group: str, device: torch.device, seed:
 
 def _opponent(opponent: str, *, env: EnvBase, group: str, device, seed: int):
     """The learner of the second team for a bot or run-directory ``opponent``."""
-    if opponent == MIXED_OPPONENT:
+    if opponent in MIXED_OPPONENTS:
         raise ValueError(
-            f"opponent {MIXED_OPPONENT!r} is a training opponent; evaluate against 'self', "
+            f"opponent {opponent!r} is a training opponent; evaluate against 'self', "
             "'random', 'scripted' or a run directory."
         )
     if opponent in BUILTIN_OPPONENTS:
@@ -182,7 +184,7 @@ def build_learners(
     ``source_env`` (default ``env``) is the env the ``algo`` learners are built on: evaluation
     passes the training env so that networks keep their trained sizes on a larger grid or team.
     Bots are always built on ``env``. ``opponent_mix``: the bot's share of the sub-envs with
-    ``opponent=self+scripted``.
+    ``opponent=self+scripted`` or ``self+random``.
     """
     algo = OmegaConf.to_object(algo_cfg)
     source_env = env if source_env is None else source_env
@@ -197,8 +199,10 @@ def build_learners(
             )
             continue
         learners[group] = algo.build(env=source_env, group=group, device=device, seed=group_seed)
-        if second and opponent == MIXED_OPPONENT:
-            bot = _opponent("scripted", env=env, group=group, device=device, seed=group_seed)
+        if second and opponent in MIXED_OPPONENTS:
+            bot = _opponent(
+                MIXED_OPPONENTS[opponent], env=env, group=group, device=device, seed=group_seed
+            )
             learners[group] = MixedOpponent(learner=learners[group], bot=bot, fraction=opponent_mix)
     return learners
 

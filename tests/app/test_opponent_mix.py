@@ -1,4 +1,5 @@
-"""``opponent=self+scripted``: the bot drives blue in the first sub-envs, self-play elsewhere."""
+"""``opponent=self+scripted`` / ``self+random``: the bot drives blue in the first sub-envs,
+self-play elsewhere."""
 
 from __future__ import annotations
 
@@ -68,11 +69,14 @@ def test_bad_share_is_one_clear_error(tiny: dict) -> None:
         validate(cfg)
 
 
-def test_mixed_run_trains_both_teams_and_evaluates(tmp_path: Path, tiny: dict) -> None:
+@pytest.mark.parametrize("opponent", ["self+scripted", "self+random"])
+def test_mixed_run_trains_both_teams_and_evaluates(
+    tmp_path: Path, tiny: dict, opponent: str
+) -> None:
     run_dir = tmp_path / "run"
-    overrides = [*tiny["battle"], "opponent=self+scripted", "eval.opponent=scripted"]
+    overrides = [*tiny["battle"], f"opponent={opponent}", "eval.opponent=scripted"]
     summary = tiny["train"](run_dir, overrides)
-    assert summary["opponent"] == "self+scripted" and summary["frames"] == 120
+    assert summary["opponent"] == opponent and summary["frames"] == 120
     states = torch.load(run_dir / "checkpoint.pt", weights_only=False)["learners"]
     assert states["blue"]["n_updates"] > 0 and states["red"]["n_updates"] > 0
     assert "mix_bot" in states["blue"]
@@ -81,3 +85,19 @@ def test_mixed_run_trains_both_teams_and_evaluates(tmp_path: Path, tiny: dict) -
 
     fields = evaluate_run(run_dir, ["opponent=random", "episodes=2"])
     assert json.loads((run_dir / "eval.json").read_text()) == fields
+
+
+@pytest.mark.parametrize(
+    ("opponent", "bot"), [("self+scripted", "Scripted"), ("self+random", "Random")]
+)
+def test_each_mixed_opponent_brings_its_own_bot(tiny: dict, opponent: str, bot: str) -> None:
+    from phalanx.teams import build_learners
+
+    cfg = compose(tiny["battle"])
+    env = OmegaConf.to_object(cfg.env).build(num_envs=2, device="cpu", seed=0)
+    learners = build_learners(
+        env, algo_cfg=cfg.algo, algo_name="dqn", opponent=opponent, device="cpu", seed=0
+    )
+    blue = learners["blue"]
+    assert isinstance(blue, MixedOpponent)
+    assert type(blue.bot.module).__name__.startswith(bot)
