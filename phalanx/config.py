@@ -129,8 +129,8 @@ class OpponentPhase:
     opponent: str = MISSING
     """...this training opponent (any value of ``opponent``)."""
     opponent_mix: float = 0.5
-    """The bot's share of the sub-envs when ``opponent`` is ``self+scripted`` or
-    ``self+random``."""
+    """The bots' share of the sub-envs when ``opponent`` mixes self-play with bots
+    (``self+scripted``, ``self+random``, ``self+scripted+random``)."""
 
 
 @dataclass
@@ -154,12 +154,12 @@ class PhalanxConfig:
     run on CPU with a fixed seed)."""
     opponent: str = "self"
     """Two-team envs: the second team is ``self`` (its own learner, self-play), ``random``,
-    ``scripted`` (the hand-written bot), ``self+scripted`` or ``self+random`` (that bot in a
-    share ``opponent_mix`` of the training sub-envs, self-play in the rest) or a run directory
-    (its trained team, frozen)."""
+    ``scripted`` (the hand-written bot), ``self+scripted``, ``self+random`` or
+    ``self+scripted+random`` (those bots in a share ``opponent_mix`` of the training sub-envs,
+    split between them, self-play in the rest) or a run directory (its trained team, frozen)."""
     opponent_mix: float = 0.5
-    """``opponent=self+scripted`` / ``self+random``: the share of the training sub-envs (the
-    first ``ceil(opponent_mix * collector.num_envs)``) where the bot plays the second team."""
+    """Mixed opponents (``self+scripted`` ...): the share of the training sub-envs (the first
+    ``ceil(opponent_mix * collector.num_envs)``) where the bots play the second team."""
     opponent_schedule: list[OpponentPhase] = field(default_factory=list)
     """Two-team envs: a curriculum of training opponents. ``opponent`` (with ``opponent_mix``)
     plays until the first phase's ``from_frames``, then each phase's opponent in turn (e.g.

@@ -6,9 +6,9 @@
   self-play as chapter 4), ``random`` or ``scripted`` (the ``algo`` entries of those names,
   which learn nothing), or the path of an earlier run directory (its team of the same side when
   that one learned by self-play, else its first team, loaded from its ``checkpoint.pt`` and
-  frozen: :func:`build_frozen`), or ``self+scripted`` / ``self+random``: self-play in most
-  sub-envs and that bot in the first ``ceil(opponent_mix * B)`` of the ``B`` sub-envs
-  (:class:`MixedOpponent`).
+  frozen: :func:`build_frozen`), or ``self+scripted`` / ``self+random`` /
+  ``self+scripted+random``: self-play in most sub-envs and those bots in the first
+  ``ceil(opponent_mix * B)`` of the ``B`` sub-envs, split between them (:class:`MixedOpponent`).
 """
 
 from __future__ import annotations
@@ -26,21 +26,38 @@ from torchrl.envs import EnvBase
 from phalanx.checkpoint import load_checkpoint
 from phalanx.evaluation import env_task, ordered_groups
 
-#: training opponents that mix self-play with a bot: ``self+<bot>`` -> the bot's ``algo`` name.
-MIXED_OPPONENTS = {"self+scripted": "scripted", "self+random": "random"}
+#: training opponents that mix self-play with bots: ``self+<bot>[+<bot>]`` -> the bots' ``algo``
+#: names, which split the bot sub-envs between them in this order.
+MIXED_OPPONENTS = {
+    "self+scripted": ("scripted",),
+    "self+random": ("random",),
+    "self+scripted+random": ("scripted", "random"),
+}
 BUILTIN_OPPONENTS = ("self", "random", "scripted", *MIXED_OPPONENTS)
 #: opponents whose second team is a learner built from ``algo`` (its state is in checkpoints).
 SELF_PLAY = ("self", *MIXED_OPPONENTS)
 
 
 def bot_envs(num_envs: int, fraction: float, device: torch.device | str = "cpu") -> torch.Tensor:
-    """``[num_envs]`` bool: the first ``ceil(fraction * num_envs)`` sub-envs (the bot's)."""
+    """``[num_envs]`` bool: the first ``ceil(fraction * num_envs)`` sub-envs (the bots')."""
     return torch.arange(num_envs, device=device) < math.ceil(fraction * num_envs)
 
 
+def bot_index(
+    num_envs: int, fraction: float, n_bots: int, device: torch.device | str = "cpu"
+) -> torch.Tensor:
+    """``[num_envs]`` int64: which bot plays each sub-env, ``-1`` for self-play. The bot
+    sub-envs of :func:`bot_envs` are split into ``n_bots`` consecutive blocks, as even as the
+    count allows (the first bots get the larger blocks)."""
+    n_bot_envs = math.ceil(fraction * num_envs)
+    index = torch.arange(num_envs, device=device)
+    which = index * n_bots // max(n_bot_envs, 1)
+    return torch.where(index < n_bot_envs, which, -1)
+
+
 class MaskedPolicy(TensorDictModuleBase):
-    """Runs ``bot`` and ``learned`` on the whole batch ``[B]`` and keeps the bot's
-    ``(group, "action")`` ``[B, n]`` in the sub-envs of :func:`bot_envs`, the learner's in the
+    """Runs the ``bots`` and ``learned`` on the whole batch ``[B]`` and keeps each bot's
+    ``(group, "action")`` ``[B, n]`` in its sub-envs of :func:`bot_index`, the learner's in the
     others (the learner's other outputs, e.g. action values, stay as it wrote them)."""
 
     def __init__(
@@ -48,45 +65,51 @@ class MaskedPolicy(TensorDictModuleBase):
         *,
         group: str,
         learned: TensorDictModuleBase,
-        bot: TensorDictModuleBase,
+        bots: list[TensorDictModuleBase],
         fraction: float,
     ) -> None:
         super().__init__()
-        self.group, self.learned, self.bot, self.fraction = group, learned, bot, fraction
-        self.in_keys = list(dict.fromkeys([*learned.in_keys, *bot.in_keys]))
-        self.out_keys = list(dict.fromkeys([*learned.out_keys, *bot.out_keys]))
+        self.group, self.learned, self.fraction = group, learned, fraction
+        self.bots = torch.nn.ModuleList(bots)
+        keys = [key for bot in bots for key in bot.in_keys]
+        self.in_keys = list(dict.fromkeys([*learned.in_keys, *keys]))
+        keys = [key for bot in bots for key in bot.out_keys]
+        self.out_keys = list(dict.fromkeys([*learned.out_keys, *keys]))
 
     def forward(self, tensordict: TensorDictBase) -> TensorDictBase:
         key = (self.group, "action")
-        bot_action = self.bot(tensordict).get(key).clone()
+        bot_actions = [bot(tensordict).get(key).clone() for bot in self.bots]
         tensordict = self.learned(tensordict)
         action = tensordict.get(key)
-        mask = bot_envs(action.shape[0], self.fraction, action.device)
-        mask = mask.reshape(-1, *([1] * (action.dim() - 1)))
-        tensordict.set(key, torch.where(mask, bot_action, action))
+        which = bot_index(action.shape[0], self.fraction, len(self.bots), action.device)
+        which = which.reshape(-1, *([1] * (action.dim() - 1)))
+        for index, bot_action in enumerate(bot_actions):
+            action = torch.where(which == index, bot_action, action)
+        tensordict.set(key, action)
         return tensordict
 
 
 class MixedOpponent:
-    """``opponent=self+scripted`` (or ``self+random``): the second team's self-play
-    ``learner`` acts in most sub-envs, the ``bot`` in the first ``ceil(fraction * B)``
-    (:class:`MaskedPolicy`).
+    """``opponent=self+scripted`` (or ``self+random``, ``self+scripted+random``): the second
+    team's self-play ``learner`` acts in most sub-envs, the ``bots`` in the first
+    ``ceil(fraction * B)``, split between them (:class:`MaskedPolicy`).
 
-    Only the self-play sub-envs' transitions go into the learner's memory (the bot's actions
+    Only the self-play sub-envs' transitions go into the learner's memory (the bots' actions
     are not the learner's). ``state_dict`` is the learner's (so a ``self`` run can continue
-    with ``self+scripted`` and back) plus the bot's generators under ``"mix_bot"``.
+    with ``self+scripted`` and back) plus the bots' generators under ``"mix_bots"``.
     """
 
     trains = True
 
-    def __init__(self, *, learner, bot, fraction: float) -> None:
-        self.group, self.learner, self.bot, self.fraction = learner.group, learner, bot, fraction
+    def __init__(self, *, learner, bots: list, fraction: float) -> None:
+        self.group, self.learner, self.bots = learner.group, learner, list(bots)
+        self.fraction = fraction
 
     def policy(self, explore: bool) -> TensorDictModuleBase:
         return MaskedPolicy(
             group=self.group,
             learned=self.learner.policy(explore=explore),
-            bot=self.bot.policy(explore=explore),
+            bots=[bot.policy(explore=explore) for bot in self.bots],
             fraction=self.fraction,
         )
 
@@ -103,14 +126,20 @@ class MixedOpponent:
         self.learner.clear_memory()
 
     def state_dict(self) -> dict[str, Any]:
-        return {**self.learner.state_dict(), "mix_bot": self.bot.state_dict()}
+        return {**self.learner.state_dict(), "mix_bots": [bot.state_dict() for bot in self.bots]}
 
     def load_state_dict(self, state_dict: dict[str, Any]) -> None:
-        state = dict(state_dict)
-        bot_state = state.pop("mix_bot", None)
+        state = {k: v for k, v in state_dict.items() if k not in MIX_STATE_KEYS}
         self.learner.load_state_dict(state)
-        if bot_state is not None:
-            self.bot.load_state_dict(bot_state)
+        # "mix_bot": one bot's state, as checkpoints before "mix_bots" hold it.
+        bot_states = state_dict.get("mix_bots") or [state_dict.get("mix_bot")]
+        for bot, bot_state in zip(self.bots, bot_states, strict=False):
+            if bot_state is not None:
+                bot.load_state_dict(bot_state)
+
+
+#: state keys of :class:`MixedOpponent` that are its bots', not its learner's.
+MIX_STATE_KEYS = ("mix_bot", "mix_bots")
 
 
 def _algos() -> dict[str, type]:
@@ -146,7 +175,7 @@ def build_frozen(run_dir: str | Path, *, group: str, device: torch.device, seed:
     states = checkpoint["learners"]
     last_opponent, _ = training_opponent(saved, checkpoint["frames"])
     source = group if group in states and last_opponent in SELF_PLAY else next(iter(states))
-    learner.load_state_dict({k: v for k, v in states[source].items() if k != "mix_bot"})
+    learner.load_state_dict({k: v for k, v in states[source].items() if k not in MIX_STATE_KEYS})
     return learner
 
 
@@ -184,7 +213,7 @@ def build_learners(
     ``source_env`` (default ``env``) is the env the ``algo`` learners are built on: evaluation
     passes the training env so that networks keep their trained sizes on a larger grid or team.
     Bots are always built on ``env``. ``opponent_mix``: the bot's share of the sub-envs with
-    ``opponent=self+scripted`` or ``self+random``.
+    ``opponent=self+scripted``, ``self+random`` or ``self+scripted+random``.
     """
     algo = OmegaConf.to_object(algo_cfg)
     source_env = env if source_env is None else source_env
@@ -200,10 +229,13 @@ def build_learners(
             continue
         learners[group] = algo.build(env=source_env, group=group, device=device, seed=group_seed)
         if second and opponent in MIXED_OPPONENTS:
-            bot = _opponent(
-                MIXED_OPPONENTS[opponent], env=env, group=group, device=device, seed=group_seed
+            bots = [
+                _opponent(name, env=env, group=group, device=device, seed=group_seed + 100 * k)
+                for k, name in enumerate(MIXED_OPPONENTS[opponent])
+            ]
+            learners[group] = MixedOpponent(
+                learner=learners[group], bots=bots, fraction=opponent_mix
             )
-            learners[group] = MixedOpponent(learner=learners[group], bot=bot, fraction=opponent_mix)
     return learners
 
 

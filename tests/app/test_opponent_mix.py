@@ -1,5 +1,5 @@
-"""``opponent=self+scripted`` / ``self+random``: the bot drives blue in the first sub-envs,
-self-play elsewhere."""
+"""Mixed opponents (``self+scripted``, ``self+random``, ``self+scripted+random``): the bots
+drive blue in the first sub-envs, split between them, self-play elsewhere."""
 
 from __future__ import annotations
 
@@ -13,7 +13,7 @@ from tensordict import TensorDict
 from tensordict.nn import TensorDictModuleBase
 
 from phalanx.config import compose, validate
-from phalanx.teams import MaskedPolicy, MixedOpponent, bot_envs
+from phalanx.teams import MaskedPolicy, MixedOpponent, bot_envs, bot_index
 
 
 class _Constant(TensorDictModuleBase):
@@ -43,10 +43,21 @@ def test_bot_envs_are_the_first_ceil_share() -> None:
 
 
 def test_mask_keeps_the_bots_actions_in_its_envs_and_the_learners_elsewhere() -> None:
-    policy = MaskedPolicy(group="blue", learned=_Constant(1), bot=_Constant(3), fraction=0.25)
+    policy = MaskedPolicy(group="blue", learned=_Constant(1), bots=[_Constant(3)], fraction=0.25)
     action = policy(_batch(8)).get(("blue", "action"))
     assert action.shape == (8, 3)
     assert (action[:2] == 3).all() and (action[2:] == 1).all()
+
+
+def test_two_bots_split_the_bot_envs_in_order() -> None:
+    assert bot_index(8, 0.5, 2).tolist() == [0, 0, 1, 1, -1, -1, -1, -1]
+    assert bot_index(8, 0.375, 2).tolist() == [0, 0, 1, -1, -1, -1, -1, -1]
+    assert bot_index(4, 1.0, 1).tolist() == [0, 0, 0, 0]
+    assert bot_index(4, 0.0, 2).tolist() == [-1] * 4
+    bots = [_Constant(3), _Constant(5)]
+    policy = MaskedPolicy(group="blue", learned=_Constant(1), bots=bots, fraction=0.5)
+    action = policy(_batch(8)).get(("blue", "action"))[:, 0]
+    assert action.tolist() == [3, 3, 5, 5, 1, 1, 1, 1]
 
 
 def test_only_self_play_envs_reach_the_learners_memory() -> None:
@@ -57,7 +68,7 @@ def test_only_self_play_envs_reach_the_learners_memory() -> None:
             self.seen = batch.get(("blue", "observation"))[:, 0, 0, 0]
 
     recorder = _Recorder()
-    mixed = MixedOpponent(learner=recorder, bot=None, fraction=0.5)
+    mixed = MixedOpponent(learner=recorder, bots=[None], fraction=0.5)
     obs = torch.arange(4.0).reshape(4, 1, 1, 1).expand(4, 2, 3, 1)
     mixed.extend(TensorDict({("blue", "observation"): obs}, batch_size=[4, 2]))
     assert recorder.seen.tolist() == [2.0, 3.0]
@@ -69,7 +80,7 @@ def test_bad_share_is_one_clear_error(tiny: dict) -> None:
         validate(cfg)
 
 
-@pytest.mark.parametrize("opponent", ["self+scripted", "self+random"])
+@pytest.mark.parametrize("opponent", ["self+scripted", "self+random", "self+scripted+random"])
 def test_mixed_run_trains_both_teams_and_evaluates(
     tmp_path: Path, tiny: dict, opponent: str
 ) -> None:
@@ -79,7 +90,7 @@ def test_mixed_run_trains_both_teams_and_evaluates(
     assert summary["opponent"] == opponent and summary["frames"] == 120
     states = torch.load(run_dir / "checkpoint.pt", weights_only=False)["learners"]
     assert states["blue"]["n_updates"] > 0 and states["red"]["n_updates"] > 0
-    assert "mix_bot" in states["blue"]
+    assert len(states["blue"]["mix_bots"]) == len(opponent.split("+")) - 1
     assert OmegaConf.load(run_dir / "config.yaml").opponent_mix == 0.5
     from phalanx.evaluate import evaluate_run
 
@@ -88,9 +99,14 @@ def test_mixed_run_trains_both_teams_and_evaluates(
 
 
 @pytest.mark.parametrize(
-    ("opponent", "bot"), [("self+scripted", "Scripted"), ("self+random", "Random")]
+    ("opponent", "bots"),
+    [
+        ("self+scripted", ["Scripted"]),
+        ("self+random", ["Random"]),
+        ("self+scripted+random", ["Scripted", "Random"]),
+    ],
 )
-def test_each_mixed_opponent_brings_its_own_bot(tiny: dict, opponent: str, bot: str) -> None:
+def test_each_mixed_opponent_brings_its_bots(tiny: dict, opponent: str, bots: list) -> None:
     from phalanx.teams import build_learners
 
     cfg = compose(tiny["battle"])
@@ -100,4 +116,20 @@ def test_each_mixed_opponent_brings_its_own_bot(tiny: dict, opponent: str, bot: 
     )
     blue = learners["blue"]
     assert isinstance(blue, MixedOpponent)
-    assert type(blue.bot.module).__name__.startswith(bot)
+    names = [type(bot.module).__name__ for bot in blue.bots]
+    assert [name[: len(prefix)] for name, prefix in zip(names, bots, strict=True)] == bots
+
+
+def test_a_checkpoint_with_one_mix_bot_state_still_loads() -> None:
+    class _State:
+        group = "blue"
+
+        def load_state_dict(self, state):
+            self.loaded = state
+
+    learner, bot = _State(), _State()
+    mixed = MixedOpponent(learner=learner, bots=[bot], fraction=0.5)
+    mixed.load_state_dict({"n_updates": 3, "mix_bot": {"seed": 7}})
+    assert learner.loaded == {"n_updates": 3} and bot.loaded == {"seed": 7}
+    mixed.load_state_dict({"n_updates": 4, "mix_bots": [{"seed": 8}]})
+    assert learner.loaded == {"n_updates": 4} and bot.loaded == {"seed": 8}
