@@ -8,7 +8,7 @@
 # coverage of the X 0.53 at 120k frames, 0.56 at the end (greedy 0.56, random 0.16; the
 # previous learner, lr 1e-3 without the exploring walk, 0.36). The X has 756 landmarks, so 510
 # agents cover at most 0.67 of it (RESULTS.md). Seed 1: 0.56 too (3,256 s of training); with
-# one agent per landmark (eval env.n_agents=null, 756 agents) seed 0 covers 0.65 (greedy 0.65).
+# one agent per landmark (eval env.n_agents=null, 756 agents) both cover 0.65 (greedy 0.65).
 defaults:
   - override /env: formation
   - override /algo: mapf_dqn
