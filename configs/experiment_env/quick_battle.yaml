@@ -12,6 +12,8 @@
 # against scripted at opponent_mix 0.5, 0.25, 0.125). opponent_schedule=[] = self-play only.
 # This preset as one command (dueling_ddqn, seeds 0-4, 50 episodes): 0.91 +- 0.19 wins against
 # random (one seed 0.56, the others 0.98-1.00) and 0.70 +- 0.22 against scripted (RESULTS.md).
+# With self+scripted+random at opponent_mix 0.75 from 80k instead: 1.00 +- 0.00 and
+# 0.58 +- 0.25 (same seeds); adding random opponents costs wins against the bot.
 env:
   height: 24
   width: 24
