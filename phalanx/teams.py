@@ -38,9 +38,13 @@ BUILTIN_OPPONENTS = ("self", "random", "scripted", *MIXED_OPPONENTS)
 SELF_PLAY = ("self", *MIXED_OPPONENTS)
 
 
+def _n_bot_envs(num_envs: int, fraction: float) -> int:
+    return math.ceil(fraction * num_envs)
+
+
 def bot_envs(num_envs: int, fraction: float, device: torch.device | str = "cpu") -> torch.Tensor:
     """``[num_envs]`` bool: the first ``ceil(fraction * num_envs)`` sub-envs (the bots')."""
-    return torch.arange(num_envs, device=device) < math.ceil(fraction * num_envs)
+    return torch.arange(num_envs, device=device) < _n_bot_envs(num_envs, fraction)
 
 
 def bot_index(
@@ -49,10 +53,9 @@ def bot_index(
     """``[num_envs]`` int64: which bot plays each sub-env, ``-1`` for self-play. The bot
     sub-envs of :func:`bot_envs` are split into ``n_bots`` consecutive blocks, as even as the
     count allows (the first bots get the larger blocks)."""
-    n_bot_envs = math.ceil(fraction * num_envs)
+    n_bot_envs = _n_bot_envs(num_envs, fraction)  # a Python int: no device sync per step
     index = torch.arange(num_envs, device=device)
-    which = index * n_bots // max(n_bot_envs, 1)
-    return torch.where(index < n_bot_envs, which, -1)
+    return torch.where(index < n_bot_envs, index * n_bots // max(n_bot_envs, 1), -1)
 
 
 class MaskedPolicy(TensorDictModuleBase):
@@ -87,6 +90,10 @@ class MaskedPolicy(TensorDictModuleBase):
             action = torch.where(which == index, bot_action, action)
         tensordict.set(key, action)
         return tensordict
+
+
+#: state keys of :class:`MixedOpponent` that are its bots', not its learner's.
+MIX_STATE_KEYS = ("mix_bot", "mix_bots")
 
 
 class MixedOpponent:
@@ -136,10 +143,6 @@ class MixedOpponent:
         for bot, bot_state in zip(self.bots, bot_states, strict=False):
             if bot_state is not None:
                 bot.load_state_dict(bot_state)
-
-
-#: state keys of :class:`MixedOpponent` that are its bots', not its learner's.
-MIX_STATE_KEYS = ("mix_bot", "mix_bots")
 
 
 def _algos() -> dict[str, type]:
