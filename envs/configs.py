@@ -137,6 +137,9 @@ class FormationConfig(EnvConfig):
     """Coverage at the episode end that counts as a success."""
     history: bool = False
     """Stack the views of steps t and t-1 (the thesis's two-frame history)."""
+    history_frames: int = 2
+    """Frames in that history (``t, t-1, ...``, newest first) when ``history`` is on; the
+    recurrent Q-networks (``algo.recurrent``) unroll over them."""
 
     def __post_init__(self) -> None:
         _positive(self, "height", "width", "n_agents", "n_landmarks", "n_teams", "max_steps")

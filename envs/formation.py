@@ -9,7 +9,8 @@ Observation          ``(team, "observation")`` uint8 ``[B, n, C, 2k+1, 2k+1]`` 0
                      included, committed ones too), 2 free own-team landmarks, then one plane per
                      other team's agents (ascending team index) and, with several teams, one
                      plane of the other teams' free landmarks. ``C = 3`` for one team, else
-                     ``n_teams + 3``; ``history=True`` appends the previous frame (``2C``).
+                     ``n_teams + 3``; ``history=True`` appends the previous frames
+                     (``history_frames * C`` planes, newest first).
                      ``(team, "features")`` float ``[B, n, 9]``: last action one-hot (5), last
                      reward, row / H, col / W, free own landmarks in view / (2k+1)^2.
                      ``(team, "committed")`` bool ``[B, n]``.
@@ -148,7 +149,8 @@ class FormationEnv(GridEnvBase):
         team_reward: coefficient of the team term (0 = the thesis's reward).
         approach_reward: coefficient of the approach term (0 = the thesis's reward).
         success_threshold: coverage needed at the end of an episode for ``success``.
-        history: append the previous frame's planes to the observation (thesis: t and t-1).
+        history: append the previous frames' planes to the observation (thesis: t and t-1).
+        history_frames: frames in that history, newest first (2: the thesis's t and t-1).
         device: torch device of every tensor.
         seed: seed of the env's generator (shapes, obstacles, spawns, contested cells).
 
@@ -175,6 +177,7 @@ class FormationEnv(GridEnvBase):
         approach_reward: float = 0.0,
         success_threshold: float = 0.85,
         history: bool = False,
+        history_frames: int = 2,
         device: torch.device | str = "cpu",
         seed: int | None = None,
     ) -> None:
@@ -188,6 +191,16 @@ class FormationEnv(GridEnvBase):
         self.approach_reward = float(approach_reward)
         self.success_threshold = float(success_threshold)
         self.history = bool(history)
+        if self.history and (
+            isinstance(history_frames, bool)
+            or not isinstance(history_frames, int)
+            or history_frames < 2
+        ):
+            raise ValueError(
+                f"history_frames must be an integer >= 2 with history=True, got {history_frames!r}."
+            )
+        #: frames stacked in each observation, newest first (1 without history).
+        self.n_frames = history_frames if self.history else 1
         self.obstacle_density = float(obstacle_density)
         self.random_shape = landmarks is None
         cells = self.height * self.width
@@ -217,7 +230,7 @@ class FormationEnv(GridEnvBase):
         super().__init__(
             num_envs=num_envs,
             groups={f"team{team}": n for team, n in enumerate(agent_counts)},
-            n_channels=self.n_obs_channels * (2 if self.history else 1),
+            n_channels=self.n_obs_channels * self.n_frames,
             view_radius=view_radius,
             n_features=N_FEATURES,
             n_actions=5,
@@ -347,7 +360,7 @@ class FormationEnv(GridEnvBase):
         self._steps = torch.zeros(batch, dtype=torch.int64, device=device)
         self._present = torch.ones(batch, n, dtype=torch.bool, device=device)
         self._window_index = torch.empty(batch, n, side, side, dtype=torch.int64, device=device)
-        channels = self.n_obs_channels * (2 if self.history else 1)
+        channels = self.n_obs_channels * self.n_frames
         self._last_obs = torch.zeros(
             batch, n, channels, side, side, dtype=torch.uint8, device=device
         )
@@ -362,7 +375,7 @@ class FormationEnv(GridEnvBase):
         if self.approach_reward:
             self._potential[envs] = self._approach_potential(frame)[envs]
         if self.history:
-            fresh = torch.cat([frame[envs], frame[envs]], dim=2)
+            fresh = frame[envs].repeat(1, 1, self.n_frames, 1, 1)
             obs = self._last_obs.clone()
             obs[envs] = fresh
         else:
@@ -448,7 +461,7 @@ class FormationEnv(GridEnvBase):
         terminated = n_committed.eq(self.n_landmarks) | now_committed.all(1)
         truncated = self._steps.ge(self.max_steps) & ~terminated
         obs = (
-            torch.cat([frame, self._last_obs[:, :, : self.n_obs_channels]], 2)
+            torch.cat([frame, self._last_obs[:, :, : -self.n_obs_channels]], 2)
             if self.history
             else frame
         )

@@ -88,6 +88,11 @@ class DQNConfig:
     """Double-DQN target: argmax by the online net, value by the target net (eq. 3.4)."""
     dueling: bool = False
     """Dueling head V + A - mean A (eq. 2.14)."""
+    recurrent: bool = False
+    """A GRU (``hidden_sizes[0]`` units) unrolled over the frames of the view history
+    (``env.history=true``, ``env.history_frames``), oldest first, from a zero state: DRQN's
+    random updates, with the window each transition carries as its sequence. ``shared`` and
+    ``per_agent`` modes."""
     lr: float = 1e-4
     """Adam learning rate."""
     gamma: float = 0.99
@@ -114,6 +119,25 @@ class DQNConfig:
             raise ValueError(f"{self.name} mode must be one of {self.MODES}, got {self.mode!r}.")
         if self.trunk not in TRUNKS:
             raise ValueError(f"{self.name} trunk must be one of {TRUNKS}, got {self.trunk!r}.")
+        if self.recurrent and self.mode == "joint":
+            raise ValueError(
+                f"{self.name} recurrent=true unrolls each agent's own frames; it needs mode "
+                "shared or per_agent, got mode 'joint'."
+            )
+
+    def check_env(self, env: EnvBase) -> None:
+        """Raise one clear ``ValueError`` where these options cannot run on ``env``."""
+        self._check()
+        self._frames(env)
+
+    def _frames(self, env: EnvBase) -> int:
+        frames = getattr(_unwrapped(env), "n_frames", 1)
+        if self.recurrent and frames < 2:
+            raise ValueError(
+                f"{self.name} recurrent=true unrolls over the view history, but the env emits "
+                f"{frames} frame per view: set env.history=true (env.history_frames >= 2)."
+            )
+        return frames
 
     def _net(self, env: EnvBase, group: str, device, seed: int, share_params: bool, **extra):
         return _seeded_net(
@@ -126,6 +150,8 @@ class DQNConfig:
             hidden_sizes=self.hidden_sizes,
             channels=self.channels,
             dueling=self.dueling,
+            frames=self._frames(env),
+            recurrent=self.recurrent,
             device=device,
         )
 

@@ -12,13 +12,14 @@ from phalanx.modules.maddpg import (
     make_gumbel_policy,
     straight_through_gumbel,
 )
-from phalanx.modules.qnet import DuelingHead, MultiAgentQNet, QNet, make_head
+from phalanx.modules.qnet import DuelingHead, GRUCell, MultiAgentQNet, QNet, make_head
 from phalanx.modules.random_policy import RandomGroupPolicy
 
 __all__ = [
     "CentralCritic",
     "DecentralizedQNet",
     "DuelingHead",
+    "GRUCell",
     "GumbelSoftmaxActor",
     "HeadFineTuner",
     "MultiAgentQNet",

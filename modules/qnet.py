@@ -10,6 +10,8 @@ float inside) and the feature vector as ``(*B, n_agents, F)``, and writes the Q-
 - ``share_params=False, centralized=False``: per-agent nets (MAPF-DQN), parameters stacked with
   ``TensorDict.from_modules`` and vmapped over the agent dim. With more agents than trained,
   agent ``i`` uses network ``i mod n_agents`` (or the agents' mean: ``extra_agents="mean"``).
+- ``recurrent=True`` (shared or per-agent): a GRU unrolls over the ``frames`` stacked in the view
+  (the env's history, newest first), DRQN-style from a zero state at every call.
 - ``share_params=True, centralized=True``: ``joint`` mode (thesis ch. 3 "tensorized" input): the
   ``n`` views stacked as channels, one net outputs every agent's Q-values; exactly ``n_agents``
   agents. (torchrl's centralized nets give every agent the same output; ours give each agent
@@ -55,6 +57,26 @@ class DuelingHead(nn.Module):
         return q_values.flatten(-2)
 
 
+class GRUCell(nn.Module):
+    """A GRU cell written with two linear layers, so that ``torch.vmap`` batches it over
+    per-agent parameters (no fused RNN kernel). ``(*, in_features)``, ``(*, hidden)`` ->
+    ``(*, hidden)``; the gates of :class:`torch.nn.GRUCell`."""
+
+    def __init__(self, in_features: int, hidden: int) -> None:
+        super().__init__()
+        self.hidden = hidden
+        self.input_gates = nn.Linear(in_features, 3 * hidden)
+        self.hidden_gates = nn.Linear(hidden, 3 * hidden)
+
+    def forward(self, inputs: torch.Tensor, state: torch.Tensor) -> torch.Tensor:
+        reset_in, update_in, new_in = self.input_gates(inputs).chunk(3, -1)
+        reset_h, update_h, new_h = self.hidden_gates(state).chunk(3, -1)
+        reset = torch.sigmoid(reset_in + reset_h)
+        update = torch.sigmoid(update_in + update_h)
+        new = torch.tanh(new_in + reset * new_h)
+        return (1 - update) * new + update * state
+
+
 def make_head(*, in_features: int, n_actions: int, n_slots: int = 1, dueling: bool) -> nn.Module:
     """The last layer: a linear layer or a :class:`DuelingHead`, ``n_slots * n_actions`` outputs."""
     if dueling:
@@ -76,6 +98,10 @@ class QNet(nn.Module):
         hidden_sizes: widths of the fully connected layers after the trunk.
         channels: output channels of each convolution (``cnn`` only).
         dueling: dueling head (eq. 2.14) instead of a linear one.
+        frames: frames stacked along ``C`` (the env's view history, newest first).
+        recurrent: encode each frame with the trunk and unroll a GRU of ``hidden_sizes[0]``
+            units over them, oldest first, from a zero state; the features join its last state
+            before the other ``hidden_sizes`` layers. Without it the frames are one flat input.
 
     Input ``(*, C, S, S)`` float and ``(*, F)``, output ``(*, n_slots * n_actions)``.
     """
@@ -92,6 +118,8 @@ class QNet(nn.Module):
         hidden_sizes: Sequence[int] = (256, 256),
         channels: Sequence[int] = (32, 32),
         dueling: bool = False,
+        frames: int = 1,
+        recurrent: bool = False,
         device: torch.device | str | None = None,
     ) -> None:
         super().__init__()
@@ -99,9 +127,15 @@ class QNet(nn.Module):
             raise ValueError(f"trunk must be one of {TRUNKS}, got {trunk!r}.")
         if not hidden_sizes:
             raise ValueError("hidden_sizes must name at least one layer, got an empty list.")
+        if frames < 1 or in_channels % frames:
+            raise ValueError(
+                f"frames must be a positive divisor of in_channels={in_channels}, got {frames}."
+            )
         self.view_shape = (in_channels, view_size, view_size)
+        self.frames = frames
+        frame_channels = in_channels // frames if recurrent else in_channels
         if trunk == "cnn":
-            layers, last = [], in_channels
+            layers, last = [], frame_channels
             for width in channels:
                 layers += [nn.Conv2d(last, width, 3, stride=1, padding=1), nn.ReLU()]
                 last = width
@@ -109,7 +143,10 @@ class QNet(nn.Module):
             trunk_out = last * view_size * view_size
         else:
             self.trunk = nn.Flatten(-3)
-            trunk_out = in_channels * view_size * view_size
+            trunk_out = frame_channels * view_size * view_size
+        self.recurrent = GRUCell(trunk_out, hidden_sizes[0]) if recurrent else None
+        if recurrent:
+            trunk_out, hidden_sizes = hidden_sizes[0], hidden_sizes[1:]
         body, last = [], trunk_out + n_features
         for width in hidden_sizes:
             body += [nn.Linear(last, width), nn.ReLU()]
@@ -124,8 +161,15 @@ class QNet(nn.Module):
     def features_of(self, view: torch.Tensor, features: torch.Tensor) -> torch.Tensor:
         """Everything but the head: ``(*, C, S, S)``, ``(*, F)`` -> ``(*, hidden_sizes[-1])``."""
         batch = view.shape[:-3]
+        if self.recurrent is not None:
+            view = view.unflatten(-3, (self.frames, -1))
         flat_view = view.reshape(-1, *view.shape[-3:])
-        encoded = self.trunk(flat_view).reshape(*batch, -1)
+        encoded = self.trunk(flat_view).reshape(*view.shape[:-3], -1)
+        if self.recurrent is not None:
+            state = encoded.new_zeros(*batch, self.recurrent.hidden)
+            for frame in reversed(range(self.frames)):
+                state = self.recurrent(encoded[..., frame, :], state)
+            encoded = state
         return self.body(torch.cat([encoded, features], -1))
 
     def forward(self, view: torch.Tensor, features: torch.Tensor) -> torch.Tensor:
@@ -168,7 +212,8 @@ class MultiAgentQNet(MultiAgentNetBase):
         share_params: one network for all agents (``True``) or one per agent (``False``).
         centralized: joint input (the agents' views stacked as channels, every agent's Q-values
             out); requires ``share_params=True`` and exactly ``n_agents`` agents.
-        trunk, hidden_sizes, channels, dueling: see :class:`QNet`.
+        trunk, hidden_sizes, channels, dueling, frames, recurrent: see :class:`QNet`
+            (``recurrent`` needs ``centralized=False``).
         identical_init: per-agent nets all start from agent 0's initial weights (MAPF-DQN: the
             mean of independently initialised nets is no useful network, hidden units being
             unaligned; from a common start the agents' nets stay close enough to average).
@@ -196,6 +241,8 @@ class MultiAgentQNet(MultiAgentNetBase):
         hidden_sizes: Sequence[int] = (256, 256),
         channels: Sequence[int] = (32, 32),
         dueling: bool = False,
+        frames: int = 1,
+        recurrent: bool = False,
         identical_init: bool = False,
         extra_agents: str = "modulo",
         device: torch.device | str | None = None,
@@ -209,6 +256,11 @@ class MultiAgentQNet(MultiAgentNetBase):
             raise ValueError(
                 "centralized=True needs share_params=True (one joint network per team), got "
                 "share_params=False."
+            )
+        if centralized and recurrent:
+            raise ValueError(
+                "recurrent=True unrolls one agent's frames; it needs centralized=False, got a "
+                "joint network."
             )
         self.view_shape = (in_channels, view_size, view_size)
         self.n_actions = n_actions
@@ -228,6 +280,8 @@ class MultiAgentQNet(MultiAgentNetBase):
             hidden_sizes=tuple(hidden_sizes),
             channels=tuple(channels),
             dueling=dueling,
+            frames=frames,
+            recurrent=recurrent,
         )
         if identical_init and not share_params:
             for value in self.params.values(True, True):

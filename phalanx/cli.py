@@ -89,7 +89,8 @@ HYDRA_INFO_FLAGS += ("-cd", "--config-dir", "--shell-completion", "-sc", "--vers
 
 def check_overrides(argv: Sequence[str]) -> None:
     """Compose and validate the config for ``argv`` and build its envs once (one sub-env), so
-    impossible sizes stop here with one sentence; raises the first error found."""
+    impossible sizes (and learner options the env cannot serve, ``check_env``) stop here with
+    one sentence; raises the first error found."""
     from omegaconf import OmegaConf
 
     from phalanx.config import compose, eval_env_config, validate
@@ -98,8 +99,12 @@ def check_overrides(argv: Sequence[str]) -> None:
         cfg = compose(overrides)
         OmegaConf.resolve(cfg)
         validate(cfg)
+        check_env = getattr(OmegaConf.to_object(cfg.algo), "check_env", None)
         for env_cfg in (OmegaConf.to_object(cfg.env), eval_env_config(cfg)):
-            env_cfg.build(num_envs=1, device="cpu", seed=0).close()
+            env = env_cfg.build(num_envs=1, device="cpu", seed=0)
+            if check_env is not None:
+                check_env(env)
+            env.close()
 
 
 def _train(argv: list[str]) -> int:

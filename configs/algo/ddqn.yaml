@@ -9,6 +9,7 @@ hidden_sizes: [256, 256]
 channels: [32, 32]
 double_dqn: true
 dueling: false
+recurrent: false
 lr: 0.0001
 gamma: 0.99
 target_update_interval: 10000

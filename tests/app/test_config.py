@@ -109,6 +109,9 @@ def test_python_configs_check_values() -> None:
         (["train.checkpoint_every=0"], "train.checkpoint_every"),
         (["-m", "seed=0,1", "env.view_radius=2,x"], "env.view_radius=x"),
         (["logger.backend=wandb_typo"], "wandb_typo"),
+        (["env=formation", "env.history=false", "algo.recurrent=true"], "env.history=true"),
+        (["env=battle", "algo=ctdt", "algo.recurrent=true"], "mode 'joint'"),
+        (["env=formation", "env.history=true", "env.history_frames=1"], "history_frames"),
     ],
 )
 def test_bad_overrides_stop_with_one_line(overrides, named, capsys) -> None:

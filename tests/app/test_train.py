@@ -8,6 +8,7 @@ import subprocess
 import sys
 from pathlib import Path
 
+import pytest
 import torch
 from PIL import Image
 
@@ -110,6 +111,18 @@ def test_cli_train_subprocess(tmp_path: Path, tiny: dict) -> None:
     assert lines[0].startswith("GIF:") and lines[0].endswith("episode.gif")
     assert lines[1].startswith("Curves:") and lines[2].startswith("Summary:")
     assert (run_dir / "summary.json").is_file() and (run_dir / ".hydra").is_dir()
+
+
+@pytest.mark.parametrize("algo", ["mapf_dqn", "ddqn"])
+def test_recurrent_learners_train_and_evaluate(tmp_path: Path, tiny: dict, algo: str) -> None:
+    overrides = [o for o in tiny["formation"] if o != "algo=mapf_dqn"]
+    extra = ["env.history=true", "env.history_frames=3", "algo.recurrent=true"]
+    summary = tiny["train"](tmp_path / algo, [*overrides, f"algo={algo}", *extra])
+    assert summary["frames"] == 80 and 0.0 <= summary["eval"]["coverage"] <= 1.0
+    cfg = compose([*overrides, f"algo={algo}", *extra])
+    run = setup(cfg, tmp_path / "setup")
+    run.collector.shutdown()
+    assert run.learners["team0"].net.params["recurrent", "input_gates", "weight"].shape[-1] == 3 * 9
 
 
 def test_eval_env_changes_only_the_evaluation_env(tmp_path: Path, tiny: dict) -> None:

@@ -307,6 +307,33 @@ def test_history_stacks_the_previous_frame():
         obs = new
 
 
+def test_history_frames_stacks_newest_first_and_shifts_one_frame_per_step():
+    env = FormationEnv(
+        num_envs=2, height=7, width=7, n_agents=5, view_radius=2, max_steps=20, history=True,
+        history_frames=3, seed=1,
+    )  # fmt: skip
+    assert env.n_frames == 3
+    td = env.reset()
+    obs = td["team0", "observation"]
+    assert obs.shape[-3] == 9
+    assert torch.equal(obs[:, :, :3], obs[:, :, 3:6]) and torch.equal(obs[:, :, :3], obs[:, :, 6:])
+    frames = [obs[:, :, :3]] * 3
+    for _ in range(4):
+        td = env.step(env.rand_action(td))["next"]
+        new = td["team0", "observation"]
+        frames = [new[:, :, :3], *frames[:2]]
+        assert torch.equal(new, torch.cat(frames, 2))
+
+
+@pytest.mark.parametrize("frames", [1, 0, 2.5, True])
+def test_history_frames_below_two_is_refused(frames):
+    with pytest.raises(ValueError, match="history_frames must be an integer >= 2"):
+        FormationEnv(
+            num_envs=1, height=7, width=7, n_agents=3, view_radius=1, max_steps=5, history=True,
+            history_frames=frames,
+        )  # fmt: skip
+
+
 def rollout_checked(seed: int, steps: int = 200) -> None:
     env = FormationEnv(
         num_envs=3, height=9, width=10, n_agents=14, n_landmarks=16, n_teams=2, view_radius=2,

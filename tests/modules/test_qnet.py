@@ -4,6 +4,7 @@ import pytest
 import torch
 from phalanx.modules import (
     DuelingHead,
+    GRUCell,
     HeadFineTuner,
     MultiAgentQNet,
     decentralize,
@@ -210,3 +211,70 @@ def test_extra_agents_can_use_the_mean_network():
             centralized=False,
             extra_agents="average",
         )
+
+
+def test_gru_cell_matches_torch_gru_cell():
+    cell, reference = GRUCell(6, 4), torch.nn.GRUCell(6, 4)
+    with torch.no_grad():
+        reference.weight_ih.copy_(cell.input_gates.weight)
+        reference.bias_ih.copy_(cell.input_gates.bias)
+        reference.weight_hh.copy_(cell.hidden_gates.weight)
+        reference.bias_hh.copy_(cell.hidden_gates.bias)
+    inputs, state = torch.randn(5, 6), torch.randn(5, 4)
+    torch.testing.assert_close(cell(inputs, state), reference(inputs, state))
+
+
+def make_recurrent_net(share_params, trunk="mlp", frames=3, n_agents=3):
+    return MultiAgentQNet(
+        n_agents=n_agents, in_channels=CHANNELS * frames, view_size=SIDE, n_features=FEATURES,
+        n_actions=ACTIONS, share_params=share_params, centralized=False, trunk=trunk,
+        hidden_sizes=(8, 16), channels=(4,), frames=frames, recurrent=True,
+    )  # fmt: skip
+
+
+@pytest.mark.parametrize("trunk", ["mlp", "cnn"])
+@pytest.mark.parametrize("share_params", [True, False])
+def test_recurrent_net_unrolls_a_gru_over_the_frames_oldest_first(trunk, share_params):
+    frames, n_agents = 3, 3
+    net = make_recurrent_net(share_params, trunk, frames, n_agents)
+    shape = (2, n_agents, CHANNELS * frames, SIDE, SIDE)
+    observation = torch.randint(0, 2, shape, dtype=torch.uint8)
+    features = torch.randn(2, n_agents, FEATURES)
+    q_values = net(observation, features)
+    assert q_values.shape == (2, n_agents, ACTIONS)
+    single = net.get_stateful_net()
+    for agent in range(n_agents):
+        params = net.params if share_params else net.params[agent]
+        with params.to_module(single):
+            view = observation[:, agent].float().unflatten(1, (frames, CHANNELS))
+            state = torch.zeros(2, 8)
+            for frame in (2, 1, 0):  # newest first in the view: the GRU reads frame 2 first
+                state = single.recurrent(single.trunk(view[:, frame]), state)
+            expected = single.head(single.body(torch.cat([state, features[:, agent]], -1)))
+        torch.testing.assert_close(q_values[:, agent], expected)
+
+
+def test_recurrent_net_reads_the_oldest_frame_and_trains_its_gru():
+    net = make_recurrent_net(share_params=False)
+    observation, features = inputs(2, 3)
+    observation = torch.cat([observation, observation, observation], 2)
+    changed = observation.clone()
+    changed[:, :, -CHANNELS:] = 1 - changed[:, :, -CHANNELS:]
+    assert not torch.allclose(net(observation, features), net(changed, features))
+    net(observation, features).square().sum().backward()
+    for name in ("input_gates", "hidden_gates"):
+        grad = net.params["recurrent", name, "weight"].grad
+        assert grad is not None and grad.abs().sum() > 0
+
+
+def test_recurrent_net_refuses_joint_mode_and_a_frame_count_that_does_not_divide():
+    with pytest.raises(ValueError, match="recurrent=True unrolls one agent's frames"):
+        MultiAgentQNet(
+            n_agents=2, in_channels=6, view_size=SIDE, n_features=FEATURES, n_actions=ACTIONS,
+            share_params=True, centralized=True, frames=2, recurrent=True,
+        )  # fmt: skip
+    with pytest.raises(ValueError, match="frames must be a positive divisor of in_channels=6"):
+        MultiAgentQNet(
+            n_agents=2, in_channels=6, view_size=SIDE, n_features=FEATURES, n_actions=ACTIONS,
+            share_params=True, centralized=False, frames=4, recurrent=True,
+        )  # fmt: skip
