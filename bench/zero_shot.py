@@ -34,7 +34,7 @@ from phalanx.train import zero_shot_tag
 THIN = ("spiral", "spiral2")
 THICK = ("letter_f", "letter_e")
 YARDSTICKS = ("random", "greedy")
-LABEL_KEYS = ("env.team_reward", "env.history", "algo.mode")
+LABEL_KEYS = ("env.team_reward", "env.history", "env.history_frames", "algo.mode", "algo.recurrent")
 
 
 def zero_shot_overrides(shape: str, *, size: int, max_steps: int) -> list[str]:
