@@ -98,6 +98,24 @@ def curve(rows: list[dict[str, float]], names: tuple[str, ...]) -> tuple[str, li
     return None
 
 
+def group_curves(rows: list[dict[str, float]], name: str) -> dict[str, tuple[list, list]]:
+    """``{group: (frames, values)}`` of ``train/<group>/<metric>`` for ``name = train/<metric>``.
+
+    Runs with several trained groups (battle self-play, several formation teams) log their
+    learners' metrics per group; ``curves.png`` draws one line per group for them.
+    """
+    prefix, _, metric = name.partition("/")
+    columns = sorted({key for row in rows for key in row})
+    found = {}
+    for key in columns:
+        parts = key.split("/")
+        if len(parts) == 3 and parts[0] == prefix and parts[2] == metric:
+            points = curve(rows, (key,))
+            if points is not None:
+                found[parts[1]] = points[1:]
+    return found
+
+
 def plot_curves(rows: list[dict[str, float]], path: Path, *, title: str = "") -> Path:
     """``curves.png``: training return, the main eval metric and the TD loss against frames."""
     import matplotlib
@@ -108,11 +126,18 @@ def plot_curves(rows: list[dict[str, float]], path: Path, *, title: str = "") ->
     figure, axes = plt.subplots(1, len(CURVES), figsize=(4.2 * len(CURVES), 3.4))
     for axis, names in zip(axes, CURVES, strict=False):
         found = curve(rows, names)
-        if found is None:
+        groups = {} if found is not None else group_curves(rows, names[0])
+        if found is None and not groups:
             axis.set_title(f"{names[0]} (not logged)")
             continue
-        name, frames, values = found
-        axis.plot(frames, values, marker="." if len(values) < 30 else None)
+        if found is not None:
+            name, frames, values = found
+            axis.plot(frames, values, marker="." if len(values) < 30 else None)
+        else:
+            name = names[0].replace("/", "/<group>/", 1)
+            for group, (frames, values) in groups.items():
+                axis.plot(frames, values, label=group)
+            axis.legend(fontsize="small")
         axis.set_title(name)
         axis.set_xlabel("frames")
         axis.grid(alpha=0.3)
