@@ -16,3 +16,4 @@ team_reward: 0.0
 approach_reward: 0.0
 success_threshold: 0.85
 history: false
+history_frames: 2
