@@ -126,14 +126,14 @@ def plot_curves(rows: list[dict[str, float]], path: Path, *, title: str = "") ->
     figure, axes = plt.subplots(1, len(CURVES), figsize=(4.2 * len(CURVES), 3.4))
     for axis, names in zip(axes, CURVES, strict=False):
         found = curve(rows, names)
-        groups = {} if found is not None else group_curves(rows, names[0])
-        if found is None and not groups:
-            axis.set_title(f"{names[0]} (not logged)")
-            continue
         if found is not None:
             name, frames, values = found
             axis.plot(frames, values, marker="." if len(values) < 30 else None)
         else:
+            groups = group_curves(rows, names[0])
+            if not groups:
+                axis.set_title(f"{names[0]} (not logged)")
+                continue
             name = names[0].replace("/", "/<group>/", 1)
             for group, (frames, values) in groups.items():
                 axis.plot(frames, values, label=group)
