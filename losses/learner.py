@@ -205,7 +205,8 @@ class MemoryLearner(GroupLearner):
     def load_state_dict(self, state_dict: dict[str, Any]) -> None:
         self.loss.load_state_dict(state_dict["loss"])
         self.optimizer.load_state_dict(state_dict["optimizer"])
-        self.buffer.load_state_dict(state_dict["buffer"])
+        if "buffer" in state_dict:  # absent with train.final_replay=false: the memory stays empty
+            self.buffer.load_state_dict(state_dict["buffer"])
         self.n_updates = int(state_dict["n_updates"])
         self.explore_actor[-1].eps.copy_(state_dict["epsilon"])
         self.generator.set_state(state_dict["generator"])

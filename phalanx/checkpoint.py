@@ -2,7 +2,8 @@
 
 Contents: the resolved config (``config``), every group's learner state dict (``learners``:
 networks, optimizers, replay memories, schedules, as each learner saves them), the iteration and
-frame counters, the wall time so far, and the RNG states (torch, CUDA, numpy, Python, and the
+frame counters, the wall time so far, ``replay`` (False when the memories were left out:
+``train.final_replay=false``), and the RNG states (torch, CUDA, numpy, Python, and the
 ``generator`` of every Phalanx env). Restoring them at an iteration boundary (collectors reset
 the env at each iteration) makes a resumed CPU run reproduce the uninterrupted run's metrics.
 """
@@ -18,6 +19,13 @@ import torch
 from torchrl.envs import EnvBase
 
 CHECKPOINT = "checkpoint.pt"
+#: key of the replay memory in a learner's state dict (``phalanx.losses.learner.MemoryLearner``).
+REPLAY_KEY = "buffer"
+
+
+def without_replay(state: dict[str, Any]) -> dict[str, Any]:
+    """A learner's state dict without its replay memory (``train.final_replay=false``)."""
+    return {key: value for key, value in state.items() if key != REPLAY_KEY}
 
 
 def rng_state(envs: dict[str, EnvBase]) -> dict[str, Any]:

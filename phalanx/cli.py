@@ -1,4 +1,4 @@
-"""The ``phalanx`` command: ``train``, ``evaluate`` and ``report``.
+"""The ``phalanx`` command: ``train``, ``evaluate``, ``report`` and ``archive``.
 
 ::
 
@@ -6,6 +6,7 @@
     phalanx train resume=<run_dir> [key=value]   continue a run from its checkpoint
     phalanx evaluate <run_dir> [env.*=... episodes=N opponent=random|scripted|self|<run_dir>]
     phalanx report <run_or_multirun_dir>
+    phalanx archive <run_or_multirun_dir> <dest>   keep what report reads, no checkpoints
 
 Bad input (unknown key, wrong type, impossible size, missing run directory or package) stops
 with one line ``phalanx <command>: error: ...`` on stderr and exit code 2.
@@ -165,10 +166,24 @@ def _report(argv: list[str]) -> int:
     return 0
 
 
+def _archive(argv: list[str]) -> int:
+    if len(argv) != 2:
+        raise UsageError(
+            "phalanx archive needs a run or multirun directory and a destination: "
+            "phalanx archive <dir> <dest>"
+        )
+    from phalanx.report import archive_runs
+
+    runs = archive_runs(argv[0], argv[1])
+    print(json.dumps({"runs": len(runs), "dest": argv[1]}))
+    return 0
+
+
 COMMANDS: dict[str, Callable[[list[str]], int]] = {
     "train": _train,
     "evaluate": _evaluate,
     "report": _report,
+    "archive": _archive,
 }
 
 

@@ -65,6 +65,10 @@ class TrainConfig:
     into chunks; ``resume=<run_dir>`` continues it exactly)."""
     clear_memory_each_episode: bool = False
     """Empty every replay memory at each episode end (thesis Algorithm 1, line 35)."""
+    final_replay: bool = True
+    """Keep the replay memories in the final ``checkpoint.pt``. ``false`` drops them once
+    training ends (they are most of the file: 0.3-4 GB for a quick run); the run can still be
+    evaluated and serve as an opponent, but not resumed."""
     progress: bool = True
     """Show a tqdm progress bar with frames/s."""
 

@@ -32,6 +32,7 @@ episodes).
 from __future__ import annotations
 
 import json
+import shutil
 from collections import defaultdict
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -134,6 +135,41 @@ def find_runs(root: str | Path) -> list[Run]:
     if not runs:
         raise ValueError(f"no run (a folder with summary.json) found under {str(root)!r}.")
     return runs
+
+
+#: the files of a run that :func:`find_runs` reads (and Hydra's record of the command line).
+RUN_FILES = (
+    "summary.json",
+    "config.yaml",
+    "metrics.csv",
+    "eval_*.json",
+    "*_visits.npz",
+    ".hydra/overrides.yaml",
+)
+
+
+def archive_runs(root: str | Path, dest: str | Path) -> list[Path]:
+    """Copy the :data:`RUN_FILES` of every run at or below ``root`` to ``dest``, at the same
+    relative paths, and return the archived run folders.
+
+    The copies are enough for :func:`report` and ``bench/figures.py`` to redraw every table
+    and figure once the run folders (with their checkpoints, replay memory included, and GIFs)
+    are gone; ``phalanx evaluate`` needs the checkpoint, so it cannot use them.
+    """
+    root, dest = Path(root).resolve(), Path(dest).resolve()
+    runs = find_runs(root)
+    if dest == root or root in dest.parents:
+        raise ValueError(f"archive directory {str(dest)!r} lies inside {str(root)!r}.")
+    archived = []
+    for run in runs:
+        target = dest / run.path.resolve().relative_to(root)
+        for pattern in RUN_FILES:
+            for path in sorted(run.path.glob(pattern)):
+                copy = target / path.relative_to(run.path)
+                copy.parent.mkdir(parents=True, exist_ok=True)
+                shutil.copyfile(path, copy)
+        archived.append(target)
+    return archived
 
 
 def _read_npz(path: Path) -> dict[str, np.ndarray]:

@@ -51,6 +51,7 @@ from phalanx.checkpoint import (
     rng_state,
     save_checkpoint,
     set_rng_state,
+    without_replay,
 )
 from phalanx.collectors import make_collector
 from phalanx.config import (
@@ -157,6 +158,11 @@ def resume(run_dir: str | Path, overrides: list[str] | tuple[str, ...] = ()) -> 
     checkpoint_path(run_dir)
     cfg = resume_config(run_dir, overrides)
     checkpoint = load_checkpoint(run_dir, map_location=resolve_device(cfg.device))
+    if not checkpoint.get("replay", True):
+        raise ValueError(
+            f"run directory {str(run_dir)!r} was saved without its replay memories "
+            "(train.final_replay=false), so it cannot be resumed; evaluate it or train anew."
+        )
     return run_loop(setup(cfg, Path(run_dir), checkpoint=checkpoint))
 
 
@@ -452,12 +458,17 @@ def perf_metrics(run: Run, frames: int, times: dict[str, float]) -> dict[str, fl
     return row
 
 
-def checkpoint(run: Run) -> Path:
-    """Write ``checkpoint.pt`` (see :mod:`phalanx.checkpoint`)."""
+def checkpoint(run: Run, *, replay: bool = True) -> Path:
+    """Write ``checkpoint.pt`` (see :mod:`phalanx.checkpoint`); ``replay=False`` leaves the
+    replay memories out (``train.final_replay``)."""
     saved = to_saved(run.cfg, env_name=run.env_name, algo_name=run.algo_name)
+    learners = {group: learner.state_dict() for group, learner in run.learners.items()}
+    if not replay:
+        learners = {group: without_replay(state) for group, state in learners.items()}
     payload = {
         "config": OmegaConf.to_container(saved),
-        "learners": {group: learner.state_dict() for group, learner in run.learners.items()},
+        "learners": learners,
+        "replay": replay,
         "iteration": run.iteration,
         "frames": run.frames,
         "wall_time_s": run.wall_time_s,
@@ -469,7 +480,7 @@ def checkpoint(run: Run) -> Path:
 def finish(run: Run) -> dict[str, Any]:
     """Final evaluation, ``episode.gif``, ``curves.png``, ``summary.json``; prints the paths."""
     cfg = run.cfg
-    checkpoint(run)
+    checkpoint(run, replay=cfg.train.final_replay)
     metrics, frames = evaluate(
         run, cfg.eval.final_episodes, record_frames=cfg.eval.gif, per_step=True
     )

@@ -218,3 +218,30 @@ def test_late_values_pool_the_last_half_of_each_run(tmp_path: Path) -> None:
     np.testing.assert_allclose(groups[5], [0.6, 0.9])
     path = plot_distributions(groups, "env.view_radius", "eval/coverage", tmp_path / "d.png")
     assert path.stat().st_size > 0
+
+
+def test_archive_keeps_what_report_reads_and_nothing_else(tmp_path: Path, capsys) -> None:
+    sweep = tmp_path / "sweep"
+    _fake_sweep(sweep, {("mapf_dqn", 3): [0.5, 0.7, 0.9], ("random", 3): [0.1, 0.3, 0.2]})
+    (sweep / "0" / "checkpoint.pt").write_bytes(b"weights and replay memory")
+    (sweep / "0" / ".hydra").mkdir()
+    (sweep / "0" / ".hydra" / "overrides.yaml").write_text("- seed=0\n")
+    dest = tmp_path / "archive"
+    assert main(["archive", str(sweep), str(dest)]) == 0
+    assert json.loads(capsys.readouterr().out) == {"runs": 6, "dest": str(dest)}
+    assert not (dest / "0" / "checkpoint.pt").exists()
+    assert (dest / "0" / ".hydra" / "overrides.yaml").read_text() == "- seed=0\n"
+    assert sorted(p.name for p in (dest / "1").iterdir()) == [
+        "config.yaml", "eval_x.json", "metrics.csv", "summary.json",
+    ]  # fmt: skip
+    original, copy = report(sweep), report(dest)
+    assert copy.rows == original.rows
+    assert [run.metrics for run in find_runs(dest)] == [run.metrics for run in find_runs(sweep)]
+
+
+def test_archive_inside_its_source_is_one_sentence(tmp_path: Path, capsys) -> None:
+    _fake_sweep(tmp_path, {("random", 3): [0.1]})
+    assert main(["archive", str(tmp_path), str(tmp_path / "kept")]) == 2
+    assert "lies inside" in capsys.readouterr().err
+    assert main(["archive", str(tmp_path)]) == 2
+    assert "needs a run or multirun directory and a destination" in capsys.readouterr().err

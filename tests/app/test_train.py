@@ -67,6 +67,30 @@ def test_resume_continues_to_the_same_metrics(tmp_path: Path, tiny: dict) -> Non
     assert json.loads((split / "summary.json").read_text())["eval"] == whole_eval
 
 
+def test_final_replay_false_keeps_the_weights_and_refuses_resume(
+    tmp_path: Path, tiny: dict, capsys
+) -> None:
+    tiny_train, battle = tiny["train"], tiny["battle"]
+    full, light = tmp_path / "full", tmp_path / "light"
+    tiny_train(full, [*battle, "train.total_frames=60"])
+    tiny_train(light, [*battle, "train.total_frames=60", "train.final_replay=false"])
+    kept, dropped = load_checkpoint(full), load_checkpoint(light)
+    assert kept["replay"] and not dropped["replay"]
+    for group in ("red", "blue"):
+        assert "buffer" in kept["learners"][group]
+        assert set(dropped["learners"][group]) == set(kept["learners"][group]) - {"buffer"}
+        for name, value in kept["learners"][group]["loss"].items():
+            assert torch.equal(value, dropped["learners"][group]["loss"][name]), name
+    assert (light / "checkpoint.pt").stat().st_size < (full / "checkpoint.pt").stat().st_size / 2
+    evaluations = []
+    for run_dir in (light, full):
+        assert main(["evaluate", str(run_dir), "episodes=1"]) == 0
+        evaluations.append(json.loads(capsys.readouterr().out.splitlines()[-1]))
+    assert evaluations[0] == evaluations[1]  # same weights, same seeded episode
+    assert main(["train", f"resume={light}", "train.total_frames=90"]) == 2
+    assert "without its replay memories" in capsys.readouterr().err
+
+
 def test_random_opponent_trains_only_the_first_team(tmp_path: Path, tiny: dict) -> None:
     random_dir = tmp_path / "random"
     tiny["train"](random_dir, [*tiny["battle"], "opponent=random", "train.total_frames=60"])
