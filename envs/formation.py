@@ -191,14 +191,8 @@ class FormationEnv(GridEnvBase):
         self.approach_reward = float(approach_reward)
         self.success_threshold = float(success_threshold)
         self.history = bool(history)
-        if self.history and (
-            isinstance(history_frames, bool)
-            or not isinstance(history_frames, int)
-            or history_frames < 2
-        ):
-            raise ValueError(
-                f"history_frames must be an integer >= 2 with history=True, got {history_frames!r}."
-            )
+        if self.history:
+            _check_int("history_frames", history_frames, minimum=2, when=" with history=True")
         #: frames stacked in each observation, newest first (1 without history).
         self.n_frames = history_frames if self.history else 1
         self.obstacle_density = float(obstacle_density)
@@ -649,6 +643,11 @@ def _count_landmarks(
     return landmarks, int(landmarks.sum())
 
 
+def _check_int(name: str, value, *, minimum: int, when: str = "") -> None:
+    if not isinstance(value, (int, np.integer)) or isinstance(value, bool) or value < minimum:
+        wanted = "a positive integer" if minimum == 1 else f"an integer >= {minimum}"
+        raise ValueError(f"{name} must be {wanted}{when}, got {value!r}.")
+
+
 def _check_positive_int(name: str, value) -> None:
-    if not isinstance(value, (int, np.integer)) or isinstance(value, bool) or value < 1:
-        raise ValueError(f"{name} must be a positive integer, got {value!r}.")
+    _check_int(name, value, minimum=1)
