@@ -2,7 +2,8 @@
 
 Every run directory is evaluated with ``phalanx evaluate`` (:func:`phalanx.evaluate.evaluate_run`)
 on each shape at 40x40 with one agent per landmark and 200 steps (the targets of issue 3), and
-the ``random`` and ``greedy`` yardsticks play the same episodes: for each run they are seeded
+the ``random`` and ``greedy`` yardsticks (and the greedy bot with ``reachable_only``) play the
+same episodes: for each run they are seeded
 like that run's evaluation env (``seed + eval.seed_offset``), so every algorithm meets the same
 spawns. Runs are grouped by their ``algo_name`` plus a label of the settings that differ (e.g.
 ``team_reward``); the output holds per shape the mean and sample std over runs of each group's
@@ -33,7 +34,12 @@ from phalanx.train import zero_shot_tag
 
 THIN = ("spiral", "spiral2")
 THICK = ("letter_f", "letter_e")
-YARDSTICKS = ("random", "greedy")
+#: label -> (algo, config values) of the bots that play the same episodes.
+YARDSTICKS = {
+    "random": ("random", {}),
+    "greedy": ("greedy", {}),
+    "greedy reachable_only=True": ("greedy", {"reachable_only": True}),
+}
 LABEL_KEYS = ("env.team_reward", "env.history", "env.history_frames", "algo.mode", "algo.recurrent")
 
 
@@ -67,7 +73,7 @@ def run_label(run_dir: Path) -> tuple[str, int, int]:
 
 
 def yardstick(name: str, shape: str, *, seed: int, args: argparse.Namespace, view: int) -> float:
-    """Coverage of the ``random`` or ``greedy`` bot on one shape, env seeded with ``seed``."""
+    """Coverage of the bot ``YARDSTICKS[name]`` on one shape, env seeded with ``seed``."""
     env = FormationEnv(
         num_envs=min(args.episodes, 32),
         height=args.size,
@@ -78,7 +84,9 @@ def yardstick(name: str, shape: str, *, seed: int, args: argparse.Namespace, vie
         history=True,
         seed=seed,
     )
-    policy = ALGOS[name]().build(env=env, group="team0", seed=seed).policy(explore=False)
+    algo, values = YARDSTICKS[name]
+    config = ALGOS[algo](**values)
+    policy = config.build(env=env, group="team0", seed=seed).policy(explore=False)
     fields, _ = run_episodes(env, policy, args.episodes, max_steps=args.max_steps)
     return fields["coverage"]
 

@@ -72,10 +72,11 @@ class ExplorationConfig:
     eval_epsilon: float = 0.0
     """Epsilon of the deterministic evaluation policy (0 = greedy)."""
     empty_view: str = "policy"
-    """Formation, DQN family: ``policy`` (the learned policy acts everywhere) or ``explore``
+    """Formation, DQN family: ``policy`` (the learned policy acts everywhere), ``explore``
     (an agent that neither stands on nor sees a free landmark of its team takes the greedy
-    bot's exploring move instead: :class:`phalanx.modules.greedy.EmptyViewExplorer`), in
-    training and evaluation alike."""
+    bot's exploring move instead: :class:`phalanx.modules.greedy.EmptyViewExplorer`) or
+    ``explore_unreachable`` (also when no path inside its view leads to the free landmarks it
+    sees, e.g. behind a wall of committed agents), in training and evaluation alike."""
 
     def build(self) -> PiecewiseLinearSchedule:
         """The schedule ``frames_seen -> epsilon``."""

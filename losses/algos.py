@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import inspect
 from dataclasses import dataclass, field
-from typing import ClassVar
+from typing import Any, ClassVar
 
 import torch
 from phalanx.collectors.buffer import BufferConfig
@@ -301,9 +301,11 @@ def _unwrapped(env: EnvBase) -> EnvBase:
     return env
 
 
-def _bot(policy_class: type, env: EnvBase, group: str, seed: int) -> FixedPolicyLearner:
+def _bot(
+    policy_class: type, env: EnvBase, group: str, seed: int, **options: Any
+) -> FixedPolicyLearner:
     parameters = inspect.signature(policy_class).parameters
-    kwargs = {"group": group}
+    kwargs = {"group": group, **options}
     if "view_radius" in parameters:
         kwargs["view_radius"] = group_dims(env, group)["view_size"] // 2
     if "seed" in parameters:
@@ -316,6 +318,9 @@ class GreedyConfig:
     """The formation bot :class:`phalanx.modules.greedy.GreedyFormationPolicy` (trains nothing)."""
 
     name: ClassVar[str] = "greedy"
+    reachable_only: bool = False
+    """Walk only to the landmarks a path inside the view leads to (the others count as not
+    seen); ``false`` is the bot of DESIGN.md, the yardstick of RESULTS.md."""
 
     def supports_env(self, env: EnvBase) -> bool:
         """FormationEnv (the bot reads its observation channels)."""
@@ -328,7 +333,7 @@ class GreedyConfig:
     ) -> GroupLearner:
         from phalanx.modules.greedy import GreedyFormationPolicy
 
-        return _bot(GreedyFormationPolicy, env, group, seed)
+        return _bot(GreedyFormationPolicy, env, group, seed, reachable_only=self.reachable_only)
 
 
 @dataclass

@@ -105,22 +105,27 @@ class FixedPolicyLearner(GroupLearner):
             generator.set_state(state)
 
 
-EMPTY_VIEW = ("policy", "explore")
+EMPTY_VIEW = ("policy", "explore", "explore_unreachable")
 
 
 def _empty_view_explorer(
     actor: TensorDictModuleBase, env: EnvBase, group: str, empty_view: str
 ) -> TensorDictModuleBase:
-    """``actor`` wrapped by :class:`EmptyViewExplorer` (``exploration.empty_view=explore``)."""
+    """``actor`` wrapped by :class:`EmptyViewExplorer` (``exploration.empty_view=explore``;
+    ``explore_unreachable``: landmarks no path inside the view leads to count as not seen)."""
     if empty_view not in EMPTY_VIEW:
         raise ValueError(f"exploration.empty_view must be one of {EMPTY_VIEW}, got {empty_view!r}.")
     if "coverage" not in env.observation_spec:
         raise ValueError(
-            "exploration.empty_view=explore needs a formation env (it reads the free-landmark "
-            "plane of the views)."
+            f"exploration.empty_view={empty_view} needs a formation env (it reads the "
+            "free-landmark plane of the views)."
         )
     return EmptyViewExplorer(
-        actor, group=group, view_radius=env.view_radius, n_teams=getattr(env, "n_teams", 1)
+        actor,
+        group=group,
+        view_radius=env.view_radius,
+        n_teams=getattr(env, "n_teams", 1),
+        reachable_only=empty_view == "explore_unreachable",
     )
 
 
@@ -232,8 +237,9 @@ class QLearner(MemoryLearner):
             for each agent: one ``[batch, n_agents]`` sample per step).
         epsilon: schedule ``frames_seen -> epsilon``.
         eval_epsilon: epsilon of ``policy(explore=False)`` (0: greedy).
-        empty_view: ``policy`` or ``explore`` (formation envs: agents with no free landmark in
-            view take the greedy bot's exploring move, :class:`EmptyViewExplorer`).
+        empty_view: ``policy``, ``explore`` (formation envs: agents with no free landmark in
+            view take the greedy bot's exploring move, :class:`EmptyViewExplorer`) or
+            ``explore_unreachable`` (also those whose visible landmarks no in-view path reaches).
         seed: seeds the memory's sampling generator.
         device: where the networks live and minibatches go; the replay memory stays in CPU
             memory (or a memmap file), so its size is not bounded by GPU memory.

@@ -9,6 +9,9 @@ lays them out; a history frame after them is ignored):
 2. else, a free own landmark in view that no agent stands on: step toward the nearest one
    (Manhattan distance; ties broken by a seeded draw), along the axis with the longer way
    first, along the other one when the first step is blocked by a wall or an agent;
+   With ``reachable_only=True`` a landmark counts only when a path to it lies inside the view
+   (4-connected cells free of walls and agents, :func:`reachable_in_view`): one behind a wall
+   of committed agents, that only a long way round can reach, is treated as not seen;
 3. else explore: keep the last move (read from ``(group, "features")[..., :5]``, the one-hot
    last action) while it is not blocked, and turn to a random open direction when it is, with
    probability ``turn_probability`` per step, or when no features are given.
@@ -27,6 +30,25 @@ from torch import Tensor
 _STEPS = ((-1, 0), (1, 0), (0, -1), (0, 1))
 
 
+def reachable_in_view(passable: Tensor, side: int) -> Tensor:
+    """Cells ``[m, side*side]`` the centre agent can walk to inside its view: a flood fill from
+    the centre over the 4-connected ``passable`` cells ``[m, side*side]`` (the centre counts
+    as passable). One dilation per step of path length, at most ``side * side`` of them."""
+    m, centre = passable.shape[0], side * side // 2
+    passable = passable.view(m, side, side).clone()
+    passable.view(m, -1)[:, centre] = True
+    reached = torch.zeros_like(passable)
+    reached.view(m, -1)[:, centre] = True
+    for _ in range(side * side):
+        padded = torch.nn.functional.pad(reached, (1, 1, 1, 1))
+        grown = padded[:, :-2, 1:-1] | padded[:, 2:, 1:-1] | padded[:, 1:-1, :-2]
+        grown = (grown | padded[:, 1:-1, 2:] | reached) & passable
+        if torch.equal(grown, reached):
+            break
+        reached = grown
+    return reached.view(m, -1)
+
+
 class GreedyFormationPolicy(TensorDictModuleBase):
     """Walk to the nearest visible free landmark, commit on arrival, else explore.
 
@@ -35,6 +57,7 @@ class GreedyFormationPolicy(TensorDictModuleBase):
         view_radius: ``k`` of the observations (``[*B, n, C, 2k+1, 2k+1]``).
         n_teams: teams in the env (tells which planes hold other teams' agents).
         turn_probability: chance per step that an exploring agent picks a new direction.
+        reachable_only: count only the landmarks a path inside the view leads to (rule 2).
         seed: seed of the policy's own generator (ties and exploration).
     """
 
@@ -45,6 +68,7 @@ class GreedyFormationPolicy(TensorDictModuleBase):
         view_radius: int,
         n_teams: int = 1,
         turn_probability: float = 0.05,
+        reachable_only: bool = False,
         seed: int | None = 0,
     ) -> None:
         super().__init__()
@@ -56,6 +80,7 @@ class GreedyFormationPolicy(TensorDictModuleBase):
         self.view_radius = view_radius
         self.n_teams = n_teams
         self.turn_probability = float(turn_probability)
+        self.reachable_only = bool(reachable_only)
         self.seed = 0 if seed is None else int(seed)
         self.in_keys = [(group, "observation"), (group, "features")]
         self.out_keys = [(group, "action")]
@@ -126,7 +151,10 @@ class GreedyFormationPolicy(TensorDictModuleBase):
         agents = flat[:, [1, *range(3, 2 + self.n_teams)]].any(1)
         open_step = ~(walls | agents)[:, self._neighbours.to(obs.device)]
         on_landmark = landmarks[:, self.view_radius * side + self.view_radius]
-        return landmarks & ~agents, open_step, on_landmark
+        targets = landmarks & ~agents
+        if self.reachable_only:
+            targets &= reachable_in_view(~(walls | agents), side)
+        return targets, open_step, on_landmark
 
     def _toward(self, targets: Tensor, open_step: Tensor, generator: torch.Generator) -> Tensor:
         """First step ``[m]`` (1-4) toward the nearest of ``targets`` ``[m, S*S]``, 0 if none
@@ -167,7 +195,8 @@ class EmptyViewExplorer(TensorDictModuleBase):
     """A formation policy whose agents explore when their view holds no free own landmark.
 
     Runs ``policy`` (e.g. a learned Q-policy), then, for every agent that neither stands on nor
-    sees a free landmark of its team, replaces the action by the greedy bot's exploring move
+    sees a free landmark of its team (with ``reachable_only``: none that a path inside the view
+    leads to), replaces the action by the greedy bot's exploring move
     (keep the last move while it is open, turn to a random open direction when blocked or with
     probability ``turn_probability``), drawn from torch's global generator (so evaluations
     seeded by :func:`phalanx.evaluation.seeded_evaluation` and checkpoints' RNG states cover it).
@@ -182,11 +211,16 @@ class EmptyViewExplorer(TensorDictModuleBase):
         view_radius: int,
         n_teams: int = 1,
         turn_probability: float = 0.05,
+        reachable_only: bool = False,
     ) -> None:
         super().__init__()
         self.policy, self.group = policy, group
         self.rules = GreedyFormationPolicy(
-            group=group, view_radius=view_radius, n_teams=n_teams, turn_probability=turn_probability
+            group=group,
+            view_radius=view_radius,
+            n_teams=n_teams,
+            turn_probability=turn_probability,
+            reachable_only=reachable_only,
         )
         self.in_keys = list(dict.fromkeys([*policy.in_keys, *self.rules.in_keys]))
         self.out_keys = list(policy.out_keys)

@@ -5,7 +5,7 @@ from __future__ import annotations
 import pytest
 import torch
 from phalanx.envs.formation import FormationEnv
-from phalanx.modules.greedy import EmptyViewExplorer, GreedyFormationPolicy
+from phalanx.modules.greedy import EmptyViewExplorer, GreedyFormationPolicy, reachable_in_view
 from tensordict import TensorDict
 from tensordict.nn import TensorDictModuleBase
 
@@ -170,3 +170,61 @@ def test_empty_view_learner_acts_and_trains_on_formation():
     learner.extend(rollout)
     learner.update(frames_seen=12)
     learner.load_state_dict(learner.state_dict())
+
+
+def test_reachable_in_view_floods_around_walls_not_through_them():
+    side = 5
+    free = torch.ones(side * side, dtype=torch.bool)
+    # a wall across row 1 with a gap at column 4; row 3 closed off from the centre entirely
+    for col in range(4):
+        free[1 * side + col] = False
+    for col in range(side):
+        free[3 * side + col] = False
+    reached = reachable_in_view(free.unsqueeze(0), side)[0].view(side, side)
+    assert reached[0, 0] and reached[0, 4] and reached[2, 0]  # round the wall via the gap
+    assert not reached[1, 0] and not reached[4, 2] and not reached[3, 2]  # walls and behind
+    assert reached[2, 2]  # the centre itself
+
+
+def _cut_off_view() -> torch.Tensor:
+    """A free landmark up and to the right, behind a row of walls and an agent across the view."""
+    walls = [(-1, d_col) for d_col in (-2, -1, 1, 2)]
+    return view(landmarks=[(-2, 2)], walls=walls, agents=[(-1, 0)])
+
+
+def test_reachable_only_treats_a_cut_off_landmark_as_not_seen():
+    plain = GreedyFormationPolicy(group="team0", view_radius=RADIUS, seed=0)
+    reachable = GreedyFormationPolicy(
+        group="team0", view_radius=RADIUS, reachable_only=True, seed=0
+    )
+    behind_one_wall = view(landmarks=[(-2, 2)], walls=[(-1, 1), (-1, 2)])
+    obs = torch.stack([_cut_off_view(), behind_one_wall])
+    last = torch.tensor([LEFT, LEFT])
+    # plain: the landmark draws both agents right, toward the wall; reachable_only: the first
+    # one explores along its last move, the second still walks round the wall's end
+    assert plain.act(obs, last).tolist() == [RIGHT, RIGHT]
+    assert reachable.act(obs, last).tolist() == [LEFT, RIGHT]
+    assert reachable.explore_empty(obs, last)[0].tolist() == [True, False]
+    assert plain.explore_empty(obs, last)[0].tolist() == [False, False]
+
+
+@pytest.mark.parametrize("empty_view, expected", [("explore", DOWN), ("explore_unreachable", LEFT)])
+def test_explore_unreachable_learner_walks_away_from_a_cut_off_landmark(empty_view, expected):
+    from phalanx.losses import ALGOS
+
+    env = FormationEnv(
+        num_envs=1, height=8, width=8, n_landmarks=3, view_radius=RADIUS, max_steps=6
+    )
+    algo = ALGOS["ddqn"]()
+    algo.exploration.empty_view = empty_view
+    algo.hidden_sizes = [8]
+    policy = algo.build(env=env, group="team0").policy(explore=False)
+    assert isinstance(policy, EmptyViewExplorer)
+    policy.policy = _Constant(DOWN)
+    policy.rules.turn_probability = 0.0
+    features = torch.zeros(1, 1, 9)
+    features[..., LEFT] = 1
+    entries = {"observation": _cut_off_view().view(1, 1, 3, SIDE, SIDE), "features": features}
+    td = TensorDict({"team0": TensorDict(entries, batch_size=(1, 1))}, batch_size=(1,))
+    # the Q-policy keeps the agent that sees a landmark; explore_unreachable walks it away
+    assert policy(td)["team0", "action"].item() == expected
