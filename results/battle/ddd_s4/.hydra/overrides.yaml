@@ -1,0 +1,6 @@
+- env=battle
+- algo=dueling_ddqn
+- experiment=quick
+- seed=4
+- opponent_schedule=[{from_frames:80000,opponent:self+scripted},{from_frames:140000,opponent:self+scripted+random,opponent_mix:0.75}]
+- threads=1
