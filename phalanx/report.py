@@ -3,10 +3,11 @@
 ``<dir>`` is one run directory or any directory above runs (a Hydra multirun directory): every
 folder below it holding a ``summary.json`` is a run. Runs are grouped into settings: same env,
 same algo, and the same values of the config keys that vary between runs of that env and algo
-(seed and bookkeeping keys excepted), so ``-m seed=0,1,2 env.view_radius=2,4`` gives two rows
-per algorithm. Each row shows, for every final-evaluation field, ``mean ± std`` over the seeds
-(std: sample standard deviation, n - 1 in the denominator; 0 for a single seed), and the main
-field of every tagged evaluation (``phalanx evaluate <run> tag=x ...`` -> ``eval_x.json`` ->
+(seed and bookkeeping keys excepted; a key missing from an older run's config differs from
+nothing), so ``-m seed=0,1,2 env.view_radius=2,4`` gives two rows per algorithm. Each row
+shows, for every final-evaluation field, ``mean ± std`` over the seeds (std: sample standard
+deviation, n - 1 in the denominator; 0 for a single seed), and the main field of every tagged
+evaluation (``phalanx evaluate <run> tag=x ...`` -> ``eval_x.json`` ->
 column ``x: coverage``). List-valued fields (the per-step curves) are not table cells.
 
 Writes ``<dir>/report.md`` (the table), ``<dir>/report.png`` (the main evaluation metric and
@@ -53,6 +54,7 @@ IGNORED_KEYS = (
     "train.progress",
     "train.checkpoint_every",
     "train.stop_after_iterations",
+    "train.final_replay",
     "eval.gif",
 )
 #: evaluation fields shown, in this order, when present.
@@ -189,10 +191,13 @@ def group_settings(runs: list[Run]) -> dict[str, list[Run]]:
     settings: dict[str, list[Run]] = {}
     for (env, algo), pair_runs in by_pair.items():
         keys = sorted({key for run in pair_runs for key in run.config})
+        # a key missing from a run's config (made before the key existed, with the behaviour
+        # of its default) agrees with every value: only the runs that hold it can differ
         varying = [
             key
             for key in keys
-            if not _ignored(key) and len({repr(run.config.get(key)) for run in pair_runs}) > 1
+            if not _ignored(key)
+            and len({repr(run.config[key]) for run in pair_runs if key in run.config}) > 1
         ]
         for run in pair_runs:
             details = ", ".join(f"{key}={run.config.get(key)}" for key in varying)

@@ -108,6 +108,27 @@ def test_report_means_and_std_over_seeds(tmp_path: Path, capsys) -> None:
     assert result.table in capsys.readouterr().out
 
 
+def test_a_key_missing_from_older_runs_does_not_split_a_setting(tmp_path: Path) -> None:
+    _fake_sweep(tmp_path, {("mapf_dqn", 3): [0.5, 0.7, 0.9], ("random", 3): [0.2]})
+    for job, value in (("1", "2"), ("2", "2"), ("3", "4")):  # run 0 predates env.history_frames
+        config = tmp_path / job / "config.yaml"
+        config.write_text(config.read_text() + f"  history_frames: {value}\n")
+    rows = {row["setting"]: row for row in report(tmp_path).rows}
+    assert set(rows) == {"formation / mapf_dqn", "formation / random"}
+    assert rows["formation / mapf_dqn"]["seeds"] == 3
+    (tmp_path / "2" / "config.yaml").write_text(
+        (tmp_path / "2" / "config.yaml")
+        .read_text()
+        .replace("history_frames: 2", "history_frames: 3")
+    )
+    assert {row["setting"] for row in report(tmp_path).rows} == {
+        "formation / mapf_dqn (env.history_frames=2)",
+        "formation / mapf_dqn (env.history_frames=3)",
+        "formation / mapf_dqn (env.history_frames=None)",
+        "formation / random",
+    }
+
+
 def test_report_on_one_real_run(formation_run: Path) -> None:
     result = report(formation_run)
     assert len(result.rows) == 1 and result.rows[0]["seeds"] == 1

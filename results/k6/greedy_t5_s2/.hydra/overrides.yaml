@@ -1,0 +1,9 @@
+- env=formation
+- experiment=quick
+- eval.zero_shot=[]
+- env.approach_reward=0
+- env.view_radius=6
+- algo=greedy
+- env.n_teams=5
+- seed=2
+- threads=1
