@@ -1,0 +1,3 @@
+- algo.exploration.empty_view=explore
+- seed=0
+- threads=1

@@ -1,0 +1,3 @@
+- algo.exploration.empty_view=explore
+- seed=1
+- threads=1
