@@ -1,0 +1,4 @@
+- algo=ddqn
+- algo.exploration.empty_view=explore_unreachable
+- seed=0
+- threads=1

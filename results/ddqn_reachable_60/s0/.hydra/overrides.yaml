@@ -1,0 +1,5 @@
+- algo=ddqn
+- algo.exploration.empty_view=explore_unreachable
+- algo.updates_per_batch=60
+- seed=0
+- threads=1

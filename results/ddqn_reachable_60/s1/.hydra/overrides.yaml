@@ -1,0 +1,5 @@
+- algo=ddqn
+- algo.exploration.empty_view=explore_unreachable
+- algo.updates_per_batch=60
+- seed=1
+- threads=1
