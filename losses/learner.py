@@ -106,6 +106,8 @@ class FixedPolicyLearner(GroupLearner):
 
 
 EMPTY_VIEW = ("policy", "explore", "explore_unreachable")
+#: key of the replay memory in a :class:`MemoryLearner`'s state dict.
+REPLAY_STATE_KEY = "buffer"
 
 
 def _empty_view_explorer(
@@ -201,7 +203,7 @@ class MemoryLearner(GroupLearner):
         return {
             "loss": self.loss.state_dict(),
             "optimizer": self.optimizer.state_dict(),
-            "buffer": self.buffer.state_dict(),
+            REPLAY_STATE_KEY: self.buffer.state_dict(),
             "n_updates": self.n_updates,
             "epsilon": self.explore_actor[-1].eps.clone(),
             "generator": self.generator.get_state(),
@@ -210,8 +212,8 @@ class MemoryLearner(GroupLearner):
     def load_state_dict(self, state_dict: dict[str, Any]) -> None:
         self.loss.load_state_dict(state_dict["loss"])
         self.optimizer.load_state_dict(state_dict["optimizer"])
-        if "buffer" in state_dict:  # absent with train.final_replay=false: the memory stays empty
-            self.buffer.load_state_dict(state_dict["buffer"])
+        if REPLAY_STATE_KEY in state_dict:  # absent with train.final_replay=false: stays empty
+            self.buffer.load_state_dict(state_dict[REPLAY_STATE_KEY])
         self.n_updates = int(state_dict["n_updates"])
         self.explore_actor[-1].eps.copy_(state_dict["epsilon"])
         self.generator.set_state(state_dict["generator"])

@@ -18,14 +18,14 @@ import numpy as np
 import torch
 from torchrl.envs import EnvBase
 
+from phalanx.losses.learner import REPLAY_STATE_KEY
+
 CHECKPOINT = "checkpoint.pt"
-#: key of the replay memory in a learner's state dict (``phalanx.losses.learner.MemoryLearner``).
-REPLAY_KEY = "buffer"
 
 
 def without_replay(state: dict[str, Any]) -> dict[str, Any]:
     """A learner's state dict without its replay memory (``train.final_replay=false``)."""
-    return {key: value for key, value in state.items() if key != REPLAY_KEY}
+    return {key: value for key, value in state.items() if key != REPLAY_STATE_KEY}
 
 
 def rng_state(envs: dict[str, EnvBase]) -> dict[str, Any]:

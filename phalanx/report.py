@@ -106,14 +106,22 @@ def _flatten(node: Any, prefix: str = "") -> dict[str, Any]:
     return {prefix.rstrip("."): node if not isinstance(node, list) else tuple(node)}
 
 
-def find_runs(root: str | Path) -> list[Run]:
-    """Every run (a folder with ``summary.json``) at or below ``root``."""
+def run_dirs(root: str | Path) -> list[Path]:
+    """Every run folder (one holding ``summary.json``) at or below ``root``, sorted."""
     root = Path(root)
     if not root.is_dir():
         raise ValueError(f"report directory {str(root)!r} does not exist.")
+    found = [summary_path.parent for summary_path in sorted(root.rglob("summary.json"))]
+    if not found:
+        raise ValueError(f"no run (a folder with summary.json) found under {str(root)!r}.")
+    return found
+
+
+def find_runs(root: str | Path) -> list[Run]:
+    """Every run (a folder with ``summary.json``) at or below ``root``."""
     runs = []
-    for summary_path in sorted(root.rglob("summary.json")):
-        run_dir = summary_path.parent
+    for run_dir in run_dirs(root):
+        summary_path = run_dir / "summary.json"
         config_path = run_dir / "config.yaml"
         config = (
             OmegaConf.to_container(OmegaConf.load(config_path)) if config_path.is_file() else {}
@@ -134,8 +142,6 @@ def find_runs(root: str | Path) -> list[Run]:
                 },
             )
         )
-    if not runs:
-        raise ValueError(f"no run (a folder with summary.json) found under {str(root)!r}.")
     return runs
 
 
@@ -159,15 +165,15 @@ def archive_runs(root: str | Path, dest: str | Path) -> list[Path]:
     are gone; ``phalanx evaluate`` needs the checkpoint, so it cannot use them.
     """
     root, dest = Path(root).resolve(), Path(dest).resolve()
-    runs = find_runs(root)
+    runs = run_dirs(root)
     if dest == root or root in dest.parents:
         raise ValueError(f"archive directory {str(dest)!r} lies inside {str(root)!r}.")
     archived = []
-    for run in runs:
-        target = dest / run.path.resolve().relative_to(root)
+    for run_dir in runs:
+        target = dest / run_dir.relative_to(root)
         for pattern in RUN_FILES:
-            for path in sorted(run.path.glob(pattern)):
-                copy = target / path.relative_to(run.path)
+            for path in sorted(run_dir.glob(pattern)):
+                copy = target / path.relative_to(run_dir)
                 copy.parent.mkdir(parents=True, exist_ok=True)
                 shutil.copyfile(path, copy)
         archived.append(target)
