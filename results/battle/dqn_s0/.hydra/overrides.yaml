@@ -1,0 +1,6 @@
+- env=battle
+- algo=dqn
+- experiment=quick
+- seed=0
+- train.final_replay=false
+- threads=1

@@ -1,0 +1,6 @@
+- env=battle
+- algo=dqn
+- experiment=quick
+- seed=4
+- train.final_replay=false
+- threads=1

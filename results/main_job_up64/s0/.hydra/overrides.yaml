@@ -1,0 +1,4 @@
+- algo.updates_per_batch=64
+- seed=0
+- train.final_replay=false
+- threads=1
