@@ -1,0 +1,10 @@
+- env=formation
+- algo=maddpg
+- experiment=quick
+- eval.zero_shot=[]
+- env.approach_reward=0
+- algo.exploration.empty_view=policy
+- env.n_teams=4
+- seed=0
+- train.final_replay=false
+- threads=1
