@@ -2,7 +2,8 @@
 
 Every run directory is evaluated with ``phalanx evaluate`` (:func:`phalanx.evaluate.evaluate_run`)
 on each shape at 40x40 with one agent per landmark and 200 steps (the targets of issue 3), and
-the ``random`` and ``greedy`` yardsticks (and the greedy bot with ``reachable_only``) play the
+the ``random`` and ``greedy`` yardsticks (and, for reference, the greedy bot with
+``reachable_only`` and with ``search``, the view memory of the main job) play the
 same episodes: for each run they are seeded
 like that run's evaluation env (``seed + eval.seed_offset``), so every algorithm meets the same
 spawns. Runs are grouped by their ``algo_name`` plus a label of the settings that differ (e.g.
@@ -39,6 +40,7 @@ YARDSTICKS = {
     "random": ("random", {}),
     "greedy": ("greedy", {}),
     "greedy reachable_only=True": ("greedy", {"reachable_only": True}),
+    "greedy search=True": ("greedy", {"search": True}),
 }
 LABEL_KEYS = ("env.team_reward", "env.history", "env.history_frames", "algo.mode", "algo.recurrent")
 

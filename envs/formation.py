@@ -25,7 +25,9 @@ Episode end          terminated when every landmark or every agent is committed,
                      ``truncated = truncated & ~committed``.
 Metrics (root, [B])  ``coverage`` (committed landmarks / landmarks), ``success`` (1.0 on the
                      final step of an episode whose coverage >= ``success_threshold``, else 0.0,
-                     also before the end), ``n_committed``.
+                     also before the end), ``n_committed``; for memory policies also
+                     ``episode_step`` (steps taken in the current episode: 0 on the reset
+                     output) and ``grid_height``, ``grid_width`` (H and W).
 ===================  ==========================================================================
 
 Rules (DESIGN.md "FormationEnv"): moves are simultaneous (:func:`~phalanx.envs.grid.resolve_moves`):
@@ -229,7 +231,14 @@ class FormationEnv(GridEnvBase):
             n_features=N_FEATURES,
             n_actions=5,
             flag_key="committed",
-            root_metrics=("coverage", "success", "n_committed"),
+            root_metrics=(
+                "coverage",
+                "success",
+                "n_committed",
+                "episode_step",
+                "grid_height",
+                "grid_width",
+            ),
             device=device,
             seed=seed,
         )
@@ -552,6 +561,9 @@ class FormationEnv(GridEnvBase):
             "coverage": coverage,
             "success": success,
             "n_committed": n_committed,
+            "episode_step": self._steps.float(),
+            "grid_height": self._grid_scale[0].expand(batch).clone(),
+            "grid_width": self._grid_scale[1].expand(batch).clone(),
         }
         start = 0
         for group, size in zip(self.groups, self.agent_counts, strict=True):

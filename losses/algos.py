@@ -321,6 +321,11 @@ class GreedyConfig:
     reachable_only: bool = False
     """Walk only to the landmarks a path inside the view leads to (the others count as not
     seen); ``false`` is the bot of DESIGN.md, the yardstick of RESULTS.md."""
+    search: bool = False
+    """Exploring agents (no reachable free landmark in view) walk the shortest path through
+    their memory of the episode to the nearest remembered free landmark or never-seen cell
+    (:class:`phalanx.modules.greedy.ViewMemory`, as ``exploration.empty_view=search``); implies
+    ``reachable_only``. A reference for what the memory alone gives, not the yardstick."""
 
     def supports_env(self, env: EnvBase) -> bool:
         """FormationEnv (the bot reads its observation channels)."""
@@ -331,9 +336,22 @@ class GreedyConfig:
     def build(
         self, *, env: EnvBase, group: str, device: torch.device | str = "cpu", seed: int = 0
     ) -> GroupLearner:
-        from phalanx.modules.greedy import GreedyFormationPolicy
+        from phalanx.modules.greedy import EmptyViewExplorer, GreedyFormationPolicy, view_memory
 
-        return _bot(GreedyFormationPolicy, env, group, seed, reachable_only=self.reachable_only)
+        reachable_only = self.reachable_only or self.search
+        learner = _bot(GreedyFormationPolicy, env, group, seed, reachable_only=reachable_only)
+        if not self.search:
+            return learner
+        bot = learner.module
+        explorer = EmptyViewExplorer(
+            bot,
+            group=group,
+            view_radius=bot.view_radius,
+            n_teams=bot.n_teams,
+            reachable_only=True,
+            memory=view_memory(_unwrapped(env)),
+        )
+        return FixedPolicyLearner(group=group, module=explorer)
 
 
 @dataclass

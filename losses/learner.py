@@ -24,7 +24,7 @@ from phalanx.collectors.buffer import BufferConfig
 from phalanx.collectors.schedules import PiecewiseLinearSchedule
 from phalanx.collectors.transitions import agent_transitions, team_transitions
 from phalanx.modules.actor import make_q_actor
-from phalanx.modules.greedy import EmptyViewExplorer
+from phalanx.modules.greedy import EmptyViewExplorer, view_memory
 from phalanx.modules.qnet import MultiAgentQNet
 from tensordict import TensorDictBase
 from tensordict.nn import TensorDictModule, TensorDictModuleBase, TensorDictSequential
@@ -105,7 +105,7 @@ class FixedPolicyLearner(GroupLearner):
             generator.set_state(state)
 
 
-EMPTY_VIEW = ("policy", "explore", "explore_unreachable")
+EMPTY_VIEW = ("policy", "explore", "explore_unreachable", "search")
 #: key of the replay memory in a :class:`MemoryLearner`'s state dict.
 REPLAY_STATE_KEY = "buffer"
 
@@ -114,7 +114,8 @@ def _empty_view_explorer(
     actor: TensorDictModuleBase, env: EnvBase, group: str, empty_view: str
 ) -> TensorDictModuleBase:
     """``actor`` wrapped by :class:`EmptyViewExplorer` (``exploration.empty_view=explore``;
-    ``explore_unreachable``: landmarks no path inside the view leads to count as not seen)."""
+    ``explore_unreachable``: landmarks no path inside the view leads to count as not seen;
+    ``search``: that, and exploring agents walk their :class:`ViewMemory`'s planned paths)."""
     if empty_view not in EMPTY_VIEW:
         raise ValueError(f"exploration.empty_view must be one of {EMPTY_VIEW}, got {empty_view!r}.")
     if "coverage" not in env.observation_spec:
@@ -127,7 +128,8 @@ def _empty_view_explorer(
         group=group,
         view_radius=env.view_radius,
         n_teams=getattr(env, "n_teams", 1),
-        reachable_only=empty_view == "explore_unreachable",
+        reachable_only=empty_view != "explore",
+        memory=view_memory(env) if empty_view == "search" else None,
     )
 
 
@@ -241,7 +243,10 @@ class QLearner(MemoryLearner):
         eval_epsilon: epsilon of ``policy(explore=False)`` (0: greedy).
         empty_view: ``policy``, ``explore`` (formation envs: agents with no free landmark in
             view take the greedy bot's exploring move, :class:`EmptyViewExplorer`) or
-            ``explore_unreachable`` (also those whose visible landmarks no in-view path reaches).
+            ``explore_unreachable`` (also those whose visible landmarks no in-view path reaches)
+            or ``search`` (as ``explore_unreachable``, but they first walk the shortest path
+            through their memory of the episode to the nearest remembered free landmark or
+            never-seen cell, :class:`ViewMemory`).
         seed: seeds the memory's sampling generator.
         device: where the networks live and minibatches go; the replay memory stays in CPU
             memory (or a memmap file), so its size is not bounded by GPU memory.

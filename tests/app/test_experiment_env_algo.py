@@ -42,8 +42,9 @@ Q_LEARNERS = ["mapf_dqn", "centralized", "dqn", "ddqn", "dueling_dqn", "dueling_
 
 @pytest.mark.parametrize("algo", Q_LEARNERS)
 def test_quick_formation_q_learners_explore_when_nothing_is_in_view(algo: str) -> None:
-    # the main job (mapf_dqn) also explores when what it sees is cut off within its view
-    expected = "explore_unreachable" if algo == "mapf_dqn" else "explore"
+    # the main job (mapf_dqn) also explores when what it sees is cut off within its view, and
+    # walks the paths its memory of the episode plans
+    expected = "search" if algo == "mapf_dqn" else "explore"
     assert compose(["env=formation", f"algo={algo}"]).algo.exploration.empty_view == expected
     assert compose(["env=battle", f"algo={algo}"]).algo.exploration.empty_view == "policy"
     off = compose(["env=formation", f"algo={algo}", "algo.exploration.empty_view=policy"])

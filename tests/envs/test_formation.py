@@ -404,6 +404,7 @@ def test_partial_reset_keeps_other_sub_envs():
         td = env.step(td)["next"]
     before_pos, before_maps = env.positions, env.landmark_maps(1)
     landmarks0 = env.landmark_maps(0)
+    assert td["episode_step"].tolist() == [5.0, 5.0]
     td.set("_reset", torch.tensor([[True], [False]]))
     out = env.reset(td)
     assert torch.equal(env.positions[1], before_pos[1])
@@ -411,6 +412,9 @@ def test_partial_reset_keeps_other_sub_envs():
     assert not torch.equal(env.landmark_maps(0), landmarks0)
     assert not out["done"].any()
     assert env.step_count.tolist() == [0, 5]
+    # the root episode_step (what memory policies read) restarts with the reset sub-env only
+    assert out["episode_step"].tolist() == [0.0, 5.0]
+    assert out["grid_height"].tolist() == out["grid_width"].tolist() == [8.0, 8.0]
 
 
 def test_random_shape_changes_between_resets_with_exact_count():

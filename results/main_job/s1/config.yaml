@@ -56,7 +56,7 @@ algo:
     - 0.5
     - 0.01
     eval_epsilon: 0.0
-    empty_view: explore_unreachable
+    empty_view: search
   identical_init: true
   extra_agents: modulo
 collector:

@@ -1,3 +1,2 @@
-- algo.exploration.empty_view=explore_unreachable
 - seed=0
 - threads=1

@@ -1,0 +1,4 @@
+- seed=1
+- algo=ddqn
+- algo.exploration.empty_view=search
+- threads=1

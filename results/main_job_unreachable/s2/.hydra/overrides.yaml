@@ -1,0 +1,3 @@
+- algo.exploration.empty_view=explore_unreachable
+- seed=2
+- threads=1
