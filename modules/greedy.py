@@ -280,38 +280,61 @@ class ViewMemory(torch.nn.Module):
     def steps(self, agents: Tensor, positions: Tensor, open_step: Tensor) -> Tensor:
         """First moves ``[m]`` (1-4; 0 where no remembered path leads to a goal) of the agents
         ``agents`` ``[m]`` (indices into the memory), at ``positions`` ``[m, 2]``, whose
-        moves ``open_step`` ``[m, 4]`` (up, down, left, right) are open now."""
-        m = agents.shape[0]
+        moves ``open_step`` ``[m, 4]`` (up, down, left, right) are open now.
+
+        The search of an agent stops as soon as it reaches the agent (or stops growing), and
+        the agents still searching are packed together, so one long path does not keep the
+        others' searches running."""
+        m, device = agents.shape[0], agents.device
         if m == 0:
             return agents.new_zeros(0)
         seen, was_blocked, marks = (plane[agents] for plane in self.maps)
-        goal = self._inside & (~seen | marks)
-        passable = self._inside & ~(seen & was_blocked)
-        k, padded_width = self.view_radius, self._inside.shape[1]
-        own = ((positions[:, 0] + k) * padded_width + positions[:, 1] + k).unsqueeze(1)
-        reached = goal & passable
-        distance = torch.zeros(reached.shape, dtype=torch.int32, device=reached.device)
-        for _ in range(reached[0].numel()):
-            if reached.view(m, -1).gather(1, own).all():
-                break
-            distance += ~reached
-            grown = reached.clone()
-            grown[:, 1:] |= reached[:, :-1]
-            grown[:, :-1] |= reached[:, 1:]
-            grown[:, :, 1:] |= reached[:, :, :-1]
-            grown[:, :, :-1] |= reached[:, :, 1:]
-            grown &= passable
-            if torch.equal(grown, reached):
-                break
-            reached = grown
-        flat_distance, flat_reached = distance.view(m, -1), reached.view(m, -1)
+        height, width = self._inside.shape
+        passable = (self._inside & ~(seen & was_blocked)).view(m, -1)
+        reached = (self._inside & (~seen | marks)).view(m, -1) & passable
+        k = self.view_radius
+        own = ((positions[:, 0] + k) * width + positions[:, 1] + k).unsqueeze(1)
         around = own + self._offsets.view(1, 4)
-        usable = flat_reached.gather(1, around) & open_step
-        noise = torch.rand(m, 4, device=reached.device)
-        score = torch.where(usable, flat_distance.gather(1, around) + noise, torch.inf)
+        own_distance = torch.full((m,), -1.0, device=device)
+        around_distance = torch.full((m, 4), torch.inf, device=device)
+        distance = torch.zeros(reached.shape, dtype=torch.int32, device=device)
+        rows = torch.arange(m, device=device)
+        while rows.numel():
+            arrived = reached.gather(1, own).squeeze(1)
+            if arrived.any():
+                done = rows[arrived]
+                own_distance[done] = distance[arrived].gather(1, own[arrived]).squeeze(1).float()
+                near = distance[arrived].gather(1, around[arrived]).float()
+                around_distance[done] = torch.where(
+                    reached[arrived].gather(1, around[arrived]), near, torch.inf
+                )
+            distance += ~reached
+            grown = _dilate(reached.view(-1, height, width)).view(reached.shape) & passable
+            keep = ~arrived & (grown != reached).any(1)
+            reached = grown
+            if not keep.all():
+                rows, reached, passable, distance = (
+                    rows[keep],
+                    reached[keep],
+                    passable[keep],
+                    distance[keep],
+                )
+                own, around = own[keep], around[keep]
+        usable = around_distance.isfinite() & open_step
+        noise = torch.rand(m, 4, device=device)
+        score = torch.where(usable, around_distance + noise, torch.inf)
         best, move = score.min(1)
-        closer = best < flat_distance.gather(1, own).squeeze(1)
-        return torch.where(flat_reached.gather(1, own).squeeze(1) & closer, move + 1, 0)
+        return torch.where(own_distance.ge(0) & (best < own_distance), move + 1, 0)
+
+
+def _dilate(cells: Tensor) -> Tensor:
+    """``cells`` ``[m, H, W]`` bool grown by one 4-neighbour step."""
+    grown = cells.clone()
+    grown[:, 1:] |= cells[:, :-1]
+    grown[:, :-1] |= cells[:, 1:]
+    grown[:, :, 1:] |= cells[:, :, :-1]
+    grown[:, :, :-1] |= cells[:, :, 1:]
+    return grown
 
 
 def view_memory(env) -> ViewMemory:
