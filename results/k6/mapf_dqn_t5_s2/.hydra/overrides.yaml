@@ -1,0 +1,13 @@
+- env=formation
+- experiment=quick
+- eval.zero_shot=[]
+- env.approach_reward=0
+- algo.exploration.empty_view=policy
+- env.view_radius=6
+- algo=mapf_dqn
+- algo.lr=0.001
+- algo.target_update_interval=200
+- env.n_teams=5
+- train.final_replay=false
+- seed=2
+- threads=1
