@@ -394,6 +394,15 @@ class EmptyViewExplorer(TensorDictModuleBase):
         self.in_keys = list(dict.fromkeys(in_keys))
         self.out_keys = list(policy.out_keys)
 
+    @property
+    def _generators(self) -> dict[torch.device, torch.Generator]:
+        """The wrapped policy's generators when it is a bot (``algo=greedy search=true``), so
+        that checkpoints and seeded evaluations cover them; none for a learned policy."""
+        return getattr(self.policy, "_generators", {})
+
+    def _generator(self, device: torch.device) -> torch.Generator:
+        return self.policy._generator(device)
+
     def forward(self, tensordict: TensorDictBase) -> TensorDictBase:
         tensordict = self.policy(tensordict)
         obs = tensordict.get((self.group, "observation"))

@@ -315,6 +315,15 @@ def test_search_memory_follows_the_grid_of_each_env_and_serves_the_greedy_bot():
     assert isinstance(greedy, EmptyViewExplorer) and greedy.rules.reachable_only
     fields, _ = run_episodes(env, greedy, 2)
     assert 0.0 <= fields["coverage"] <= 1.0 and fields["episodes"] == 2.0
+    # the wrapped bot's generator is the learner's: seeded evaluations restart it
+    from phalanx.evaluation import seeded_evaluation
+
+    learner = ALGOS["greedy"](search=True).build(env=env, group="team0")
+    cpu, draws = torch.device("cpu"), []
+    for _ in range(2):
+        with seeded_evaluation({"team0": learner}, 7, cpu):
+            draws.append(torch.rand(1, generator=learner.module._generator(cpu)).item())
+    assert draws[0] == draws[1] and learner.state_dict()["generators"]
 
 
 def test_search_needs_the_episode_step_of_a_formation_env():
