@@ -36,6 +36,16 @@ GRID_KEYS = ("episode_step", "grid_height", "grid_width")
 _STEPS = ((-1, 0), (1, 0), (0, -1), (0, 1))
 
 
+def _dilate(cells: Tensor) -> Tensor:
+    """``cells`` ``[m, H, W]`` bool grown by one 4-neighbour step."""
+    grown = cells.clone()
+    grown[:, 1:] |= cells[:, :-1]
+    grown[:, :-1] |= cells[:, 1:]
+    grown[:, :, 1:] |= cells[:, :, :-1]
+    grown[:, :, :-1] |= cells[:, :, 1:]
+    return grown
+
+
 def reachable_in_view(passable: Tensor, side: int) -> Tensor:
     """Cells ``[m, side*side]`` the centre agent can walk to inside its view: a flood fill from
     the centre over the 4-connected ``passable`` cells ``[m, side*side]`` (the centre counts
@@ -46,9 +56,7 @@ def reachable_in_view(passable: Tensor, side: int) -> Tensor:
     reached = torch.zeros_like(passable)
     reached.view(m, -1)[:, centre] = True
     for _ in range(side * side):
-        padded = torch.nn.functional.pad(reached, (1, 1, 1, 1))
-        grown = padded[:, :-2, 1:-1] | padded[:, 2:, 1:-1] | padded[:, 1:-1, :-2]
-        grown = (grown | padded[:, 1:-1, 2:] | reached) & passable
+        grown = _dilate(reached) & passable
         if torch.equal(grown, reached):
             break
         reached = grown
@@ -325,16 +333,6 @@ class ViewMemory(torch.nn.Module):
         score = torch.where(usable, around_distance + noise, torch.inf)
         best, move = score.min(1)
         return torch.where(own_distance.ge(0) & (best < own_distance), move + 1, 0)
-
-
-def _dilate(cells: Tensor) -> Tensor:
-    """``cells`` ``[m, H, W]`` bool grown by one 4-neighbour step."""
-    grown = cells.clone()
-    grown[:, 1:] |= cells[:, :-1]
-    grown[:, :-1] |= cells[:, 1:]
-    grown[:, :, 1:] |= cells[:, :, :-1]
-    grown[:, :, :-1] |= cells[:, :, 1:]
-    return grown
 
 
 def view_memory(env) -> ViewMemory:
