@@ -1,0 +1,8 @@
+- env=formation
+- algo=greedy
+- experiment=quick
+- eval.zero_shot=[]
+- env.approach_reward=0
+- env.n_teams=5
+- seed=0
+- threads=1

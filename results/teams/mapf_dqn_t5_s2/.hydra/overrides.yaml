@@ -1,0 +1,12 @@
+- env=formation
+- algo=mapf_dqn
+- experiment=quick
+- eval.zero_shot=[]
+- env.approach_reward=0
+- algo.exploration.empty_view=policy
+- algo.lr=0.001
+- algo.target_update_interval=200
+- train.final_replay=false
+- env.n_teams=5
+- seed=2
+- threads=1
