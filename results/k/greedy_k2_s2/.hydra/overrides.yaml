@@ -1,0 +1,8 @@
+- algo=greedy
+- env=formation
+- experiment=quick
+- eval.zero_shot=[]
+- env.approach_reward=0
+- env.view_radius=2
+- seed=2
+- threads=1
