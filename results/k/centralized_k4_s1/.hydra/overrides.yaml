@@ -1,0 +1,10 @@
+- algo=centralized
+- env=formation
+- experiment=quick
+- eval.zero_shot=[]
+- env.approach_reward=0
+- algo.exploration.empty_view=policy
+- train.final_replay=false
+- env.view_radius=4
+- seed=1
+- threads=1

@@ -1,0 +1,10 @@
+- algo=maddpg
+- env=formation
+- experiment=quick
+- eval.zero_shot=[]
+- env.approach_reward=0
+- algo.exploration.empty_view=policy
+- train.final_replay=false
+- env.view_radius=2
+- seed=0
+- threads=1

@@ -1,0 +1,12 @@
+- algo=mapf_dqn
+- env=formation
+- experiment=quick
+- eval.zero_shot=[]
+- env.approach_reward=0
+- algo.exploration.empty_view=policy
+- algo.lr=0.001
+- algo.target_update_interval=200
+- train.final_replay=false
+- env.view_radius=2
+- seed=1
+- threads=1
