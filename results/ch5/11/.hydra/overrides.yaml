@@ -1,0 +1,4 @@
+- env=formation
+- algo=greedy
+- experiment=quick
+- seed=2

@@ -1,0 +1,4 @@
+- env=formation
+- algo=random
+- experiment=quick
+- seed=2

@@ -1,0 +1,4 @@
+- env=formation
+- algo=mapf_dqn
+- experiment=quick
+- seed=2

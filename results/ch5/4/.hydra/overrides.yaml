@@ -1,0 +1,4 @@
+- env=formation
+- algo=centralized
+- experiment=quick
+- seed=1

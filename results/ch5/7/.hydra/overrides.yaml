@@ -1,0 +1,4 @@
+- env=formation
+- algo=maddpg
+- experiment=quick
+- seed=1
