@@ -5,7 +5,7 @@
     phalanx train [overrides]                 Hydra: -m for multirun, hydra.run.dir=... honoured
     phalanx train resume=<run_dir> [key=value]   continue a run from its checkpoint
     phalanx evaluate <run_dir> [env.*=... episodes=N opponent=random|scripted|self|<run_dir>]
-    phalanx report <run_or_multirun_dir>
+    phalanx report <run_or_multirun_dir> [--markdown]   --markdown: page by <dir>/sections.yaml
     phalanx archive <run_or_multirun_dir> <dest>   keep what report reads, no checkpoints
 
 Bad input (unknown key, wrong type, impossible size, missing run directory or package) stops
@@ -158,8 +158,17 @@ def _evaluate(argv: list[str]) -> int:
 
 
 def _report(argv: list[str]) -> int:
-    if len(argv) != 1:
-        raise UsageError("phalanx report needs exactly one directory: phalanx report <dir>")
+    markdown = "--markdown" in argv
+    argv = [arg for arg in argv if arg != "--markdown"]
+    if len(argv) != 1 or argv[0].startswith("-"):
+        raise UsageError(
+            "phalanx report needs exactly one directory: phalanx report <dir> [--markdown]"
+        )
+    if markdown:
+        from phalanx.report import results_page
+
+        print(results_page(argv[0]), end="")
+        return 0
     from phalanx.report import report
 
     print(report(argv[0]).table)

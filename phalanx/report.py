@@ -33,6 +33,7 @@ episodes).
 from __future__ import annotations
 
 import json
+import shlex
 import shutil
 from collections import defaultdict
 from dataclasses import dataclass, field
@@ -40,6 +41,7 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
+import yaml
 from omegaconf import OmegaConf
 
 from phalanx.outputs import curve, read_metrics
@@ -189,6 +191,19 @@ def _ignored(key: str) -> bool:
     return any(key == name or key.startswith(name) for name in IGNORED_KEYS if name)
 
 
+def varying_keys(runs: list[Run]) -> list[str]:
+    """The config keys (seed and bookkeeping keys excepted) whose values differ between
+    ``runs``, sorted. A key missing from a run's config (made before the key existed, with the
+    behaviour of its default) agrees with every value: only the runs that hold it can differ."""
+    keys = sorted({key for run in runs for key in run.config})
+    return [
+        key
+        for key in keys
+        if not _ignored(key)
+        and len({repr(run.config[key]) for run in runs if key in run.config}) > 1
+    ]
+
+
 def group_settings(runs: list[Run]) -> dict[str, list[Run]]:
     """Setting label -> its runs (see the module docstring)."""
     by_pair: dict[tuple[str, str], list[Run]] = defaultdict(list)
@@ -196,15 +211,7 @@ def group_settings(runs: list[Run]) -> dict[str, list[Run]]:
         by_pair[(run.summary["env"], run.summary["algo"])].append(run)
     settings: dict[str, list[Run]] = {}
     for (env, algo), pair_runs in by_pair.items():
-        keys = sorted({key for run in pair_runs for key in run.config})
-        # a key missing from a run's config (made before the key existed, with the behaviour
-        # of its default) agrees with every value: only the runs that hold it can differ
-        varying = [
-            key
-            for key in keys
-            if not _ignored(key)
-            and len({repr(run.config[key]) for run in pair_runs if key in run.config}) > 1
-        ]
+        varying = varying_keys(pair_runs)
         for run in pair_runs:
             details = ", ".join(f"{key}={run.config.get(key)}" for key in varying)
             label = f"{env} / {algo}" + (f" ({details})" if details else "")
@@ -550,3 +557,548 @@ def report(root: str | Path) -> Report:
         title = "Where each team goes: visit density (mean over seeds)"
         files["heatmaps"] = plot_heatmaps(heatmaps, root / "report_heatmaps.png", title=title)
     return Report(rows=rows, table=table, files=files)
+
+
+# ``phalanx report <dir> --markdown``: a results page laid out by ``<dir>/sections.yaml``
+
+#: the manifest of :func:`results_page`, in the report directory.
+MANIFEST = "sections.yaml"
+#: what a manifest section may hold (``title`` and ``folders`` are required).
+SECTION_KEYS = ("title", "folders", "text", "fields", "tags", "tag_fields", "against", "algos")
+SECTION_KEYS += ("settings", "yardsticks", "bench")
+#: column headers of the evaluation fields.
+FIELD_LABELS = {
+    "coverage": "coverage",
+    "success_rate": "success rate",
+    "win_rate": "win rate",
+    "alive_ratio": "alive ratio",
+    "return": "return per agent",
+    "steps": "steps",
+}
+#: the hand-written bots, listed after the learners.
+BOTS = ("greedy", "scripted", "random")
+
+
+@dataclass
+class Row:
+    """One row of a results table: a setting of one algorithm and its cells."""
+
+    algo: str
+    env: str = ""
+    keys: dict[str, Any] = field(default_factory=dict)
+    n: int = 0
+    cells: dict[str, tuple[float, float]] = field(default_factory=dict)
+    """Column -> ``(mean, sample std)``; a column a row lacks is printed ``-``."""
+    train_time: tuple[float, float] | None = None
+    runs: list[Run] = field(default_factory=list, repr=False)
+
+
+def _value_order(value: Any) -> tuple:
+    if isinstance(value, (int, float)) and not isinstance(value, bool):
+        return (0, value, "")
+    try:
+        return (0, float(value), "")
+    except (TypeError, ValueError):
+        return (1, 0, str(value))
+
+
+def _algo_order(algos: list[str] | None):
+    """Sort key of an algorithm: the manifest's order, else learners by name, then the bots."""
+
+    def order(algo: str) -> tuple:
+        name = algo.split(" ")[0]
+        if algos and name in algos:
+            return (0, algos.index(name), algo)
+        if name in BOTS:
+            return (2, BOTS.index(name), algo)
+        return (1, 0, algo)
+
+    return order
+
+
+def load_manifest(root: str | Path) -> dict[str, Any]:
+    """``<root>/sections.yaml``, checked: a ``sections`` list of mappings, each with a
+    ``title`` and its ``folders`` (a folder or glob pattern relative to ``root``, or a list)."""
+    path = Path(root) / MANIFEST
+    if not path.is_file():
+        raise ValueError(f"no manifest {str(path)!r}: it lists the sections of the page.")
+    manifest = yaml.safe_load(path.read_text()) or {}
+    sections = manifest.get("sections") if isinstance(manifest, dict) else None
+    if not isinstance(sections, list) or not sections:
+        raise ValueError(f"manifest {str(path)!r} needs a non-empty list 'sections'.")
+    for index, section in enumerate(sections):
+        if not isinstance(section, dict) or "title" not in section or "folders" not in section:
+            raise ValueError(f"section {index} of {str(path)!r} needs a title and its folders.")
+        unknown = sorted(set(section) - set(SECTION_KEYS))
+        if unknown:
+            raise ValueError(
+                f"section {section['title']!r} of {str(path)!r} has unknown keys {unknown}; "
+                f"a section may hold {list(SECTION_KEYS)}."
+            )
+        if isinstance(section["folders"], str):
+            section["folders"] = [section["folders"]]
+    return manifest
+
+
+def section_runs(root: Path, section: dict[str, Any]) -> tuple[list[Run], list[str]]:
+    """The runs of a manifest section (each once) and one ``folder (N runs)`` note per
+    folder pattern; a pattern that matches nothing under ``root`` is a ``ValueError``."""
+    runs: dict[Path, Run] = {}
+    notes = []
+    for pattern in section["folders"]:
+        matches = sorted(path for path in root.glob(str(pattern)) if path.is_dir())
+        if not matches:
+            raise ValueError(
+                f"section {section['title']!r} of {str(root / MANIFEST)!r} reads folder "
+                f"{str(pattern)!r}, which is not under {str(root)!r}."
+            )
+        found = [run for match in matches for run in find_runs(match)]
+        runs.update((run.path, run) for run in found)
+        plural = "run" if len(found) == 1 else "runs"
+        notes.append(f"`{(root / str(pattern)).as_posix()}` ({len(found)} {plural})")
+    return list(runs.values()), notes
+
+
+def _main_field(fields: dict[str, Any]) -> str:
+    return next((name for name in MAIN_FIELDS if name in fields), "return")
+
+
+def _section_fields(runs: list[Run], section: dict[str, Any]) -> list[str]:
+    """The final-evaluation columns: the section's ``fields``, else every field of
+    :data:`FIELDS` that a run has."""
+    if "fields" in section:
+        return [str(name) for name in section["fields"] or []]
+    return [name for name in FIELDS if any(name in run.summary["eval"] for run in runs)]
+
+
+def _tag_columns(runs: list[Run], section: dict[str, Any]) -> list[tuple[str, str]]:
+    """``(tag, field)`` per tag column: the section's ``tags`` (default: every tag), each with
+    its ``tag_fields`` (default: the tag's main field)."""
+    tags = section["tags"] if "tags" in section else sorted({t for r in runs for t in r.tagged})
+    columns = []
+    for tag in tags:
+        fields = next((run.tagged[tag] for run in runs if tag in run.tagged), None)
+        if fields is None:
+            continue
+        for name in section.get("tag_fields") or [_main_field(fields)]:
+            columns.append((str(tag), str(name)))
+    return columns
+
+
+def _tag_header(tag: str, name: str, columns: list[tuple[str, str]]) -> str:
+    return tag if len({field for _, field in columns}) == 1 else f"{tag}: {name}"
+
+
+def section_rows(runs: list[Run], section: dict[str, Any]) -> tuple[list[Row], list[str]]:
+    """One row per setting (env, algo and the values of the keys that vary between that
+    pair's runs; see :func:`varying_keys`), sorted, and the varying keys (``against`` first)."""
+    fields = _section_fields(runs, section)
+    tag_columns = _tag_columns(runs, section)
+    against_key = section.get("against")
+    by_pair: dict[tuple[str, str], list[Run]] = defaultdict(list)
+    for run in runs:
+        by_pair[(run.summary["env"], run.summary["algo"])].append(run)
+    keys: list[str] = [against_key] if against_key else []
+    groups: dict[tuple, list[Run]] = {}
+    for (env, algo), pair_runs in by_pair.items():
+        varying = varying_keys(pair_runs)
+        keys += [key for key in varying if key not in keys]
+        for run in pair_runs:
+            values = tuple((key, run.config.get(key)) for key in varying)
+            groups.setdefault((env, algo, values), []).append(run)
+    rows = []
+    for (env, algo, _), group in groups.items():
+        row = Row(algo=algo, env=env, n=len(group), runs=group)
+        row.keys = {key: group[0].config.get(key, "-") for key in keys}
+        for name in fields:
+            values = [run.summary["eval"][name] for run in group if name in run.summary["eval"]]
+            if values:
+                row.cells[name] = mean_std(values)
+        for tag, name in tag_columns:
+            values = [
+                run.tagged[tag][name]
+                for run in group
+                if tag in run.tagged and name in run.tagged[tag]
+            ]
+            if values:
+                row.cells[f"{tag}: {name}"] = mean_std(values)
+        if all(run.summary.get("frames", 0) > 0 for run in group):
+            times = [run.summary["wall_time_s"] for run in group if "wall_time_s" in run.summary]
+            row.train_time = mean_std(times) if times else None
+        rows.append(row)
+    order = _algo_order(section.get("algos"))
+    rows.sort(
+        key=lambda row: (
+            order(row.algo),
+            row.env,
+            tuple(_value_order(row.keys[key]) for key in keys),
+        )
+    )
+    return rows, keys
+
+
+def yardstick_rows(root: Path, section: dict[str, Any], runs: list[Run]) -> tuple[list[Row], str]:
+    """Rows of the bots in the section's ``yardsticks`` files (``bench/zero_shot.py`` output:
+    per bot label and shape the coverage of each run's episodes), pooled over the files, each
+    shape under the tag column ``zs_<shape>`` (or ``<shape>``); and the command that made them."""
+    pattern = str(section["yardsticks"])
+    paths = sorted(root.glob(pattern))
+    if not paths:
+        raise ValueError(
+            f"section {section['title']!r} of {str(root / MANIFEST)!r} reads yardsticks "
+            f"{pattern!r}, which match no file under {str(root)!r}."
+        )
+    columns = {tag: name for tag, name in _tag_columns(runs, section)}
+    pooled: dict[str, dict[str, list[float]]] = defaultdict(lambda: defaultdict(list))
+    commands = []
+    for path in paths:
+        data = json.loads(path.read_text())
+        for label, shapes in data["coverage"].items():
+            if label.split(" ")[0] not in BOTS:
+                continue
+            for shape, stats in shapes.items():
+                tag = next((t for t in (f"zs_{shape}", shape) if t in columns), None)
+                if tag is not None and columns[tag] == "coverage":
+                    pooled[label][tag].extend(stats["runs"])
+        command = (
+            f"python bench/zero_shot.py <runs> --episodes {data['episodes']} "
+            f"--size {data['size']} --max-steps {data['max_steps']} "
+            f"--thin {' '.join(data['thin'])} --thick {' '.join(data['thick'])}"
+        )
+        if command not in commands:
+            commands.append(command)
+    rows = []
+    for label, by_tag in pooled.items():
+        algo, _, options = label.partition(" ")
+        row = Row(algo=f"{algo} ({options})" if options else algo)
+        row.cells = {f"{tag}: coverage": mean_std(values) for tag, values in by_tag.items()}
+        row.n = max(len(values) for values in by_tag.values())
+        rows.append(row)
+    rows.sort(key=lambda row: _algo_order(section.get("algos"))(row.algo))
+    landmarks = data.get("landmarks", {})
+    note = (
+        f"Bot rows: each bot played on the evaluation episodes of the runs given to "
+        f"`{'`, `'.join(commands)}` (its output `{pattern}`)."
+    )
+    if landmarks:
+        counts = ", ".join(f"{shape} {count}" for shape, count in landmarks.items())
+        note += f" Agents per shape, one per landmark: {counts}."
+    return rows, note
+
+
+def _learner_label(label: str) -> bool:
+    """Whether a ``bench/zero_shot.py`` label names a learner evaluated as trained: not a
+    bot, and no ``--set`` change (a dotted ``key=value``) appended."""
+    algo, *options = label.split(" ")
+    return algo not in BOTS and not any("." in option.split("=")[0] for option in options)
+
+
+def bench_cells(root: Path, section: dict[str, Any], runs: list[Run], rows: list[Row]) -> str:
+    """Take the zero-shot tag cells of learner rows from the section's ``bench`` files
+    (``bench/zero_shot.py`` output, which records every run's coverage per shape) instead of
+    the runs' ``eval_<tag>.json``: each file covers the runs of the folder it lies in, which
+    must be the runs of one row, with as many values per shape as the row has runs. Returns
+    the note naming the folders whose rows were read so."""
+    pattern = str(section["bench"])
+    paths = sorted(root.glob(pattern))
+    if not paths:
+        raise ValueError(
+            f"section {section['title']!r} of {str(root / MANIFEST)!r} reads bench files "
+            f"{pattern!r}, which match no file under {str(root)!r}."
+        )
+    columns = {tag for tag, name in _tag_columns(runs, section) if name == "coverage"}
+    by_folder: dict[Path, dict[str, list[float]]] = defaultdict(lambda: defaultdict(list))
+    for path in paths:
+        coverage = json.loads(path.read_text())["coverage"]
+        for label, shapes in coverage.items():
+            if _learner_label(label):
+                for shape, stats in shapes.items():
+                    by_folder[path.parent][shape].extend(stats["runs"])
+    read = []
+    for folder, shapes in by_folder.items():
+        owners = [row for row in rows if any(folder in run.path.parents for run in row.runs)]
+        if len(owners) != 1 or any(folder not in run.path.parents for run in owners[0].runs):
+            raise ValueError(
+                f"section {section['title']!r}: the bench files of {str(folder)!r} must cover "
+                "the runs of exactly one row."
+            )
+        row = owners[0]
+        for shape, values in shapes.items():
+            tag = next((t for t in (f"zs_{shape}", shape) if t in columns), None)
+            if tag is None:
+                continue
+            if len(values) != row.n:
+                raise ValueError(
+                    f"section {section['title']!r}: the bench files of {str(folder)!r} hold "
+                    f"{len(values)} values for {shape!r}, the row has {row.n} runs."
+                )
+            row.cells[f"{tag}: coverage"] = mean_std(values)
+        read.append(folder)
+    names = ", ".join(f"`{folder.relative_to(root).as_posix()}`" for folder in sorted(read))
+    return (
+        f"The zero-shot columns of the rows from {names} are read from the `bench/zero_shot.py` "
+        f"output in those folders (`{pattern}`), which records each run's coverage per shape."
+    )
+
+
+#: overrides left out of the derived commands: they change only what a run saves or prints.
+SAVE_ONLY_KEYS = ("train.final_replay", "train.checkpoint_every", "train.progress", "eval.gif")
+SAVE_ONLY_KEYS += ("logger.",)
+
+
+def _read_overrides(run: Run) -> dict[str, str] | None:
+    """The run's Hydra overrides (``.hydra/overrides.yaml``) as key -> value, save-only keys
+    (:data:`SAVE_ONLY_KEYS`) left out; ``None`` when the run recorded none."""
+    path = run.path / ".hydra" / "overrides.yaml"
+    if not path.is_file():
+        return None
+    items = {}
+    for item in yaml.safe_load(path.read_text()) or []:
+        key, _, value = str(item).partition("=")
+        if not any(key == name or key.startswith(name) for name in SAVE_ONLY_KEYS):
+            items[key] = value
+    return items
+
+
+def _override_value(value: Any) -> str | None:
+    """A config value as an override value (``None`` for lists and mappings)."""
+    if isinstance(value, bool):
+        return "true" if value else "false"
+    if value is None:
+        return "null"
+    if isinstance(value, (tuple, list, dict)):
+        return None
+    return f"{value:g}" if isinstance(value, float) else str(value)
+
+
+def _sweep_commands(items: list[dict[str, str]], keys: list[str], order) -> list[str]:
+    """Fewest ``phalanx train [-m]`` command lines whose sweeps make exactly ``items`` (each
+    the override values of a run with the override keys ``keys``)."""
+    values = {
+        key: sorted({item[key] for item in items}, key=lambda v, k=key: order(k, v)) for key in keys
+    }
+    varying = [key for key in keys if len(values[key]) > 1]
+    distinct = {tuple(item[key] for key in keys) for item in items}
+    product = int(np.prod([len(values[key]) for key in varying])) if varying else 1
+    sweepable = all(
+        not any(char in value for char in ",[]{}()") for key in varying for value in values[key]
+    )
+    if len(distinct) == product and sweepable:
+        parts = [shlex.quote(f"{key}={','.join(values[key])}") for key in keys]
+        return [" ".join(["phalanx train", *(["-m"] if varying else []), *parts])]
+    best: list[str] | None = None
+    for key in varying:
+        split = [
+            _sweep_commands([item for item in items if item[key] == value], keys, order)
+            for value in values[key]
+        ]
+        commands = [command for part in split for command in part]
+        if best is None or len(commands) < len(best):
+            best = commands
+    return best or []
+
+
+def section_commands(runs: list[Run], algos: list[str] | None = None) -> list[str]:
+    """The training commands of ``runs``, from the Hydra overrides each run recorded
+    (``.hydra/overrides.yaml``; save-only keys left out). A key that some runs override and
+    another run with the same config-group choices (``algo=``, ``env=``, ...) does not is given
+    that run's value from its ``config.yaml`` (where it has the key), so that runs made with
+    the defaults join the sweeps of the others; runs with the same
+    keys are then one ``-m`` sweep where their values form a full grid, else as few sweeps as
+    make them. For runs without recorded overrides, one comment line naming the config keys
+    that differ between them."""
+    algo_order = _algo_order(algos)
+
+    def order(key: str, value: str) -> tuple:
+        return algo_order(value) if key == "algo" else _value_order(value)
+
+    recorded: list[tuple[Run, dict[str, str]]] = []
+    unrecorded = []
+    for run in runs:
+        overrides = _read_overrides(run)
+        if overrides is None:
+            unrecorded.append(run)
+        else:
+            recorded.append((run, overrides))
+    # config-group choices (``algo=``, ``env=``, ``experiment=``: keys no config holds) first
+    groups = {key for run, items in recorded for key in items if key not in run.config}
+    first_seen = list(dict.fromkeys(key for _, items in recorded for key in items))
+    key_order = sorted(
+        first_seen,
+        key=lambda k: (k not in groups, k in ("seed", "threads"), first_seen.index(k)),
+    )
+    by_choice: dict[tuple, list[tuple[Run, dict[str, str]]]] = defaultdict(list)
+    for run, items in recorded:
+        by_choice[tuple(sorted((k, v) for k, v in items.items() if k in groups))].append(
+            (run, items)
+        )
+    for members in by_choice.values():
+        keys = [key for key in key_order if any(key in items for _, items in members)]
+        for run, items in members:
+            for key in keys:
+                if key not in items and key in run.config:
+                    value = _override_value(run.config[key])
+                    if value is not None:
+                        items[key] = value
+    by_keys: dict[frozenset[str], list[dict[str, str]]] = {}
+    for _, items in recorded:
+        by_keys.setdefault(frozenset(items), []).append(items)
+    commands = []
+    for keys, items in by_keys.items():
+        commands += _sweep_commands(items, [key for key in key_order if key in keys], order)
+    if unrecorded:
+        varying = ["seed", *varying_keys(unrecorded)]
+        spread = "; ".join(
+            f"{key}={_distinct((run.config.get(key) for run in unrecorded), ',')}"
+            for key in varying
+        )
+        commands.append(
+            f"# {len(unrecorded)} runs without recorded overrides; they differ in: {spread}"
+        )
+    return commands
+
+
+def _distinct(values, sep: str = "/") -> str:
+    found = sorted({value for value in values if value is not None}, key=_value_order)
+    return sep.join(str(value) for value in found)
+
+
+def _column_notes(runs: list[Run], fields: list[str], tag_columns: list[tuple[str, str]]) -> str:
+    """Where each column's numbers come from, with the episode counts the runs recorded."""
+    notes = []
+    if fields:
+        episodes = _distinct(run.config.get("eval.final_episodes") for run in runs)
+        opponent = _distinct(run.config.get("eval.opponent") for run in runs)
+        notes.append(
+            f"{', '.join(FIELD_LABELS.get(name, name) for name in fields)}: the final "
+            "evaluation at the end of training, on the training env"
+            + (f" against `eval.opponent={opponent}`" if opponent else "")
+            + (f", {episodes} episodes per run" if episodes else "")
+        )
+    by_tag: dict[str, list[str]] = defaultdict(list)
+    for tag, name in tag_columns:
+        by_tag[tag].append(name)
+    groups: dict[str, list[str]] = defaultdict(list)
+    for tag, names in by_tag.items():
+        tagged = [run for run in runs if tag in run.tagged]
+        episodes = _distinct(
+            int(run.tagged[tag]["episodes"]) for run in tagged if "episodes" in run.tagged[tag]
+        )
+        what = " and ".join(FIELD_LABELS.get(name, name) for name in names)
+        if tagged and all(
+            tag in {str(shape) for shape in run.config.get("eval.zero_shot", ())} for run in tagged
+        ):
+            keys = sorted({key for run in tagged for key in run.config})
+            changes = " ".join(
+                f"env.{key.removeprefix('eval.zero_shot_env.')}="
+                + (_distinct(_override_value(run.config.get(key)) for run in tagged) or "null")
+                for key in keys
+                if key.startswith("eval.zero_shot_env.")
+            )
+            source = (
+                f"{what} zero-shot on the shape named by the column, evaluated at the end of "
+                f"training (`eval.zero_shot`) with `{changes}`"
+            )
+        else:
+            source = (
+                f"{what} of the run's `eval_<column>.json` (`phalanx evaluate ... tag=<column>`)"
+            )
+        groups[source + (f", {episodes} episodes per run" if episodes else "")].append(tag)
+    for description, tags in groups.items():
+        notes.append(f"{', '.join(tags)}: {description}")
+    return "Columns: " + "; ".join(notes) + "." if notes else ""
+
+
+def _settings_line(runs: list[Run], keys: list[str]) -> str:
+    """``key=value`` of each config key in ``keys`` over ``runs`` (``a/b`` where they differ;
+    keys no run has are left out)."""
+    found = []
+    for key in keys:
+        values = _distinct(_format_value(run.config[key]) for run in runs if key in run.config)
+        if values:
+            found.append(f"`{key}={values}`")
+    if not found:
+        return ""
+    differ = any("/" in item for item in found)
+    return (
+        "Settings: "
+        + ", ".join(found)
+        + (" (a/b: the values differ between runs)." if differ else ".")
+    )
+
+
+def _format(stats: tuple[float, float] | None, digits: int = 2) -> str:
+    if stats is None:
+        return "-"
+    mean, std = stats
+    return f"{mean:.{digits}f} ± {std:.{digits}f}"
+
+
+def _format_value(value: Any) -> str:
+    if isinstance(value, float):
+        return f"{value:g}"
+    return "null" if value is None else str(value)
+
+
+def section_markdown(root: Path, section: dict[str, Any]) -> str:
+    """One section of the page: title, text, table, column notes, folders and commands."""
+    runs, folder_notes = section_runs(root, section)
+    rows, keys = section_rows(runs, section)
+    fields = _section_fields(runs, section)
+    tag_columns = _tag_columns(runs, section)
+    notes = [_settings_line(runs, section.get("settings") or [])]
+    notes.append(_column_notes(runs, fields, tag_columns))
+    if section.get("bench"):
+        notes.append(bench_cells(root, section, runs, rows))
+    if section.get("yardsticks"):
+        bots, note = yardstick_rows(root, section, runs)
+        rows += bots
+        notes.append(note)
+    envs = sorted({row.env for row in rows if row.env})
+    header = ["algo", *(["env"] if len(envs) > 1 else []), *(f"`{key}`" for key in keys), "n"]
+    header += [FIELD_LABELS.get(name, name) for name in fields]
+    header += [_tag_header(tag, name, tag_columns) for tag, name in tag_columns]
+    header.append("train time (s)")
+    lines = ["| " + " | ".join(header) + " |", "|" + "---|" * len(header)]
+    for row in rows:
+        cells = [row.algo, *([row.env or "-"] if len(envs) > 1 else [])]
+        cells += [_format_value(row.keys[key]) if row.keys else "-" for key in keys]
+        cells.append(str(row.n))
+        cells += [_format(row.cells.get(name)) for name in fields]
+        cells += [_format(row.cells.get(f"{tag}: {name}")) for tag, name in tag_columns]
+        cells.append(_format(row.train_time, 0))
+        lines.append("| " + " | ".join(cells) + " |")
+    commands = section_commands(runs, section.get("algos"))
+    parts = [f"## {section['title']}"]
+    if section.get("text"):
+        parts.append(" ".join(str(section["text"]).split()))
+    parts.append("\n".join(lines))
+    parts += [note for note in notes if note]
+    parts.append(f"Runs: {', '.join(folder_notes)}, trained with:")
+    parts.append("```bash\n" + "\n".join(commands) + "\n```")
+    return "\n\n".join(parts)
+
+
+def results_page(root: str | Path) -> str:
+    """The markdown results page of the runs under ``root`` (``phalanx report <root>
+    --markdown``): an opening paragraph, then one section per entry of ``<root>/sections.yaml``
+    (:func:`load_manifest`), every number computed from the run files; writes nothing."""
+    root = Path(root)
+    run_dirs(root)
+    manifest = load_manifest(root)
+    shown = root.as_posix().rstrip("/") + "/"
+    intro = " ".join(str(manifest.get("intro", "")).split())
+    opening = (
+        (intro + " " if intro else "")
+        + f"This page is generated from the run files archived in `{shown}` (each run's "
+        "`summary.json`, `config.yaml`, `eval_<tag>.json` and recorded Hydra overrides), laid "
+        f"out by `{shown}{MANIFEST}`; regenerate it with `phalanx report {shown} --markdown > "
+        "RESULTS.md` instead of editing it. Each row is one setting: n runs (seeds), each cell "
+        "the mean ± sample standard deviation over them, train time the training wall-clock "
+        "seconds (`wall_time_s`). Under each table are the commands that trained its runs, "
+        "rebuilt from the overrides they recorded; each run's `config.yaml` holds its full "
+        "resolved configuration."
+    )
+    sections = [section_markdown(root, section) for section in manifest["sections"]]
+    title = manifest.get("title", "Results")
+    return "\n\n".join([f"# {title}", opening, *sections]) + "\n"

@@ -18,6 +18,7 @@ from phalanx.report import (
     plot_against,
     plot_distributions,
     report,
+    results_page,
     step_band,
     step_curves,
     visit_maps,
@@ -266,3 +267,105 @@ def test_archive_inside_its_source_is_one_sentence(tmp_path: Path, capsys) -> No
     assert "lies inside" in capsys.readouterr().err
     assert main(["archive", str(tmp_path)]) == 2
     assert "needs a run or multirun directory and a destination" in capsys.readouterr().err
+
+
+MANIFEST = """\
+title: Test results
+intro: Fake runs of two algorithms.
+sections:
+  - title: Coverage against the view radius
+    folders: sweep
+    text: >-
+      What the table shows,
+      in two lines.
+    against: env.view_radius
+    tags: [x]
+  - title: One setting from a glob
+    folders: ["sweep/[0-2]"]
+    fields: [coverage]
+    tags: []
+    settings: [env.view_radius]
+"""
+
+
+def _fake_results(root: Path) -> None:
+    """A results folder: one sweep of fake runs that recorded their Hydra overrides (as
+    ``phalanx archive`` keeps them) and the manifest :data:`MANIFEST`."""
+    values = {
+        ("mapf_dqn", 3): [0.5, 0.7, 0.9],
+        ("mapf_dqn", 5): [0.8, 0.8, 0.8],
+        ("random", 3): [0.1, 0.3, 0.2],
+    }
+    _fake_sweep(root / "sweep", values)
+    job = 0
+    for (algo, view), coverages in values.items():
+        for seed in range(len(coverages)):
+            hydra = root / "sweep" / str(job) / ".hydra"
+            hydra.mkdir()
+            overrides = ["env=formation", f"algo={algo}", f"env.view_radius={view}", f"seed={seed}"]
+            (hydra / "overrides.yaml").write_text("".join(f"- {item}\n" for item in overrides))
+            job += 1
+    (root / "sections.yaml").write_text(MANIFEST)
+
+
+def test_markdown_page_of_a_manifest(tmp_path: Path, capsys) -> None:
+    _fake_results(tmp_path)
+    page = results_page(tmp_path)
+    lines = page.splitlines()
+    assert lines[0] == "# Test results"
+    assert lines[2].startswith("Fake runs of two algorithms. This page is generated")
+    assert f"phalanx report {tmp_path.as_posix()}/ --markdown > RESULTS.md" in lines[2]
+    assert "## Coverage against the view radius" in lines
+    assert "What the table shows, in two lines." in lines
+    columns = (
+        "algo | `env.view_radius` | n | coverage | return per agent | steps | x | train time (s)"
+    )
+    assert f"| {columns} |" in lines
+    # mean ± sample std over the seeds, n, learners before the random policy
+    rows = [line for line in lines if line.startswith(("| mapf_dqn", "| random"))]
+    assert rows[:3] == [
+        "| mapf_dqn | 3 | 3 | 0.70 ± 0.20 | 1.40 ± 0.40 | 50.00 ± 0.00 | 0.35 ± 0.10 | 11 ± 1 |",
+        "| mapf_dqn | 5 | 3 | 0.80 ± 0.00 | 1.60 ± 0.00 | 50.00 ± 0.00 | 0.40 ± 0.00 | 11 ± 1 |",
+        "| random | 3 | 3 | 0.20 ± 0.10 | 0.40 ± 0.20 | 50.00 ± 0.00 | 0.10 ± 0.05 | 11 ± 1 |",
+    ]
+    # the commands, rebuilt from the recorded overrides: one sweep per full grid
+    assert "phalanx train -m env=formation algo=mapf_dqn env.view_radius=3,5 seed=0,1,2" in lines
+    assert "phalanx train -m env=formation algo=random env.view_radius=3 seed=0,1,2" in lines
+    # a section may read a subset of a folder (a glob): one setting, its own command
+    second = page.split("## One setting from a glob", 1)[1].splitlines()
+    assert "| algo | n | coverage | train time (s) |" in second
+    assert "| mapf_dqn | 3 | 0.70 ± 0.20 | 11 ± 1 |" in second
+    assert "Settings: `env.view_radius=3`." in second
+    assert "phalanx train -m env=formation algo=mapf_dqn env.view_radius=3 seed=0,1,2" in second
+    assert not list(tmp_path.glob("report*")) and not (tmp_path / "marl_eval.json").exists()
+    assert main(["report", "--markdown", str(tmp_path)]) == 0
+    assert capsys.readouterr().out == page
+
+
+def test_markdown_page_names_the_keys_of_runs_without_overrides(tmp_path: Path) -> None:
+    _fake_results(tmp_path)
+    for path in (tmp_path / "sweep").glob("[0-2]/.hydra/overrides.yaml"):
+        path.unlink()
+    second = results_page(tmp_path).split("## One setting from a glob", 1)[1]
+    assert "# 3 runs without recorded overrides; they differ in: seed=0,1,2" in second
+
+
+def test_markdown_page_errors_are_one_sentence(tmp_path: Path, capsys) -> None:
+    (tmp_path / "sections.yaml").write_text(MANIFEST)
+    assert main(["report", str(tmp_path), "--markdown"]) == 2  # no run at all
+    assert "no run (a folder with summary.json) found" in capsys.readouterr().err
+    _fake_results(tmp_path / "results")
+    manifest = tmp_path / "results" / "sections.yaml"
+    manifest.write_text(MANIFEST.replace("folders: sweep", "folders: [sweep, lost]"))
+    with pytest.raises(ValueError, match="reads folder 'lost', which is not under"):
+        results_page(tmp_path / "results")
+    assert main(["report", str(tmp_path / "results"), "--markdown"]) == 2
+    err = capsys.readouterr().err
+    assert err.startswith("phalanx report: error: section 'Coverage against the view radius'")
+    assert len(err.strip().splitlines()) == 1
+    manifest.unlink()
+    with pytest.raises(ValueError, match="no manifest"):
+        results_page(tmp_path / "results")
+    manifest.write_text("sections:\n  - title: x\n    folders: sweep\n    colour: red\n")
+    with pytest.raises(ValueError, match="unknown keys \\['colour'\\]"):
+        results_page(tmp_path / "results")

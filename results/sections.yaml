@@ -1,0 +1,108 @@
+# The sections of RESULTS.md: `phalanx report results/ --markdown > RESULTS.md`.
+# Each section: title, folders (folders or glob patterns under results/), text (what the table
+# shows), and optionally fields (final-evaluation fields), tags (eval_<tag>.json columns),
+# tag_fields (the fields of each tag; default its main one), against (the config key the rows
+# are laid out by), algos (row order; default learners by name, then the bots), settings
+# (config keys printed with their values), yardsticks (bench/zero_shot.py output whose bot rows
+# join the table), bench (bench/zero_shot.py output that the learner rows' zero-shot columns
+# are read from, for the folders holding it).
+title: Results
+intro: >-
+  What Phalanx's learners reach at CPU scale on its two environments, pattern formation
+  (teams of agents take the landmarks of a pattern) and battle (two teams fight), next to
+  hand-written bots (`greedy`, `scripted`) and a random policy (`random`), none of which
+  trains.
+sections:
+  - title: "Pattern formation: MAPF-DQN against the baselines"
+    folders: ch5
+    text: >-
+      Every method trained with the formation quick preset on random patterns and evaluated on
+      unseen random patterns of the training size, then zero-shot on five named shapes on a
+      larger grid with one agent per landmark. `mapf_dqn` gives each agent its own network,
+      with one shared replay memory and an averaged target network; `centralized` is one
+      joint network per team; `maddpg` has per-agent Gumbel-softmax actors and a central
+      critic. Coverage is the fraction of the landmarks taken by an agent at the episode end;
+      success, the share of episodes whose coverage reaches `env.success_threshold`.
+    algos: [mapf_dqn, centralized, maddpg, greedy, random]
+    fields: [coverage, success_rate, return]
+    tags: [x, o, house, dolphin, mandala]
+    settings: [env.height, env.width, env.n_landmarks, env.view_radius, env.max_steps,
+               env.team_reward, env.approach_reward, env.success_threshold, train.total_frames]
+
+  - title: "Pattern formation: zero-shot coverage of thin and thick shapes"
+    folders: [main_job, main_job_explore, main_job_unreachable, main_job_up64, ddqn_search,
+              ddqn_reachable, ddqn_reachable_60]
+    text: >-
+      The default learner (`phalanx train`: `mapf_dqn` on formation) and a parameter-shared
+      Double DQN (`algo=ddqn`), trained on random patterns and evaluated zero-shot on two thin
+      spirals and two thick letters on a larger grid, one agent per landmark, by
+      `bench/zero_shot.py` (command below the table). The rows differ in what an agent that
+      sees no reachable free landmark does (`algo.exploration.empty_view`): `explore` takes
+      the greedy bot's exploring move when no free landmark is in view, `explore_unreachable`
+      also when no path inside the view reaches the landmarks it sees, and `search` instead
+      walks the shortest path through its own memory of the episode to the nearest remembered
+      free landmark or never-seen cell; and in the optimizer steps per iteration
+      (`algo.updates_per_batch`). The bots play the same episodes; `greedy (search=True)` is
+      the greedy bot with the same memory.
+    algos: [mapf_dqn, ddqn, greedy, random]
+    fields: [coverage]
+    tags: [zs_spiral, zs_spiral2, zs_letter_f, zs_letter_e]
+    bench: "*/bench_zero_shot*.json"
+    yardsticks: main_job/bench_zero_shot_s?.json
+    settings: [env.height, env.width, env.n_landmarks, env.view_radius, env.approach_reward,
+               algo.lr, algo.target_update_interval, train.total_frames]
+
+  - title: "Battle: the quick preset against the bots and a DQN team"
+    folders: battle
+    text: >-
+      Red teams trained with the battle quick preset's curriculum (`opponent_schedule`:
+      self-play, then the scripted bot in part of the sub-envs, then the scripted and the
+      random bot), evaluated by `python bench/battle_table.py <runs> --opponents random
+      scripted dqn`: against the random bot, the scripted bot, and the `dqn` run of the same
+      seed (playing blue with its own blue team; for the `dqn` rows that is their own blue
+      side). Win rate is the share of episodes red wins; alive ratio is red's living agents
+      over blue's at the episode end.
+    algos: [dueling_ddqn, dqn]
+    fields: [win_rate, alive_ratio]
+    tags: [vs_random, vs_scripted, vs_dqn]
+    tag_fields: [win_rate]
+    settings: [env.n_per_team, env.height, env.width, env.view_radius, env.max_steps,
+               train.total_frames]
+
+  - title: "Pattern formation: coverage against the view radius"
+    folders: [k, "teams/*_t1_*"]
+    text: >-
+      Every method of the first section at each view radius `env.view_radius`, with one
+      team. These runs share a preset that differs from the first section's: no approach term
+      (`env.approach_reward`), the learners act by their own policy alone, without an
+      exploring walk (`algo.exploration.empty_view=policy`), and `mapf_dqn` has a higher
+      learning rate and a shorter target interval (see the commands). The runs at the
+      preset's own view radius are the one-team runs of the next section.
+    against: env.view_radius
+    algos: [mapf_dqn, centralized, maddpg, greedy, random]
+    fields: [coverage, success_rate, return]
+    settings: [env.height, env.width, env.n_landmarks, env.n_teams, env.max_steps,
+               env.approach_reward, train.total_frames]
+
+  - title: "Pattern formation: several teams"
+    folders: teams
+    text: >-
+      The landmarks of each random pattern are split between `env.n_teams` teams by position,
+      with one agent per landmark; each team learns its own policy, and an agent also sees the
+      other teams' agents and free landmarks. Same preset as the view-radius section.
+    against: env.n_teams
+    algos: [mapf_dqn, centralized, maddpg, greedy, random]
+    fields: [coverage, success_rate, return]
+    settings: [env.height, env.width, env.n_landmarks, env.view_radius, env.max_steps,
+               env.approach_reward, train.total_frames]
+
+  - title: "Pattern formation: several teams with a wide view"
+    folders: k6
+    text: >-
+      The several-teams setting for `mapf_dqn` and the bots, with a wider view
+      (`env.view_radius` in the settings below).
+    against: env.n_teams
+    algos: [mapf_dqn, greedy, random]
+    fields: [coverage, success_rate, return]
+    settings: [env.height, env.width, env.n_landmarks, env.view_radius, env.max_steps,
+               env.approach_reward, train.total_frames]
