@@ -18,7 +18,8 @@ import time
 import torch
 from phalanx.collectors import make_collector
 from phalanx.envs.formation import FormationEnv
-from phalanx.losses import ALGOS
+
+from phalanx.algorithms import ALGOS
 
 
 def main() -> None:

@@ -26,7 +26,8 @@ import time
 import torch
 from phalanx.collectors import make_collector
 from phalanx.envs.formation import FormationEnv
-from phalanx.losses import MADDPGConfig
+
+from phalanx.algorithms import MADDPGConfig
 
 
 def rss_mb() -> float:

@@ -1,10 +1,9 @@
 """Zero-shot coverage of formation runs on unseen thin and thick shapes (prints JSON; not a test).
 
 Every run directory is evaluated with ``phalanx evaluate`` (:func:`phalanx.evaluate.evaluate_run`)
-on each shape at 40x40 with one agent per landmark and 200 steps (the targets of issue 3), and
-the ``random`` and ``greedy`` yardsticks (and, for reference, the greedy bot with
-``reachable_only`` and with ``search``, the view memory of the main job) play the
-same episodes: for each run they are seeded
+on each shape at 40x40 with one agent per landmark and 200 steps, and the ``random`` and
+``greedy`` yardsticks (and, for reference, the greedy bot with ``reachable_only`` and with the
+``search`` assist, the main job's view memory) play the same episodes: for each run they are seeded
 like that run's evaluation env (``seed + eval.seed_offset``), so every algorithm meets the same
 spawns. Runs are grouped by their ``algo_name`` plus a label of the settings that differ (e.g.
 ``team_reward``); the output holds per shape the mean and sample std over runs of each group's
@@ -12,7 +11,7 @@ coverage (``runs`` lists the per-run values).
 
     python bench/zero_shot.py runs/a runs/b runs/c
     python bench/zero_shot.py multirun/<date>/* --episodes 8 --thin spiral spiral2 --thick letter_f
-    python bench/zero_shot.py runs/a --set algo.exploration.empty_view=explore
+    python bench/zero_shot.py runs/a --set assist=explore
 """
 
 from __future__ import annotations
@@ -26,8 +25,9 @@ from pathlib import Path
 import torch
 from omegaconf import OmegaConf
 from phalanx.envs.formation import FormationEnv
-from phalanx.losses import ALGOS
+from phalanx.modules.assist import make_assist
 
+from phalanx.algorithms import ALGOS
 from phalanx.config import load
 from phalanx.evaluate import evaluate_run
 from phalanx.evaluation import run_episodes
@@ -35,12 +35,12 @@ from phalanx.train import zero_shot_tag
 
 THIN = ("spiral", "spiral2")
 THICK = ("letter_f", "letter_e")
-#: label -> (algo, config values) of the bots that play the same episodes.
+#: label -> (algo, config values, assist) of the bots that play the same episodes.
 YARDSTICKS = {
-    "random": ("random", {}),
-    "greedy": ("greedy", {}),
-    "greedy reachable_only=True": ("greedy", {"reachable_only": True}),
-    "greedy search=True": ("greedy", {"search": True}),
+    "random": ("random", {}, "none"),
+    "greedy": ("greedy", {}, "none"),
+    "greedy reachable_only=True": ("greedy", {"reachable_only": True}, "none"),
+    "greedy + search assist": ("greedy", {"reachable_only": True}, "search"),
 }
 LABEL_KEYS = ("env.team_reward", "env.history", "env.history_frames", "algo.mode", "algo.recurrent")
 
@@ -86,9 +86,9 @@ def yardstick(name: str, shape: str, *, seed: int, args: argparse.Namespace, vie
         history=True,
         seed=seed,
     )
-    algo, values = YARDSTICKS[name]
-    config = ALGOS[algo](**values)
-    policy = config.build(env=env, group="team0", seed=seed).policy(explore=False)
+    algo, values, assist = YARDSTICKS[name]
+    bot = ALGOS[algo](**values).build(env=env, group="team0", seed=seed).policy(explore=False)
+    policy = make_assist(bot, kind=assist, env=env, group="team0")
     fields, _ = run_episodes(env, policy, args.episodes, max_steps=args.max_steps)
     return fields["coverage"]
 
@@ -115,7 +115,7 @@ def main() -> None:
         nargs="*",
         default=[],
         metavar="KEY=VALUE",
-        help="extra phalanx evaluate overrides, e.g. algo.exploration.empty_view=explore",
+        help="extra phalanx evaluate overrides, e.g. assist=explore",
     )
     args = parser.parse_args()
     torch.set_num_threads(1)

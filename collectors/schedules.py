@@ -71,12 +71,6 @@ class ExplorationConfig:
     """Epsilon at each breakpoint; ``linear`` uses the first and last, ``constant`` the first."""
     eval_epsilon: float = 0.0
     """Epsilon of the deterministic evaluation policy (0 = greedy)."""
-    empty_view: str = "policy"
-    """Formation, DQN family: ``policy`` (the learned policy acts everywhere), ``explore``
-    (an agent that neither stands on nor sees a free landmark of its team takes the greedy
-    bot's exploring move instead: :class:`phalanx.modules.greedy.EmptyViewExplorer`) or
-    ``explore_unreachable`` (also when no path inside its view leads to the free landmarks it
-    sees, e.g. behind a wall of committed agents), in training and evaluation alike."""
 
     def build(self) -> PiecewiseLinearSchedule:
         """The schedule ``frames_seen -> epsilon``."""

@@ -1,15 +1,11 @@
-# Root config of `phalanx train`: schema `phalanx_config` (phalanx/config.py), then the groups.
-# `experiment_env/<experiment>_<env>.yaml` and `experiment_algo/<experiment>_<algo>.yaml`
-# (both optional) specialize a preset for one env and one algorithm;
-# `experiment_env_algo/<experiment>_<env>_<algo>.yaml` (optional, last) for one pair.
+# Root config of `phalanx train`: the schema `phalanx_config` (phalanx/config.py), the env and
+# the algorithm, then one experiment preset (its `sections` hold its env- and algorithm-specific
+# values). `phalanx train --cfg job` shows where every value comes from.
 defaults:
   - phalanx_config
   - env: formation
   - algo: mapf_dqn
   - experiment: quick
-  - optional experiment_env: ${experiment}_${env}
-  - optional experiment_algo: ${experiment}_${algo}
-  - optional experiment_env_algo: ${experiment}_${env}_${algo}
   - _self_
 
 hydra:

@@ -280,7 +280,13 @@ class PettingZooConfig(EnvConfig):
     parallel: bool = False
     """Run the ``num_envs`` copies in worker processes instead of one after the other."""
     extra: dict[str, Any] = field(
-        default_factory=lambda: {"height": 12, "width": 12, "n_per_team": 4, "view_radius": 3}
+        default_factory=lambda: {
+            "height": 12,
+            "width": 12,
+            "n_per_team": 4,
+            "view_radius": 3,
+            "max_steps": 100,
+        }
     )
     """Keyword arguments for the callable."""
 

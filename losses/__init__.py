@@ -1,45 +1,15 @@
-"""The DQN family, CTDT, MAPF-DQN and the chapter-5 baselines (centralized, discrete MADDPG) as
-:class:`GroupLearner` s, and the ``ALGOS`` registry."""
+"""Loss modules: torchrl's ``DQNLoss`` and ``DDPGLoss`` keyed for a group's agent or team
+transitions, and the MAPF-DQN target network (the agents' mean). The algorithms that train with
+them are in :mod:`phalanx.algorithms`."""
 
-from phalanx.losses.algos import (
-    ALGOS,
-    CTDTConfig,
-    DDQNConfig,
-    DQNConfig,
-    DuelingDDQNConfig,
-    DuelingDQNConfig,
-    GreedyConfig,
-    MAPFDQNConfig,
-    RandomConfig,
-    ScriptedConfig,
-    group_dims,
-)
-from phalanx.losses.centralized import CentralizedConfig
-from phalanx.losses.ctdt import decentralized_actor
-from phalanx.losses.learner import AgentMeanHardUpdate, FixedPolicyLearner, GroupLearner, QLearner
-from phalanx.losses.maddpg import MADDPGConfig, MADDPGLearner
-
-# the baselines import the DQN configs from ``algos``, so they join its registry here
-ALGOS.update({config.name: config for config in (CentralizedConfig, MADDPGConfig)})
+from phalanx.losses.dqn import agent_value_network, make_dqn_loss
+from phalanx.losses.maddpg import make_maddpg_loss
+from phalanx.losses.targets import AgentMeanHardUpdate, agent_mean
 
 __all__ = [
-    "ALGOS",
     "AgentMeanHardUpdate",
-    "CTDTConfig",
-    "CentralizedConfig",
-    "DDQNConfig",
-    "DQNConfig",
-    "DuelingDDQNConfig",
-    "DuelingDQNConfig",
-    "FixedPolicyLearner",
-    "GreedyConfig",
-    "GroupLearner",
-    "MADDPGConfig",
-    "MADDPGLearner",
-    "MAPFDQNConfig",
-    "QLearner",
-    "RandomConfig",
-    "ScriptedConfig",
-    "decentralized_actor",
-    "group_dims",
+    "agent_mean",
+    "agent_value_network",
+    "make_dqn_loss",
+    "make_maddpg_loss",
 ]

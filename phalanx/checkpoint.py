@@ -18,7 +18,7 @@ import numpy as np
 import torch
 from torchrl.envs import EnvBase
 
-from phalanx.losses.learner import REPLAY_STATE_KEY
+from phalanx.algorithms.base import REPLAY_STATE_KEY
 
 CHECKPOINT = "checkpoint.pt"
 

@@ -108,12 +108,37 @@ def check_overrides(argv: Sequence[str]) -> None:
             env.close()
 
 
+def _job_config(argv: list[str]) -> list[str] | None:
+    """The overrides of ``phalanx train --cfg job [overrides]`` (also ``-c job``), else None."""
+    for index, arg in enumerate(argv[:-1]):
+        if arg in ("-c", "--cfg") and argv[index + 1] == "job":
+            rest = argv[:index] + argv[index + 2 :]
+            if not any(a in ("-m", "--multirun") or a.startswith("-") for a in rest):
+                return rest
+    return None
+
+
+def print_job_config(overrides: list[str]) -> None:
+    """The composed config, each non-default value followed by ``# <where it came from>``."""
+    from phalanx.algorithms import ALGOS
+    from phalanx.config import annotated_yaml, compose_with_sources, schema_name, to_saved
+    from phalanx.envs.configs import ENVS
+
+    cfg, sources = compose_with_sources(overrides)
+    names = {"env_name": schema_name(cfg.env, ENVS), "algo_name": schema_name(cfg.algo, ALGOS)}
+    print(annotated_yaml(to_saved(cfg, **names), sources), end="")
+
+
 def _train(argv: list[str]) -> int:
     resume, rest = _split_resume(argv)
     if resume is not None:
         from phalanx.train import resume as resume_run
 
         resume_run(resume, rest)
+        return 0
+    job = _job_config(rest)
+    if job is not None:
+        print_job_config(job)
         return 0
     if not any(arg.split("=", 1)[0] in HYDRA_INFO_FLAGS for arg in rest):
         check_overrides(rest)
@@ -126,7 +151,7 @@ def _hydra_train(argv: list[str]) -> None:
     import hydra
     from hydra.core.hydra_config import HydraConfig
 
-    from phalanx.config import register_configs
+    from phalanx.config import finalize, register_configs
     from phalanx.train import train
 
     register_configs()
@@ -134,7 +159,8 @@ def _hydra_train(argv: list[str]) -> None:
     @hydra.main(config_path="pkg://phalanx.configs", config_name="config", version_base="1.3")
     def task(cfg) -> None:
         try:
-            train(cfg, HydraConfig.get().runtime.output_dir)
+            cfg, sources = finalize(cfg, HydraConfig.get().overrides.task)
+            train(cfg, HydraConfig.get().runtime.output_dir, sources=sources)
         except _errors() as error:
             print(f"phalanx train: error: {one_line(error)}", file=sys.stderr)
             sys.exit(EXIT_USAGE)

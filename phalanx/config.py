@@ -3,19 +3,21 @@
 Structure (Hydra groups in ``configs/``; each YAML file holds values only)::
 
     env:        an entry of phalanx.envs.configs.ENVS       (configs/env/<name>.yaml)
-    algo:       an entry of phalanx.losses.ALGOS            (configs/algo/<name>.yaml)
+    algo:       an entry of phalanx.algorithms.ALGOS        (configs/algo/<name>.yaml)
     collector:  CollectionConfig  sub-envs and steps per iteration (torchrl Collector)
     train:      TrainConfig       budget, checkpoints, memory clearing
     eval:       EvalConfig        deterministic evaluation
     logger:     LoggerConfig      csv / tensorboard / wandb / mlflow
+    assist:     none | explore | explore_unreachable | search   (hand-written help, off by default)
     seed, device, resume, opponent, opponent_mix, opponent_schedule, threads
 
-``experiment=<name>`` presets (``configs/experiment/*.yaml``, ``# @package _global_``) set sizes
-and budgets; ``configs/experiment_env/<experiment>_<env>.yaml`` and
-``configs/experiment_algo/<experiment>_<algo>.yaml`` specialize a preset for one env and one
-algorithm (Hydra's "specializing configuration" pattern, both optional), so ``experiment=quick``
-is right for ``env=formation`` and ``env=battle``, and for learners and bots alike (a bot has no
-``algo.lr`` to set).
+A value comes from one of three places, later ones winning: the schema (the dataclasses'
+defaults, which the group YAML files restate), the ``experiment=<name>`` preset
+(``configs/experiment/<name>.yaml``: values for every run, then its ``sections``, each for
+the envs and algorithms its ``when`` names, applied in order), and the command line.
+:func:`finalize` applies the sections and then the command line again (so the command line
+wins over a section), and :func:`value_sources` says where each non-default value came from:
+the run's ``config.yaml`` and ``phalanx train --cfg job`` carry it as a comment per line.
 
 Every schema is stored in Hydra's ConfigStore by :func:`register_configs`, so an override with a
 typo (``env.heigth=3``) or a wrong type (``env.height=abc``) is an error, not a silent default.
@@ -137,6 +139,22 @@ class OpponentPhase:
     (``self+scripted``, ``self+random``, ``self+scripted+random``)."""
 
 
+#: keys of a section's ``when`` (each a name or a list of names; all given must match).
+WHEN_KEYS = ("env", "algo", "family")
+
+
+@dataclass
+class PresetSection:
+    """A part of an experiment preset for some envs and algorithms only."""
+
+    when: dict[str, Any] = field(default_factory=dict)
+    """Where it applies: ``env`` (env names), ``algo`` (algorithm names) and ``family`` (an
+    algorithm name: that one and every algorithm whose config derives from it, so ``family: dqn``
+    is the whole DQN family); each a name or a list; all keys given must match."""
+    values: dict[str, Any] = field(default_factory=dict)
+    """What it sets, keyed from the root like the preset's own values (``algo: {lr: 0.001}``)."""
+
+
 @dataclass
 class PhalanxConfig:
     """Root config of ``phalanx train``."""
@@ -173,11 +191,21 @@ class PhalanxConfig:
     threads: int | None = None
     """torch threads of this process; ``None`` = 1 inside a multirun (jobs may run side by side),
     else torch's default."""
+    assist: str = "none"
+    """Hand-written help for every group's policy, in training and evaluation alike (formation
+    envs; :mod:`phalanx.modules.assist`): ``none`` (the policy alone), ``explore`` (agents that
+    neither stand on nor see a free landmark take the exploring walk), ``explore_unreachable``
+    (also those whose visible landmarks no path inside the view reaches) or ``search`` (those
+    first walk a planned path through their memory of the episode)."""
+    preset: str = "none"
+    """The experiment preset this config was composed with (each preset sets its name)."""
+    sections: list[PresetSection] = field(default_factory=list)
+    """The preset's env- and algorithm-specific values; :func:`finalize` applies and clears them."""
 
 
 def _registries() -> dict[str, dict[str, type]]:
+    from phalanx.algorithms import ALGOS
     from phalanx.envs.configs import ENVS
-    from phalanx.losses import ALGOS
 
     return {"env": ENVS, "algo": ALGOS}
 
@@ -185,6 +213,172 @@ def _registries() -> dict[str, dict[str, type]]:
 def _fraction_of(total: int, share: float) -> int:
     """``${frac:${train.total_frames},0.5}`` in YAML: an integer share of another value."""
     return int(float(total) * float(share))
+
+
+def family_names(algo_name: str) -> list[str]:
+    """``algo_name`` and the registered algorithms its config derives from (nearest first)."""
+    registry = _registries()["algo"]
+    schema = registry[algo_name]
+    names = {config: name for name, config in registry.items()}
+    return [names[base] for base in schema.__mro__ if base in names]
+
+
+def _names(value: Any) -> list[str]:
+    return [str(name) for name in (value if isinstance(value, (list, tuple)) else [value])]
+
+
+def section_applies(when: dict[str, Any], env_name: str, algo_name: str) -> bool:
+    """Whether a section's ``when`` matches the env and algorithm (unknown keys or names raise)."""
+    registries = _registries()
+    known = {"env": registries["env"], "algo": registries["algo"], "family": registries["algo"]}
+    chosen = {"env": [env_name], "algo": [algo_name], "family": family_names(algo_name)}
+    matches = True
+    for key, value in when.items():
+        if key not in WHEN_KEYS:
+            raise ValueError(f"a preset section's when has key {key!r}; known: {WHEN_KEYS}.")
+        names = _names(value)
+        unknown = sorted(set(names) - set(known[key]))
+        if unknown:
+            raise ValueError(
+                f"a preset section's when names {key} {unknown}; known: {sorted(known[key])}."
+            )
+        matches = matches and bool(set(names) & set(chosen[key]))
+    return matches
+
+
+def value_overrides(overrides: list[str] | tuple[str, ...]) -> list:
+    """The parsed command-line overrides that set values (not group choices nor ``hydra.*``)."""
+    from hydra.core.override_parser.overrides_parser import OverridesParser
+
+    parsed = OverridesParser.create().parse_overrides(list(overrides))
+    return [
+        override
+        for override in parsed
+        if override.key_or_group not in ("env", "algo", "experiment")
+        and not override.key_or_group.startswith("hydra")
+        and "/" not in override.key_or_group
+    ]
+
+
+def _apply_overrides(cfg: DictConfig, overrides: list) -> None:
+    """Set the command line's values again over the sections (Hydra has applied them once, so
+    a deletion stays as it is and ``+key=`` sets the key it added)."""
+    for override in overrides:
+        if override.is_delete():
+            continue
+        add = override.is_add() or override.is_force_add()
+        OmegaConf.update(cfg, override.key_or_group, override.value(), merge=True, force_add=add)
+
+
+def _leaves(node: Any, prefix: str = "") -> dict[str, Any]:
+    """Dotted keys -> values of a plain container (lists and empty dicts are leaves)."""
+    if not isinstance(node, dict) or not node:
+        return {prefix: node}
+    leaves = {}
+    for key, value in node.items():
+        leaves.update(_leaves(value, f"{prefix}{key}" if not prefix else f"{prefix}.{key}"))
+    return leaves
+
+
+COMMAND_LINE = "command line"
+
+
+def finalize(
+    cfg: DictConfig, overrides: list[str] | tuple[str, ...] = ()
+) -> tuple[DictConfig, dict[str, str]]:
+    """``cfg`` with its preset's matching ``sections`` applied, then the command line's value
+    ``overrides`` again (they win), ``sections`` cleared; and :func:`value_sources`."""
+    env_name = schema_name(cfg.env, _registries()["env"])
+    algo_name = schema_name(cfg.algo, _registries()["algo"])
+    preset_file = f"experiment/{cfg.preset}.yaml"
+    origin: dict[str, str] = {}
+    struct = OmegaConf.is_struct(cfg)
+    OmegaConf.set_struct(cfg, False)  # free-form dict fields take new keys; schemas stay closed
+    for section in cfg.sections:
+        when = OmegaConf.to_container(section.when)
+        if not section_applies(when, env_name, algo_name):
+            continue
+        values = OmegaConf.to_container(section["values"], resolve=False)
+        cfg = OmegaConf.merge(cfg, values)
+        label = ", ".join(f"{key}={'|'.join(_names(v))}" for key, v in when.items())
+        origin.update({key: f"{preset_file} [{label}]" for key in _leaves(values)})
+    parsed = value_overrides(overrides)
+    _apply_overrides(cfg, parsed)
+    cfg.sections = []
+    OmegaConf.set_struct(cfg, struct)
+    origin.update({override.key_or_group: COMMAND_LINE for override in parsed})
+    return cfg, value_sources(cfg, env_name, algo_name, origin)
+
+
+def _preset_keys(preset: str) -> set[str]:
+    path = CONFIG_DIR / "experiment" / f"{preset}.yaml"
+    if not path.is_file():
+        return set()
+    values = OmegaConf.to_container(OmegaConf.load(path), resolve=False)
+    return set(_leaves({k: v for k, v in values.items() if k not in ("defaults", "sections")}))
+
+
+def value_sources(
+    cfg: DictConfig, env_name: str, algo_name: str, origin: dict[str, str]
+) -> dict[str, str]:
+    """Dotted key -> where its value came from, for every value that differs from the schema's
+    default: ``command line``, ``experiment/<preset>.yaml`` (or one of its sections, named by
+    its ``when``) or the group file (``env/<name>.yaml``, ``algo/<name>.yaml``)."""
+    registries = _registries()
+    schema = OmegaConf.structured(PhalanxConfig)
+    schema.env = OmegaConf.structured(registries["env"][env_name])
+    schema.algo = OmegaConf.structured(registries["algo"][algo_name])
+    defaults = _leaves(OmegaConf.to_container(schema, resolve=False))
+    values = _leaves(OmegaConf.to_container(cfg, resolve=True))
+    preset_keys = _preset_keys(cfg.preset)
+    groups = {"env": f"env/{env_name}.yaml", "algo": f"algo/{algo_name}.yaml"}
+    sources = {}
+    for key, value in values.items():
+        if key in defaults and defaults[key] == value:
+            continue
+        found = [origin[k] for k in origin if key == k or key.startswith(f"{k}.")]
+        if found:
+            sources[key] = found[-1]
+        elif any(key == k or key.startswith(f"{k}.") for k in preset_keys):
+            sources[key] = f"experiment/{cfg.preset}.yaml"
+        else:
+            sources[key] = groups.get(key.split(".", 1)[0], "config.yaml")
+    return sources
+
+
+def annotated_yaml(saved: DictConfig, sources: dict[str, str]) -> str:
+    """``saved`` as YAML with ``# <source>`` after every line whose value :func:`value_sources`
+    traced (a leaf inside a list is annotated on its list's line)."""
+    lines, stack = [], []
+    for line in OmegaConf.to_yaml(saved).splitlines():
+        stripped = line.lstrip()
+        indent = len(line) - len(stripped)
+        if stripped.startswith("- ") or ":" not in stripped:
+            lines.append(line)
+            continue
+        while stack and stack[-1][0] >= indent:
+            stack.pop()
+        key = stripped.split(":", 1)[0]
+        stack.append((indent, key))
+        path = ".".join(part for _, part in stack)
+        lines.append(f"{line}  # {sources[path]}" if path in sources else line)
+    return "\n".join(lines) + "\n"
+
+
+def read_sources(path: str | Path) -> dict[str, str]:
+    """The sources :func:`annotated_yaml` wrote into a run's ``config.yaml``."""
+    sources, stack = {}, []
+    for line in Path(path).read_text().splitlines():
+        stripped = line.lstrip()
+        indent = len(line) - len(stripped)
+        if stripped.startswith("- ") or ":" not in stripped:
+            continue
+        while stack and stack[-1][0] >= indent:
+            stack.pop()
+        stack.append((indent, stripped.split(":", 1)[0]))
+        if "  # " in stripped:
+            sources[".".join(part for _, part in stack)] = stripped.rsplit("  # ", 1)[1]
+    return sources
 
 
 def register_configs() -> None:
@@ -203,7 +397,15 @@ def register_configs() -> None:
 
 
 def compose(overrides: list[str] | tuple[str, ...] = ()) -> DictConfig:
-    """The composed root config for ``overrides`` (Hydra syntax), as ``phalanx train`` gets it."""
+    """The composed root config for ``overrides`` (Hydra syntax), as ``phalanx train`` gets it
+    (:func:`finalize` applied)."""
+    return compose_with_sources(overrides)[0]
+
+
+def compose_with_sources(
+    overrides: list[str] | tuple[str, ...] = (),
+) -> tuple[DictConfig, dict[str, str]]:
+    """:func:`compose` and where each non-default value came from (:func:`value_sources`)."""
     from hydra import compose as hydra_compose
     from hydra import initialize_config_module
     from hydra.core.global_hydra import GlobalHydra
@@ -212,13 +414,14 @@ def compose(overrides: list[str] | tuple[str, ...] = ()) -> DictConfig:
     if GlobalHydra.instance().is_initialized():
         GlobalHydra.instance().clear()
     with initialize_config_module(config_module=CONFIG_MODULE, version_base="1.3"):
-        return hydra_compose(config_name="config", overrides=list(overrides))
+        cfg = hydra_compose(config_name="config", overrides=list(overrides))
+    return finalize(cfg, overrides)
 
 
 def load(path: str | Path) -> DictConfig:
     """A run's saved ``config.yaml`` merged into the schemas (types and keys checked again)."""
+    from phalanx.algorithms import ALGOS
     from phalanx.envs.configs import ENVS
-    from phalanx.losses import ALGOS
 
     saved = OmegaConf.load(path)
     env_name, algo_name = saved.get("env_name"), saved.get("algo_name")
@@ -231,7 +434,34 @@ def load(path: str | Path) -> DictConfig:
     schema.env = OmegaConf.structured(ENVS[env_name])
     schema.algo = OmegaConf.structured(ALGOS[algo_name])
     body = {key: value for key, value in saved.items() if key not in ("env_name", "algo_name")}
-    return OmegaConf.merge(schema, body)
+    return OmegaConf.merge(schema, assist_from_algo(body))
+
+
+def assist_from_algo(body: dict[str, Any]) -> dict[str, Any]:
+    """Configs saved when the assists were algorithm options (``algo.exploration.empty_view``,
+    greedy ``search``) name them as ``assist``, so those runs still load."""
+    algo = body.get("algo", {})
+    algo = OmegaConf.to_container(algo) if OmegaConf.is_config(algo) else dict(algo)
+    exploration = dict(algo.get("exploration", {}))
+    if "empty_view" not in exploration and "search" not in algo:
+        return body
+    empty_view = exploration.pop("empty_view", "policy")
+    if "exploration" in algo:
+        algo["exploration"] = exploration
+    if algo.pop("search", False):
+        empty_view, algo["reachable_only"] = "search", True
+    return {**body, "algo": algo, "assist": "none" if empty_view == "policy" else empty_view}
+
+
+def assist_override(key: str, value: str) -> list[tuple[str, str]]:
+    """A recorded override in today's keys: ``algo.exploration.empty_view=X`` -> ``assist=X``
+    (``policy`` -> ``none``), ``algo.search=true`` -> ``assist=search`` and
+    ``algo.reachable_only=true``; any other override as it is."""
+    if key == "algo.exploration.empty_view":
+        return [("assist", "none" if value == "policy" else value)]
+    if key == "algo.search":
+        return [("assist", "search"), ("algo.reachable_only", "true")] if value == "true" else []
+    return [(key, value)]
 
 
 def to_saved(cfg: DictConfig, *, env_name: str, algo_name: str) -> DictConfig:
@@ -253,6 +483,10 @@ def validate(cfg: DictConfig) -> None:
     """Check the values the schemas cannot (choices, sizes); raises one clear ``ValueError``."""
     if cfg.device not in DEVICES:
         raise ValueError(f"device must be one of {DEVICES}, got {cfg.device!r}.")
+    from phalanx.modules.assist import ASSISTS
+
+    if cfg.assist not in ASSISTS:
+        raise ValueError(f"assist must be one of {ASSISTS}, got {cfg.assist!r}.")
     if cfg.logger.backend not in LOGGER_BACKENDS:
         raise ValueError(
             f"logger.backend must be one of {LOGGER_BACKENDS}, got {cfg.logger.backend!r}."

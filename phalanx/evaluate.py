@@ -7,7 +7,8 @@ zero-shot on a larger grid, another shape and more agents (per-agent networks: a
 network ``i mod n_trained``; shared networks: the same network for all; joint networks need the
 trained agent count).
 
-Options besides ``env.*`` (and any other config key, checked against the schema):
+Options besides ``env.*`` (and any other config key, checked against the schema, e.g.
+``assist=search`` to evaluate a policy with an assist it was trained without):
 ``episodes=N`` (default ``eval.final_episodes``), ``opponent=self|random|scripted|<run_dir>``
 (two-team envs; default ``eval.opponent``, else the training opponent; ``self`` = the run's
 own second team, or a mirror of its first team when that one was a bot), ``gif=true``
@@ -120,7 +121,7 @@ def evaluate_run(run_dir: str | Path, overrides: list[str] | tuple[str, ...] = (
     with seeded_evaluation(learners, seed, device):
         fields, frames = run_episodes(
             env,
-            joint_policy(learners, explore=False),
+            joint_policy(learners, explore=False, assist=cfg.assist, env=env),
             options["episodes"],
             bool(options["gif"]),
             max_steps=env_cfg.episode_limit,

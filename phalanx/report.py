@@ -44,6 +44,7 @@ import numpy as np
 import yaml
 from omegaconf import OmegaConf
 
+from phalanx.config import assist_from_algo, assist_override
 from phalanx.outputs import curve, read_metrics
 
 #: config keys that never make two runs different settings.
@@ -128,6 +129,7 @@ def find_runs(root: str | Path) -> list[Run]:
         config = (
             OmegaConf.to_container(OmegaConf.load(config_path)) if config_path.is_file() else {}
         )
+        config = assist_from_algo(config) if "algo" in config else config
         runs.append(
             Run(
                 path=run_dir,
@@ -856,7 +858,7 @@ def _read_overrides(run: Run) -> dict[str, str] | None:
     for item in yaml.safe_load(path.read_text()) or []:
         key, _, value = str(item).partition("=")
         if not any(key == name or key.startswith(name) for name in SAVE_ONLY_KEYS):
-            items[key] = value
+            items.update(assist_override(key, value))
     return items
 
 

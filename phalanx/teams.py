@@ -146,7 +146,7 @@ class MixedOpponent:
 
 
 def _algos() -> dict[str, type]:
-    from phalanx.losses import ALGOS
+    from phalanx.algorithms import ALGOS
 
     return ALGOS
 
@@ -269,16 +269,29 @@ def trained_groups(learners: dict, *, frozen: tuple[str, ...] = ()) -> list[str]
 
 
 def joint_policy(
-    learners: dict, *, explore: bool, greedy: tuple[str, ...] = ()
+    learners: dict,
+    *,
+    explore: bool,
+    greedy: tuple[str, ...] = (),
+    assist: str = "none",
+    env: EnvBase | None = None,
 ) -> TensorDictModuleBase:
     """One module running every group's policy in turn (each writes ``(group, "action")``).
 
     Groups in ``greedy`` act without exploration even when ``explore`` is True (frozen
-    opponents).
+    opponents). ``assist`` wraps every group's policy in that hand-written rule for ``env``
+    (the env it acts on: :func:`phalanx.modules.assist.make_assist`).
     """
+    from phalanx.modules.assist import make_assist
+
     return TensorDictSequential(
         *[
-            learner.policy(explore=explore and group not in greedy)
+            make_assist(
+                learner.policy(explore=explore and group not in greedy),
+                kind=assist,
+                env=env,
+                group=group,
+            )
             for group, learner in learners.items()
         ]
     )

@@ -55,14 +55,18 @@ from phalanx.checkpoint import (
 )
 from phalanx.collectors import make_collector
 from phalanx.config import (
+    COMMAND_LINE,
+    annotated_yaml,
     eval_env_config,
     eval_num_envs,
     load,
     next_switch,
+    read_sources,
     schema_name,
     to_saved,
     training_opponent,
     validate,
+    value_sources,
 )
 from phalanx.evaluation import (
     env_task,
@@ -142,28 +146,34 @@ def default_run_dir(env_name: str, algo_name: str) -> Path:
     return Path("runs") / f"{env_name}-{algo_name}" / stamp
 
 
-def train(cfg: DictConfig, run_dir: str | Path | None = None) -> dict[str, Any]:
-    """Train with ``cfg`` (a composed root config) and return ``summary.json``'s content.
+def train(
+    cfg: DictConfig, run_dir: str | Path | None = None, sources: dict[str, str] | None = None
+) -> dict[str, Any]:
+    """Train with ``cfg`` (a composed root config, :func:`phalanx.config.compose`) and return
+    ``summary.json``'s content. ``sources`` (from :func:`phalanx.config.finalize`) annotate the
+    run's ``config.yaml`` with where each value came from.
 
     With ``cfg.resume`` set, the run in that directory continues with its saved config (pass
     overrides to :func:`resume` to change e.g. ``train.total_frames``).
     """
     if cfg.resume is not None:
         return resume(cfg.resume)
-    return run_loop(setup(cfg, run_dir))
+    return run_loop(setup(cfg, run_dir, sources=sources))
 
 
 def resume(run_dir: str | Path, overrides: list[str] | tuple[str, ...] = ()) -> dict[str, Any]:
     """Continue the run in ``run_dir`` from its checkpoint, its config updated by ``overrides``."""
     checkpoint_path(run_dir)
     cfg = resume_config(run_dir, overrides)
+    sources = read_sources(Path(run_dir) / "config.yaml")
+    sources.update({o.split("=", 1)[0]: f"{COMMAND_LINE} (resume)" for o in overrides})
     checkpoint = load_checkpoint(run_dir, map_location=resolve_device(cfg.device))
     if not checkpoint.get("replay", True):
         raise ValueError(
             f"run directory {str(run_dir)!r} was saved without its replay memories "
             "(train.final_replay=false), so it cannot be resumed; evaluate it or train anew."
         )
-    return run_loop(setup(cfg, Path(run_dir), checkpoint=checkpoint))
+    return run_loop(setup(cfg, Path(run_dir), checkpoint=checkpoint, sources=sources))
 
 
 def resume_config(run_dir: str | Path, overrides: list[str] | tuple[str, ...] = ()) -> DictConfig:
@@ -181,10 +191,16 @@ def resume_config(run_dir: str | Path, overrides: list[str] | tuple[str, ...] = 
     return cfg
 
 
-def setup(cfg: DictConfig, run_dir: str | Path | None, checkpoint: dict | None = None) -> Run:
-    """Build the envs, learners and collector of a run (restored from ``checkpoint`` if given)."""
+def setup(
+    cfg: DictConfig,
+    run_dir: str | Path | None,
+    checkpoint: dict | None = None,
+    sources: dict[str, str] | None = None,
+) -> Run:
+    """Build the envs, learners and collector of a run (restored from ``checkpoint`` if given);
+    write its ``config.yaml`` annotated with ``sources`` (default: traced from the preset)."""
+    from phalanx.algorithms import ALGOS
     from phalanx.envs.configs import ENVS
-    from phalanx.losses import ALGOS
 
     validate(cfg)
     set_threads(cfg.threads)
@@ -213,13 +229,16 @@ def setup(cfg: DictConfig, run_dir: str | Path | None, checkpoint: dict | None =
     )
     collector = make_collector(
         env=env,
-        policy=joint_policy(learners, explore=True, greedy=frozen),
+        policy=joint_policy(learners, explore=True, greedy=frozen, assist=cfg.assist, env=env),
         frames_per_batch=frames_per_batch,
         total_frames=max(cfg.train.total_frames - done_frames, frames_per_batch),
         device=device,
         reset_at_each_iter=True,
     )
-    OmegaConf.save(to_saved(cfg, env_name=env_name, algo_name=algo_name), run_dir / "config.yaml")
+    if sources is None:
+        sources = value_sources(cfg, env_name, algo_name, {})
+    saved = to_saved(cfg, env_name=env_name, algo_name=algo_name)
+    (run_dir / "config.yaml").write_text(annotated_yaml(saved, sources))
     logger = make_torchrl_logger(
         cfg.logger.backend, run_dir=run_dir, project=cfg.logger.project, run_name=run_dir.name
     )
@@ -335,7 +354,8 @@ def switch_opponent(run: Run) -> Run:
     run.collector.shutdown()
     device = resolve_device(run.cfg.device)
     saved = load_checkpoint(run.run_dir, map_location=device)
-    switched = setup(run.cfg, run.run_dir, checkpoint=saved)
+    sources = read_sources(run.run_dir / "config.yaml")
+    switched = setup(run.cfg, run.run_dir, checkpoint=saved, sources=sources)
     print(f"Opponent: {run.opponent} -> {switched.opponent} at {switched.frames} frames")
     return switched
 
@@ -437,7 +457,7 @@ def evaluate(
     with seeded_evaluation(run.eval_learners, seed, run.eval_env.device):
         fields, frames = run_episodes(
             run.eval_env,
-            joint_policy(run.eval_learners, explore=False),
+            joint_policy(run.eval_learners, explore=False, assist=cfg.assist, env=run.eval_env),
             episodes,
             record_frames,
             max_steps=limit,
@@ -491,11 +511,14 @@ def finish(run: Run) -> dict[str, Any]:
         outputs["GIF"] = run.run_dir / "episode.gif"
         save_gif(frames, outputs["GIF"], fps=cfg.eval.gif_fps)
     outputs["Curves"] = plot_curves(
-        run.metrics.rows, run.run_dir / "curves.png", title=f"{run.env_name} / {run.algo_name}"
+        run.metrics.rows,
+        run.run_dir / "curves.png",
+        title=f"{run.env_name} / {method_name(cfg, run.algo_name)}",
     )
     summary = {
         "env": run.env_name,
         "algo": run.algo_name,
+        "assist": cfg.assist,
         "seed": cfg.seed,
         "opponent": cfg.opponent,
         **({"opponent_schedule": _schedule(cfg)} if cfg.opponent_schedule else {}),
@@ -508,9 +531,15 @@ def finish(run: Run) -> dict[str, Any]:
         summary["zero_shot"] = zero_shot(run)
     outputs["Summary"] = run.run_dir / "summary.json"
     outputs["Summary"].write_text(json.dumps(summary, indent=2) + "\n")
+    print(f"{'Method:':9s}{method_name(cfg, run.algo_name)}, {run.env_name}, seed {cfg.seed}")
     for label, path in outputs.items():
         print(f"{label + ':':9s}{Path(path)}")
     return summary
+
+
+def method_name(cfg: DictConfig, algo_name: str) -> str:
+    """The algorithm with the assist it ran with (``mapf_dqn + search assist``)."""
+    return algo_name if cfg.assist == "none" else f"{algo_name} + {cfg.assist} assist"
 
 
 def _schedule(cfg: DictConfig) -> list[dict[str, Any]]:

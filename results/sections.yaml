@@ -37,13 +37,13 @@ sections:
       Double DQN (`algo=ddqn`), trained on random patterns and evaluated zero-shot on two thin
       spirals and two thick letters on a larger grid, one agent per landmark, by
       `bench/zero_shot.py` (command below the table). The rows differ in what an agent that
-      sees no reachable free landmark does (`algo.exploration.empty_view`): `explore` takes
+      sees no reachable free landmark does (the `assist`): `explore` takes
       the greedy bot's exploring move when no free landmark is in view, `explore_unreachable`
       also when no path inside the view reaches the landmarks it sees, and `search` instead
       walks the shortest path through its own memory of the episode to the nearest remembered
       free landmark or never-seen cell; and in the optimizer steps per iteration
       (`algo.updates_per_batch`). The bots play the same episodes; `greedy (search=True)` is
-      the greedy bot with the same memory.
+      the greedy bot with the `search` assist.
     algos: [mapf_dqn, ddqn, greedy, random]
     fields: [coverage]
     tags: [zs_spiral, zs_spiral2, zs_letter_f, zs_letter_e]
@@ -75,7 +75,7 @@ sections:
       Every method of the first section at each view radius `env.view_radius`, with one
       team. These runs share a preset that differs from the first section's: no approach term
       (`env.approach_reward`), the learners act by their own policy alone, without an
-      exploring walk (`algo.exploration.empty_view=policy`), and `mapf_dqn` has a higher
+      assist (`assist=none`), and `mapf_dqn` has a higher
       learning rate and a shorter target interval (see the commands). The runs at the
       preset's own view radius are the one-team runs of the next section.
     against: env.view_radius

@@ -5,6 +5,3 @@ defaults:
 
 # true: only landmarks a path inside the view leads to count (the others as not seen).
 reachable_only: false
-# true: exploring agents walk a planned path through their memory of the episode (implies
-# reachable_only; a reference for the memory alone, not the yardstick).
-search: false

@@ -1,6 +1,7 @@
 # @package _global_
-# Minutes on a 2-core CPU. Env sizes and budgets: experiment_env/quick_<env>.yaml;
-# learner settings: experiment_algo/quick_<algo>.yaml.
+# Minutes on a 2-core CPU for every env and algorithm; the sections below size the envs and
+# tune the learners (later sections win, the command line wins over all).
+preset: quick
 collector:
   num_envs: 8
   frames_per_batch: null
@@ -11,3 +12,105 @@ eval:
   every: 10
   episodes: 8
   final_episodes: 32
+sections:
+  # The main job: random patterns of 30 landmarks, one agent per landmark, two-frame views.
+  - when: {env: formation}
+    values:
+      env:
+        height: 24
+        width: 24
+        shape: random
+        n_agents: null
+        n_landmarks: 30
+        view_radius: 3
+        max_steps: 100
+        history: true
+        # every agent earns as much for a fully covered pattern as for its own commit
+        team_reward: 10.0
+        # potential-based shaping toward the landmarks in view (the thesis's reward: 0 and 0)
+        approach_reward: 2.0
+      train:
+        total_frames: 100000
+      eval:
+        # zero-shot on the thesis's five named shapes at 40x40, one agent per landmark
+        zero_shot: [x, o, house, dolphin, mandala]
+        zero_shot_episodes: 2
+        zero_shot_env:
+          height: 40
+          width: 40
+          n_agents: null
+          n_landmarks: null
+          max_steps: 200
+  # 12 against 12; self-play, then the scripted bot in some sub-envs, then bots and random.
+  - when: {env: battle}
+    values:
+      env:
+        height: 24
+        width: 24
+        n_per_team: 12
+        view_radius: 3
+        max_steps: 200
+      train:
+        total_frames: 160000
+      opponent_schedule:
+        - from_frames: 80000
+          opponent: self+scripted
+        - from_frames: 140000
+          opponent: self+scripted+random
+          opponent_mix: 0.75
+      eval:
+        opponent: scripted
+  # The DQN family at CPU scale: a small memory, frequent targets, epsilon over half the budget.
+  - when: {family: dqn}
+    values:
+      algo:
+        learning_starts: 2000
+        updates_per_batch: 20
+        target_update_interval: 500
+        buffer:
+          capacity: 200000
+          beta_frames: ${train.total_frames}
+        exploration:
+          anneal_frames: ${frac:${train.total_frames},0.5}
+  # A team memory of 20,000 team transitions (600,000 agent steps at 30 agents).
+  - when: {algo: centralized}
+    values:
+      algo:
+        buffer:
+          capacity: 20000
+  # Per-agent nets cost n times a shared one per step: many small minibatches instead.
+  - when: {algo: mapf_dqn}
+    values:
+      algo:
+        lr: 0.0001
+        updates_per_batch: 32
+        target_update_interval: 500
+        buffer:
+          batch_size: 32
+  # As many optimizer steps as the DQN family; soft target updates every step.
+  - when: {algo: maddpg}
+    values:
+      algo:
+        learning_starts: 2000
+        updates_per_batch: 20
+        buffer:
+          capacity: 20000
+        exploration:
+          anneal_frames: ${frac:${train.total_frames},0.5}
+  # Battle needs a higher replay ratio and rate; epsilon over 160k frames whatever the budget.
+  - when: {env: battle, algo: [dqn, ddqn, dueling_dqn, dueling_ddqn, ctdt]}
+    values:
+      algo:
+        updates_per_batch: 100
+        lr: 0.0005
+        target_update_interval: 500
+        exploration:
+          anneal_frames: 160000
+  # Hand-written help on formation: agents with nothing in view take the exploring walk...
+  - when: {env: formation, algo: [dqn, ddqn, dueling_dqn, dueling_ddqn, centralized]}
+    values:
+      assist: explore
+  # ...and the main job's agents walk planned paths through their memory of the episode.
+  - when: {env: formation, algo: mapf_dqn}
+    values:
+      assist: search

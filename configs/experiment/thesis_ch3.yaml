@@ -4,13 +4,13 @@
 # (Double DQN), both learning (self-play), episodes of at most 1,000 steps, 2,000 episodes.
 # Table 3.1:
 #   phalanx train -m experiment=thesis_ch3 env.n_per_team=100,200,300,400 env.view_radius=3,4,5,6
-# The thesis gives no map size: 64x64 leaves room for two spawn squares of 400.
-# Learner values: experiment_algo/thesis_ch3_<algo>.yaml.
 defaults:
   - override /env: battle
   - override /algo: ddqn
 
+preset: thesis_ch3
 env:
+  # the thesis gives no map size: 64x64 leaves room for two spawn squares of 400
   height: 64
   width: 64
   n_per_team: 100
@@ -28,3 +28,22 @@ eval:
   every: 10
   episodes: 10
   final_episodes: 50
+sections:
+  # Chapter 3: joint CNN, Adam lr 0.00025, minibatches of 250, epsilon of figure 3.4.
+  - when: {algo: [dqn, ddqn, dueling_dqn, dueling_ddqn]}
+    values:
+      algo:
+        mode: joint
+        trunk: cnn
+        lr: 0.00025
+        gamma: 0.99
+        target_update_interval: 10000
+        learning_starts: 10000
+        buffer:
+          kind: uniform
+          capacity: 1000000
+          batch_size: 250
+        exploration:
+          kind: piecewise
+          anneal_frames: 1000000
+          values: [1.0, 0.5, 0.2, 0.05, 0.01]

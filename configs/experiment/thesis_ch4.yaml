@@ -11,6 +11,7 @@ defaults:
   - override /env: battle
   - override /algo: ctdt
 
+preset: thesis_ch4
 env:
   height: 64
   width: 64
@@ -28,3 +29,24 @@ eval:
   every: 10
   episodes: 10
   final_episodes: 50
+sections:
+  # Chapter 4: Adam lr 0.00025, minibatches of 256, prioritized replay, epsilon over 2,000
+  # episodes. The DQN variants run chapter 3's joint network (table 4.2's POMDP baseline).
+  - when: {algo: [ctdt, dqn, ddqn, dueling_dqn, dueling_ddqn]}
+    values:
+      algo:
+        mode: joint
+        trunk: cnn
+        lr: 0.00025
+        gamma: 0.99
+        target_update_interval: 10000
+        learning_starts: 10000
+        buffer:
+          kind: prioritized
+          capacity: 1000000
+          batch_size: 256
+          beta_frames: ${train.total_frames}
+        exploration:
+          kind: piecewise
+          anneal_frames: 2000000
+          values: [1.0, 0.5, 0.2, 0.05, 0.01]

@@ -8,8 +8,8 @@ from pathlib import Path
 import pytest
 from omegaconf import OmegaConf
 from phalanx.envs.configs import ENVS, BattleConfig, FormationConfig
-from phalanx.losses import ALGOS
 
+from phalanx.algorithms import ALGOS
 from phalanx.cli import main
 from phalanx.config import CONFIG_DIR, compose, load, schema_name, to_saved, validate
 

@@ -6,7 +6,8 @@ import dataclasses
 import pytest
 import torch
 from phalanx.collectors import make_collector
-from phalanx.losses import ALGOS, decentralized_actor
+
+from phalanx.algorithms import ALGOS, decentralized_actor
 
 TINY = {"hidden_sizes": [8], "channels": [4], "learning_starts": 1, "lr": 1e-2}
 

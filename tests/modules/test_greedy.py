@@ -5,7 +5,8 @@ from __future__ import annotations
 import pytest
 import torch
 from phalanx.envs.formation import FormationEnv
-from phalanx.modules.greedy import EmptyViewExplorer, GreedyFormationPolicy, reachable_in_view
+from phalanx.modules.assist import EmptyViewExplorer, make_assist
+from phalanx.modules.greedy import GreedyFormationPolicy, reachable_in_view
 from tensordict import TensorDict
 from tensordict.nn import TensorDictModuleBase
 
@@ -142,37 +143,6 @@ def test_empty_view_explorer_overrides_only_agents_with_nothing_in_view():
     assert actions[3] in (UP, DOWN, LEFT)
 
 
-def test_empty_view_option_needs_a_formation_env():
-    from phalanx.envs.battle import BattleEnv
-    from phalanx.losses import ALGOS
-
-    env = BattleEnv(num_envs=1, height=8, width=8, n_per_team=2, view_radius=1, max_steps=5)
-    algo = ALGOS["ddqn"]()
-    algo.exploration.empty_view = "explore"
-    with pytest.raises(ValueError, match="empty_view=explore needs a formation env"):
-        algo.build(env=env, group="red")
-    algo.exploration.empty_view = "sometimes"
-    with pytest.raises(ValueError, match="empty_view must be one of.*'sometimes'"):
-        algo.build(env=env, group="red")
-
-
-@pytest.mark.parametrize("empty_view", ["explore", "search"])
-def test_empty_view_learner_acts_and_trains_on_formation(empty_view):
-    from phalanx.losses import ALGOS
-
-    env = FormationEnv(num_envs=2, height=8, width=8, n_landmarks=3, view_radius=1, max_steps=6)
-    algo = ALGOS["mapf_dqn"]()
-    algo.exploration.empty_view = empty_view
-    algo.hidden_sizes = [8]
-    learner = algo.build(env=env, group="team0")
-    rollout = env.rollout(6, learner.policy(explore=True), break_when_any_done=False)
-    assert isinstance(learner.policy(explore=False), EmptyViewExplorer)
-    assert rollout["team0", "action"].shape == (2, 6, 3)
-    learner.extend(rollout)
-    learner.update(frames_seen=12)
-    learner.load_state_dict(learner.state_dict())
-
-
 def test_reachable_in_view_floods_around_walls_not_through_them():
     side = 5
     free = torch.ones(side * side, dtype=torch.bool)
@@ -209,19 +179,13 @@ def test_reachable_only_treats_a_cut_off_landmark_as_not_seen():
     assert plain.explore_empty(obs, last)[0].tolist() == [False, False]
 
 
-@pytest.mark.parametrize("empty_view, expected", [("explore", DOWN), ("explore_unreachable", LEFT)])
-def test_explore_unreachable_learner_walks_away_from_a_cut_off_landmark(empty_view, expected):
-    from phalanx.losses import ALGOS
-
+@pytest.mark.parametrize("assist, expected", [("explore", DOWN), ("explore_unreachable", LEFT)])
+def test_explore_unreachable_assist_walks_away_from_a_cut_off_landmark(assist, expected):
     env = FormationEnv(
         num_envs=1, height=8, width=8, n_landmarks=3, view_radius=RADIUS, max_steps=6
     )
-    algo = ALGOS["ddqn"]()
-    algo.exploration.empty_view = empty_view
-    algo.hidden_sizes = [8]
-    policy = algo.build(env=env, group="team0").policy(explore=False)
+    policy = make_assist(_Constant(DOWN), kind=assist, env=env, group="team0")
     assert isinstance(policy, EmptyViewExplorer)
-    policy.policy = _Constant(DOWN)
     policy.rules.turn_probability = 0.0
     features = torch.zeros(1, 1, 9)
     features[..., LEFT] = 1
@@ -229,109 +193,3 @@ def test_explore_unreachable_learner_walks_away_from_a_cut_off_landmark(empty_vi
     td = TensorDict({"team0": TensorDict(entries, batch_size=(1, 1))}, batch_size=(1,))
     # the Q-policy keeps the agent that sees a landmark; explore_unreachable walks it away
     assert policy(td)["team0", "action"].item() == expected
-
-
-# ------------------------------------------------------------------- the view memory (search)
-
-
-def _memory(height=7, width=7, radius=1):
-    """A ViewMemory of one agent that has seen the whole grid, open everywhere."""
-    from phalanx.modules.greedy import ViewMemory
-
-    memory = ViewMemory(view_radius=radius)
-    memory.allocate(1, height, width, torch.device("cpu"))
-    memory.maps[0] = True  # seen (the padding too; it never counts)
-    return memory, radius
-
-
-def _plan(memory, at, open_step=(True, True, True, True)) -> int:
-    return memory.steps(torch.tensor([0]), torch.tensor([at]), torch.tensor([open_step])).item()
-
-
-def test_memory_walks_round_a_remembered_wall_to_a_remembered_landmark():
-    memory, k = _memory()
-    memory.maps[2, 0, 1 + k, 5 + k] = True  # a free landmark at (1, 5)
-    assert _plan(memory, (1, 1)) == RIGHT  # straight there while the way is open
-    memory.maps[1, 0, k : k + 6, 3 + k] = True  # a wall down column 3, open only at row 6
-    assert _plan(memory, (1, 1)) == DOWN  # the short way round: down to row 6, across, up
-    memory.maps[1, 0, 6 + k, 3 + k] = True  # the gap closed too: nothing reachable
-    assert _plan(memory, (1, 1)) == STAY
-
-
-def test_memory_heads_for_the_nearest_never_seen_cell():
-    memory, k = _memory()
-    memory.maps[0, 0, 6 + k, 0 + k] = False  # (6, 0) never seen; everything else seen, empty
-    assert _plan(memory, (3, 0)) == DOWN
-    # a never-seen cell nearer than a remembered landmark wins
-    memory.maps[2, 0, 0 + k, 0 + k] = True
-    assert _plan(memory, (5, 0)) == DOWN
-    assert _plan(memory, (1, 0)) == UP
-    # a move blocked right now is not taken: no other one gets closer, so none is planned (the
-    # explorer then takes its exploring move; in play the blocker is in memory, planned round)
-    assert _plan(memory, (1, 0), open_step=(False, True, True, True)) == STAY
-
-
-def test_memory_writes_views_at_positions_and_forgets_at_episode_start():
-    from phalanx.modules.greedy import ViewMemory
-
-    memory = ViewMemory(view_radius=1)
-    walls = torch.zeros(2, 9, dtype=torch.bool)
-    agents, landmarks = walls.clone(), walls.clone()
-    landmarks[0, 2] = True  # agent 0 sees a landmark up and to the right of it
-    agents[1, 7] = True  # agent 1 sees another agent below it
-    positions = torch.tensor([[2, 2], [4, 4]])
-    memory.update(torch.tensor([True, True]), positions, walls, agents, landmarks, (6, 6))
-    seen, blocked, marks = memory.maps
-    # padded coordinates: cell (r, c) is [r + 1, c + 1]; a view covers [r, r + 2] x [c, c + 2]
-    assert seen[0, 2:5, 2:5].all() and seen[0].sum() == 9
-    assert marks[0].nonzero().tolist() == [[2, 4]]  # cell (1, 3)
-    assert blocked[1].nonzero().tolist() == [[6, 5]]  # cell (5, 4)
-    at = torch.tensor([[0, 0], [4, 4]])
-    memory.update(torch.tensor([True, False]), at, walls, agents, walls, (6, 6))
-    assert seen[0].sum() == 9 and seen[0, 0:3, 0:3].all()  # agent 0 forgot its old view
-    assert blocked[1].any() and not marks[1].any()  # agent 1 kept its memory
-    memory.update(torch.tensor([False, False]), at, walls, agents, walls, (8, 5))
-    assert memory.maps.shape == (3, 2, 10, 7) and memory.maps[0].sum() == 18  # a new grid
-
-
-def test_search_memory_follows_the_grid_of_each_env_and_serves_the_greedy_bot():
-    from phalanx.losses import ALGOS
-
-    from phalanx.evaluation import run_episodes
-
-    env = FormationEnv(num_envs=2, height=10, width=10, n_landmarks=4, view_radius=1, max_steps=8)
-    algo = ALGOS["ddqn"]()
-    algo.exploration.empty_view = "search"
-    algo.hidden_sizes = [8]
-    policy = algo.build(env=env, group="team0").policy(explore=True)
-    assert "grid_width" in policy.in_keys and "episode_step" in policy.in_keys
-    env.rollout(8, policy, break_when_any_done=False)
-    assert policy.memory.maps.shape == (3, 8, 12, 12)  # 2 envs x 4 agents, padded 10x10
-    # the same policy on a larger grid (evaluation envs may differ from the training env)
-    bigger = FormationEnv(num_envs=1, height=12, width=9, n_landmarks=4, view_radius=1, max_steps=3)
-    bigger.rollout(3, policy)
-    assert policy.memory.maps.shape == (3, 4, 14, 11)
-    greedy = ALGOS["greedy"](search=True).build(env=env, group="team0").policy(explore=False)
-    assert isinstance(greedy, EmptyViewExplorer) and greedy.rules.reachable_only
-    fields, _ = run_episodes(env, greedy, 2)
-    assert 0.0 <= fields["coverage"] <= 1.0 and fields["episodes"] == 2.0
-    # the wrapped bot's generator is the learner's: seeded evaluations restart it
-    from phalanx.evaluation import seeded_evaluation
-
-    learner = ALGOS["greedy"](search=True).build(env=env, group="team0")
-    cpu, draws = torch.device("cpu"), []
-    for _ in range(2):
-        with seeded_evaluation({"team0": learner}, 7, cpu):
-            draws.append(torch.rand(1, generator=learner.module._generator(cpu)).item())
-    assert draws[0] == draws[1] and learner.state_dict()["generators"]
-
-
-def test_search_needs_the_episode_step_of_a_formation_env():
-    from phalanx.modules.greedy import view_memory
-
-    class _NoGrid:
-        observation_spec = {"coverage": None, "episode_step": None}
-        view_radius = 2
-
-    with pytest.raises(ValueError, match="_NoGrid writes no root 'grid_height'"):
-        view_memory(_NoGrid())

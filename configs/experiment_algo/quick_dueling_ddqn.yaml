@@ -1,4 +1,0 @@
-# @package _global_
-defaults:
-  - quick_dqn
-  - _self_

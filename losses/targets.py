@@ -1,0 +1,34 @@
+"""The MAPF-DQN target network: the mean of the agents' weights (thesis eq. 5.1)."""
+
+from __future__ import annotations
+
+import torch
+from tensordict import TensorDictBase
+from torchrl.objectives import HardUpdate
+
+
+class AgentMeanHardUpdate(HardUpdate):
+    """Hard target update with the mean of the agents' parameters (MAPF-DQN, eq. 5.1).
+
+    Every ``value_network_update_interval + 1`` steps (torchrl's HardUpdate counting) each
+    target leaf ``[n_agents, ...]`` is set to the agent-mean of its source, expanded over the
+    agent dim, so every agent bootstraps from the same averaged network ``theta^-``.
+    """
+
+    def _step(self, p_source, p_target) -> None:
+        if self.counter == self.value_network_update_interval:
+            p_target.data.copy_(agent_mean(p_source.data))
+
+    def refresh(self) -> None:
+        """Set the target to the agents' mean now."""
+        for key, source in self._sources.items():
+            self._targets.get(f"target_{key}").data.copy_(agent_mean(source.data))
+
+
+def agent_mean(params):
+    """Each leaf ``[n_agents, ...]`` replaced by its mean over the agents, expanded back."""
+
+    def mean(tensor: torch.Tensor) -> torch.Tensor:
+        return tensor.mean(0, keepdim=True).expand_as(tensor).clone()
+
+    return params.apply(mean) if isinstance(params, TensorDictBase) else mean(params)

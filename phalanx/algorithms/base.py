@@ -1,0 +1,313 @@
+"""What every algorithm shares: the registry, the config base, and :class:`Algorithm`.
+
+An algorithm is a ``@dataclass`` config (``configs/algo/<name>.yaml`` holds its values) that
+builds one :class:`GroupLearner` per group. The training loop drives a learner per iteration:
+``policy(explore=True)`` inside the collector, ``extend(batch)`` with the collector batch,
+``update(frames_seen)`` (optimizer steps, target refresh, epsilon and beta schedules), and logs
+the returned ``train/...`` metrics; ``state_dict()``/``load_state_dict()`` hold everything an
+exact resume needs (networks, target, optimizer, replay memory with priorities, counters, the
+sampling generator). The global torch RNG (epsilon-greedy draws, env resets) is the loop's.
+
+:class:`Algorithm` owns what every learning algorithm has: the checks, the epsilon and beta
+schedules, the replay memory and its generator, the optimizer and target updater, the update
+loop, gradient clipping, priority updates and the checkpoint state. A subclass supplies its
+actors (``_make_actors``), its loss (``_make_loss``), how a collector batch becomes
+transitions (``extend``) and one optimizer step (``_optimizer_step``).
+
+:func:`register` adds a config class to :data:`ALGOS` under its ``name``; every module of
+:mod:`phalanx.algorithms` is imported with the package, so a new algorithm is one module, one
+YAML file and its test.
+"""
+
+from __future__ import annotations
+
+import abc
+from typing import Any, ClassVar
+
+import torch
+from tensordict import TensorDictBase
+from tensordict.nn import TensorDictModuleBase, TensorDictSequential
+from torch import nn
+from torchrl.data import Categorical, TensorDictReplayBuffer
+from torchrl.envs import EnvBase
+
+#: name -> config class of every algorithm (Hydra group ``algo``); filled by :func:`register`.
+ALGOS: dict[str, type] = {}
+#: key of the replay memory in an :class:`Algorithm`'s state dict.
+REPLAY_STATE_KEY = "buffer"
+
+
+def register(config_class: type) -> type:
+    """Class decorator: add an algorithm config to :data:`ALGOS` under its ``name``."""
+    name = config_class.name
+    if name in ALGOS and ALGOS[name] is not config_class:
+        raise ValueError(f"algorithm {name!r} is registered twice.")
+    ALGOS[name] = config_class
+    return config_class
+
+
+def unwrapped(env: EnvBase) -> EnvBase:
+    """The base env below torchrl transforms (``TransformedEnv.base_env``)."""
+    while hasattr(env, "base_env"):
+        env = env.base_env
+    return env
+
+
+def group_dims(env: EnvBase, group: str) -> dict[str, int]:
+    """``n_agents``, ``in_channels``, ``view_size``, ``n_features``, ``n_actions`` of a group
+    (a vector observation ``[B, n, D]`` counts as ``D`` channels of 1x1 views)."""
+    if group not in env.group_map:
+        raise ValueError(f"group {group!r} is not in the env's groups {list(env.group_map)}.")
+    observation = env.full_observation_spec[group, "observation"].shape[len(env.batch_size) :]
+    if len(observation) == 2:
+        n_agents, channels, height, width = *observation, 1, 1
+    else:
+        n_agents, channels, height, width = observation
+    if height != width:
+        raise ValueError(f"views must be square, got {height}x{width} for group {group!r}.")
+    return {
+        "n_agents": n_agents,
+        "in_channels": channels,
+        "view_size": height,
+        "n_features": env.full_observation_spec[group, "features"].shape[-1],
+        "n_actions": env.full_action_spec[group, "action"].space.n,
+    }
+
+
+def supports_q_learning(env: EnvBase) -> bool:
+    """Every group has views ``[.., n, C, S, S]`` or vectors ``[.., n, D]``, features and one
+    discrete action per agent."""
+    for group in env.group_map:
+        observation = env.full_observation_spec.get(group, None)
+        action = env.full_action_spec.get((group, "action"), None)
+        if observation is None or not isinstance(action, Categorical):
+            return False
+        keys = observation.keys()
+        if "observation" not in keys or "features" not in keys:
+            return False
+        if len(observation["observation"].shape) - len(env.batch_size) not in (2, 4):
+            return False
+    return True
+
+
+class AlgorithmConfig:
+    """Base of every algorithm config: its registry ``name``, what envs it supports, and
+    ``build(env=..., group=..., device=..., seed=...) -> GroupLearner``."""
+
+    name: ClassVar[str]
+
+    def supports_env(self, env: EnvBase) -> bool:
+        """Views, features and discrete actions in every group (override to narrow it)."""
+        return supports_q_learning(env)
+
+    def check_env(self, env: EnvBase) -> None:
+        """Raise one clear ``ValueError`` where these options cannot run on ``env``."""
+
+    def build(
+        self, *, env: EnvBase, group: str, device: torch.device | str = "cpu", seed: int = 0
+    ) -> GroupLearner:
+        raise NotImplementedError
+
+
+class GroupLearner(abc.ABC):
+    """One group's policy and (optionally) its training state."""
+
+    group: str
+    trains: bool
+
+    @abc.abstractmethod
+    def policy(self, explore: bool) -> TensorDictModuleBase:
+        """A module reading the group's observation and writing ``(group, "action")``."""
+
+    @abc.abstractmethod
+    def extend(self, batch: TensorDictBase) -> None:
+        """Store a collector batch (``[B, T]`` with ``next``) in the replay memory."""
+
+    @abc.abstractmethod
+    def update(self, frames_seen: int) -> dict[str, float]:
+        """Train on the memory after ``frames_seen`` env frames; returns ``train/...`` metrics."""
+
+    @abc.abstractmethod
+    def clear_memory(self) -> None:
+        """Empty the replay memory (Algorithm 1, line 35: at each episode end, as an option)."""
+
+    @abc.abstractmethod
+    def state_dict(self) -> dict[str, Any]:
+        """Everything needed to resume exactly."""
+
+    @abc.abstractmethod
+    def load_state_dict(self, state_dict: dict[str, Any]) -> None:
+        """Restore :meth:`state_dict`."""
+
+
+class FixedPolicyLearner(GroupLearner):
+    """A policy that learns nothing (``random``, ``greedy``, ``scripted``): ``trains=False``."""
+
+    trains = False
+
+    def __init__(self, *, group: str, module: TensorDictModuleBase) -> None:
+        self.group = group
+        self.module = module
+
+    def policy(self, explore: bool) -> TensorDictModuleBase:
+        return self.module
+
+    def extend(self, batch: TensorDictBase) -> None:
+        return None
+
+    def update(self, frames_seen: int) -> dict[str, float]:
+        return {}
+
+    def clear_memory(self) -> None:
+        return None
+
+    def state_dict(self) -> dict[str, Any]:
+        """The bot's random generators (the bots keep one per device in ``_generators``)."""
+        generators = getattr(self.module, "_generators", {})
+        return {"generators": {str(device): g.get_state() for device, g in generators.items()}}
+
+    def load_state_dict(self, state_dict: dict[str, Any]) -> None:
+        generators = getattr(self.module, "_generators", None)
+        if generators is None:
+            return
+        for device, state in state_dict.get("generators", {}).items():
+            generator = self.module._generator(torch.device(device))
+            generator.set_state(state)
+
+
+class Algorithm(GroupLearner):
+    """A learning algorithm for one group (module docstring for what it owns).
+
+    Reads from ``config``: ``updates_per_batch``, ``learning_starts``, ``max_grad_norm``,
+    ``target_update_interval``, ``buffer`` (:class:`~phalanx.collectors.BufferConfig`) and
+    ``exploration`` (:class:`~phalanx.collectors.ExplorationConfig`). ``seed`` seeds the
+    memory's sampling generator; ``device`` is where networks live and minibatches go (the
+    replay memory stays in CPU memory or a memmap file, so GPU memory does not bound it).
+    """
+
+    trains = True
+    loss: nn.Module
+    explore_actor: TensorDictSequential
+    greedy_actor: TensorDictSequential
+
+    def __init__(
+        self,
+        *,
+        config: Any,
+        env: EnvBase,
+        group: str,
+        seed: int = 0,
+        device: torch.device | str = "cpu",
+    ) -> None:
+        if config.target_update_interval < 1 or config.updates_per_batch < 0:
+            raise ValueError(
+                f"need target_update_interval >= 1 and updates_per_batch >= 0, got "
+                f"{config.target_update_interval} and {config.updates_per_batch}."
+            )
+        self.config, self.group, self.device = config, group, torch.device(device)
+        self.epsilon = config.exploration.build()
+        self.eval_epsilon = config.exploration.eval_epsilon
+        self.buffer_config = config.buffer
+        self.beta = config.buffer.beta_schedule()
+        self.updates_per_batch = config.updates_per_batch
+        self.learning_starts = config.learning_starts
+        self.max_grad_norm = config.max_grad_norm
+        self.explore_actor, self.greedy_actor = self._make_actors(env)
+        self.loss = self._make_loss(env)
+        self.target_updater = self._make_target_updater()
+        self.optimizer = self._make_optimizer()
+        self.generator = torch.Generator().manual_seed(int(seed))
+        self.buffer: TensorDictReplayBuffer = config.buffer.build(
+            device="cpu", generator=self.generator, batch_size=self._samples_per_step()
+        )
+        self.n_updates = 0
+
+    @abc.abstractmethod
+    def _make_actors(self, env: EnvBase) -> tuple[TensorDictSequential, TensorDictSequential]:
+        """The exploring actor (its last module holds ``eps``) and the evaluation actor."""
+
+    @abc.abstractmethod
+    def _make_loss(self, env: EnvBase) -> nn.Module:
+        """The torchrl loss module (its parameters are what the optimizer trains)."""
+
+    @abc.abstractmethod
+    def _make_target_updater(self) -> Any:
+        """The torchrl target-network updater of the loss (``None``: no target network)."""
+
+    @abc.abstractmethod
+    def _optimizer_step(self) -> dict[str, float]:
+        """One minibatch: loss, gradient step, target and priority updates; its metrics."""
+
+    def _make_optimizer(self) -> torch.optim.Optimizer:
+        """Adam over the loss's parameters at ``config.lr``."""
+        return torch.optim.Adam(self.loss.parameters(), lr=self.config.lr, fused=self._fused)
+
+    @property
+    def _fused(self) -> bool:
+        return self.device.type in ("cpu", "cuda")
+
+    def _samples_per_step(self) -> int:
+        """Stored transitions drawn per optimizer step."""
+        return self.buffer_config.batch_size
+
+    @property
+    def prioritized(self) -> bool:
+        return self.buffer_config.kind == "prioritized"
+
+    def policy(self, explore: bool) -> TensorDictModuleBase:
+        return self.explore_actor if explore else self.greedy_actor
+
+    def clear_memory(self) -> None:
+        self.buffer.empty()
+
+    def update(self, frames_seen: int) -> dict[str, float]:
+        epsilon = self.epsilon(frames_seen)
+        self.explore_actor[-1].eps.fill_(epsilon)
+        metrics = {"train/epsilon": epsilon, "train/buffer_size": float(len(self.buffer))}
+        if self.prioritized:
+            metrics["train/beta"] = self.beta(frames_seen)
+            self.buffer.sampler.beta = metrics["train/beta"]
+        if len(self.buffer) >= max(self.learning_starts, 1):
+            for _ in range(self.updates_per_batch):
+                metrics.update(self._optimizer_step())
+        metrics["train/updates"] = float(self.n_updates)
+        return metrics
+
+    def _store(self, transitions: TensorDictBase) -> None:
+        if transitions.numel():
+            self.buffer.extend(transitions.to("cpu"))
+
+    def _clip(self, parameters) -> torch.Tensor:
+        """Clip the gradient norm of ``parameters`` to ``max_grad_norm`` (``<= 0``: none)."""
+        limit = self.max_grad_norm if self.max_grad_norm > 0 else float("inf")
+        return torch.nn.utils.clip_grad_norm_(list(parameters), limit)
+
+    def _update_priorities(self, sample: TensorDictBase, td_error: torch.Tensor) -> None:
+        """New priorities ``|delta|`` per stored transition of ``sample`` (prioritized memory)."""
+        if self.prioritized:
+            index = sample.get("index").reshape(-1).cpu()
+            self.buffer.update_priority(index, td_error.detach().reshape(-1).cpu())
+
+    def state_dict(self) -> dict[str, Any]:
+        state = {
+            "loss": self.loss.state_dict(),
+            "optimizer": self.optimizer.state_dict(),
+            REPLAY_STATE_KEY: self.buffer.state_dict(),
+            "n_updates": self.n_updates,
+            "epsilon": self.explore_actor[-1].eps.clone(),
+            "generator": self.generator.get_state(),
+        }
+        if self.target_updater is not None:
+            state["target_updater"] = self.target_updater.state_dict()
+        return state
+
+    def load_state_dict(self, state_dict: dict[str, Any]) -> None:
+        self.loss.load_state_dict(state_dict["loss"])
+        self.optimizer.load_state_dict(state_dict["optimizer"])
+        if REPLAY_STATE_KEY in state_dict:  # absent with train.final_replay=false: stays empty
+            self.buffer.load_state_dict(state_dict[REPLAY_STATE_KEY])
+        self.n_updates = int(state_dict["n_updates"])
+        self.explore_actor[-1].eps.copy_(state_dict["epsilon"])
+        self.generator.set_state(state_dict["generator"])
+        if self.target_updater is not None and "target_updater" in state_dict:
+            self.target_updater.load_state_dict(state_dict["target_updater"])

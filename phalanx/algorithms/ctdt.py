@@ -1,0 +1,76 @@
+"""CTDT (thesis chapter 4): centralized training, decentralized testing.
+
+Training: a joint per-team CNN over the stacked views (plus features with ``a_{t-1}`` and ids;
+``o_{t-1}`` via the env's view history), with proportional prioritized replay (alpha = lambda,
+eps = mu, importance weights); ``double_dqn``/``dueling`` pick any of the four DQN variants.
+Test phase (section 4.4.2, :func:`decentralized_actor`): each agent copies the network, the last
+layer is replaced by a fresh head, the body frozen and the head fine-tuned on the agent's own
+view and id.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import ClassVar
+
+from tensordict.nn import TensorDictSequential
+from torchrl.envs import EnvBase
+
+from phalanx.algorithms.base import register
+from phalanx.algorithms.dqn import DQNConfig, TeamQLearner
+from phalanx.collectors.buffer import BufferConfig
+from phalanx.modules.actor import make_q_actor
+from phalanx.modules.ctdt import HeadFineTuner, decentralize
+
+
+def decentralized_actor(
+    learner: TeamQLearner,
+    *,
+    env: EnvBase,
+    steps: int = 200,
+    lr: float = 1e-3,
+    n_actions: int | None = None,
+) -> TensorDictSequential:
+    """Each agent's copy of ``learner``'s joint network, head fine-tuned on its own view and id.
+
+    Copies the network (:func:`~phalanx.modules.decentralize`: fresh ``n_actions`` head, frozen
+    body), runs ``steps`` :class:`~phalanx.modules.HeadFineTuner` steps on minibatches of the
+    learner's team memory (active agents only), and returns a greedy policy for ``env``'s
+    group, which may hold any number of agents (agent ``i`` takes slot ``i mod n_trained``).
+    """
+    if not isinstance(learner, TeamQLearner) or not learner.net.centralized:
+        raise ValueError(
+            "decentralized_actor needs a joint (centralized) learner, got "
+            f"{type(learner).__name__}."
+        )
+    if steps > 0 and len(learner.buffer) == 0:
+        raise ValueError("decentralized_actor fine-tunes on the learner's memory, which is empty.")
+    student = decentralize(learner.net, n_actions=n_actions)
+    tuner = HeadFineTuner(student=student, teacher=learner.net, lr=lr)
+    for _ in range(steps):
+        team = learner.buffer.sample().get(learner.group)
+        tuner.step(team.get("observation"), team.get("features"), team.get("mask"))
+    return make_q_actor(net=student, env=env, group=learner.group)
+
+
+@register
+@dataclass
+class CTDTConfig(DQNConfig):
+    """CTDT (module docstring)."""
+
+    name: ClassVar[str] = "ctdt"
+    MODES: ClassVar[tuple[str, ...]] = ("joint",)
+
+    mode: str = "joint"
+    trunk: str = "cnn"
+    double_dqn: bool = True
+    buffer: BufferConfig = field(default_factory=lambda: BufferConfig(kind="prioritized"))
+    finetune_lr: float = 1e-3
+    """Adam learning rate of the decentralized head fine-tuning (section 4.4.2)."""
+    finetune_steps: int = 200
+    """Adam steps of that fine-tuning, on minibatches of the team memory."""
+
+    def test_phase(self, learner: TeamQLearner, *, env: EnvBase) -> TensorDictSequential:
+        """The decentralized policy of section 4.4.2 for ``env`` (any team size):
+        :func:`decentralized_actor`."""
+        return decentralized_actor(learner, env=env, steps=self.finetune_steps, lr=self.finetune_lr)

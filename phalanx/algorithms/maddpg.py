@@ -1,0 +1,252 @@
+"""Discrete MADDPG (thesis ch. 5 baseline; Lowe et al. 2017) on torchrl's ``DDPGLoss``
+(:func:`phalanx.losses.make_maddpg_loss`).
+
+Per team: Gumbel-softmax actors (:class:`~phalanx.modules.GumbelSoftmaxActor`, per-agent or
+shared) that act on their own views, and one centralized critic
+(:class:`~phalanx.modules.CentralCritic`) that reads the whole team's views, features and
+one-hot actions and writes every agent's ``Q_i``. One optimizer step:
+
+- critic: ``Q_i(o, a)`` of the stored joint action against the TD(0) target
+  ``r_i + gamma (1 - d_i) Q'_i(o', mu'(o'))`` of the target critic and target actors (MSE);
+- actors: ``-Q_i(o, mu(o))``, every agent's action a straight-through Gumbel-softmax sample of
+  its actor (one-hot forward, relaxed gradient), the critic's parameters detached, plus
+  ``logit_penalty * mean(logits ** 2)`` (the original MADDPG code's regularizer: it keeps the
+  softmax from saturating, where the straight-through gradient vanishes);
+- both masked to the agents active at ``t``; targets by soft (Polyak) updates every
+  ``target_update_interval`` steps.
+
+As in BenchMARL's MADDPG on ``DDPGLoss``, the actor loss replaces the actions of all teammates
+by their current actors' samples (the paper keeps the other agents' stored actions for agent
+``i``'s update); in a cooperative team each actor's gradient then also carries its effect on
+its teammates' values.
+
+Exploration: actions sampled from ``softmax(logits)`` (Gumbel noise) and, on top, uniform random
+actions with probability epsilon (the chapter-5 schedule, linear 0.5 -> 0.01). Evaluation:
+each agent's argmax.
+
+The critic's input grows with the team (``n * C`` planes, ``n * (F + A)`` features): measured
+sizes and the largest team this machine trains are in ``docs/baselines.md``. Evaluation needs no
+critic, so it runs on any team size.
+
+Metrics of :meth:`MADDPGLearner.update`: ``train/td_loss`` (critic loss), ``train/actor_loss``,
+``train/logit_penalty``, ``train/td_error`` (mean |delta| of active agents), ``train/q_mean``
+(mean ``Q_i`` of the stored actions, active agents), ``train/grad_norm`` (critic),
+``train/actor_grad_norm``, ``train/epsilon``, ``train/beta`` (prioritized memory),
+``train/buffer_size``, ``train/updates``.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import ClassVar
+
+import torch
+from tensordict import TensorDictBase
+from torchrl.envs import EnvBase
+from torchrl.objectives import DDPGLoss, SoftUpdate
+
+from phalanx.algorithms.base import Algorithm, AlgorithmConfig, group_dims, register
+from phalanx.collectors.buffer import BufferConfig
+from phalanx.collectors.schedules import ExplorationConfig
+from phalanx.collectors.transitions import team_transitions
+from phalanx.losses.maddpg import make_maddpg_loss
+from phalanx.modules.maddpg import CentralCritic, GumbelSoftmaxActor, make_gumbel_policy
+from phalanx.modules.qnet import EXTRA_AGENTS, TRUNKS
+
+
+class MADDPGLearner(Algorithm):
+    """Discrete MADDPG for one group (module docstring for the algorithm), on a memory of team
+    transitions (``[M]``, ``(group, key)`` ``[M, n, ...]``). Besides :class:`Algorithm`'s, reads
+    ``actor_lr``, ``critic_lr``, ``tau`` (soft target update rate), ``logit_penalty`` (weight of
+    ``mean(logits ** 2)`` of the active agents in the actor loss) and ``gamma`` from ``config``;
+    soft target updates every ``target_update_interval`` optimizer steps."""
+
+    def __init__(
+        self,
+        *,
+        config: MADDPGConfig,
+        env: EnvBase,
+        group: str,
+        actor: GumbelSoftmaxActor,
+        critic: CentralCritic,
+        seed: int = 0,
+        device: torch.device | str = "cpu",
+    ) -> None:
+        if not 0.0 < config.tau <= 1.0:
+            raise ValueError(f"tau must be in (0, 1], got {config.tau}.")
+        if config.logit_penalty < 0:
+            raise ValueError(f"logit_penalty must be >= 0, got {config.logit_penalty}.")
+        self.logit_penalty = float(config.logit_penalty)
+        self.target_update_interval = config.target_update_interval
+        self.actor, self.critic = actor, critic
+        super().__init__(config=config, env=env, group=group, seed=seed, device=device)
+
+    def _make_actors(self, env: EnvBase):
+        explore = make_gumbel_policy(
+            actor=self.actor, env=env, group=self.group, explore=True, epsilon=self.epsilon(0)
+        )
+        greedy = make_gumbel_policy(
+            actor=self.actor,
+            env=env,
+            group=self.group,
+            explore=False,
+            epsilon=self.eval_epsilon or None,
+        )
+        return explore, greedy
+
+    def _make_loss(self, env: EnvBase) -> DDPGLoss:
+        return make_maddpg_loss(self.actor, self.critic, group=self.group, gamma=self.config.gamma)
+
+    def _make_target_updater(self) -> SoftUpdate:
+        return SoftUpdate(self.loss, tau=self.config.tau)
+
+    def _make_optimizer(self) -> torch.optim.Optimizer:
+        actors = list(self.loss.actor_network_params.values(True, True))
+        critic = list(self.loss.value_network_params.values(True, True))
+        groups = [
+            {"params": actors, "lr": self.config.actor_lr},
+            {"params": critic, "lr": self.config.critic_lr},
+        ]
+        return torch.optim.Adam(groups, fused=self._fused)
+
+    def extend(self, batch: TensorDictBase) -> None:
+        self._store(team_transitions(batch, self.group))
+
+    def _minibatch(self) -> TensorDictBase:
+        """A sample with the one-hot stored actions and, if prioritized, the importance weights
+        expanded to ``[batch, n]`` (the loss is per agent)."""
+        sample = self.buffer.sample().to(self.device)
+        action = sample.get((self.group, "action"))
+        one_hot = torch.nn.functional.one_hot(action, self.actor.n_actions)
+        sample.set((self.group, "action_onehot"), one_hot.float())
+        if "priority_weight" in sample:
+            weight = sample.get("priority_weight")[:, None]
+            sample.set("group_priority_weight", weight.expand_as(action).contiguous())
+        return sample
+
+    def _logit_penalty(self, sample: TensorDictBase) -> torch.Tensor:
+        """``mean(logits ** 2)`` over the active agents' actions (0 when the weight is 0)."""
+        if self.logit_penalty == 0:
+            return torch.zeros((), device=self.device)
+        group = sample.get(self.group)
+        logits = self.actor.logits(group.get("observation"), group.get("features"))
+        return logits.pow(2).mean(-1)[group.get("mask")].mean()
+
+    def _optimizer_step(self) -> dict[str, float]:
+        sample = self._minibatch()
+        losses = self.loss(sample)
+        penalty = self._logit_penalty(sample)
+        self.optimizer.zero_grad()
+        (losses["loss_actor"] + losses["loss_value"] + self.logit_penalty * penalty).backward()
+        actor_norm = self._clip(self.loss.actor_network_params.values(True, True))
+        critic_norm = self._clip(self.loss.value_network_params.values(True, True))
+        self.optimizer.step()
+        self.n_updates += 1
+        if self.n_updates % self.target_update_interval == 0:
+            self.target_updater.step()
+        mask = sample.get((self.group, "mask"))
+        weight = mask.to(losses["pred_value"].dtype)
+        td_error = sample.get((self.group, "td_error")).reshape(mask.shape).sqrt()
+        per_transition = (td_error * weight).sum(-1) / weight.sum(-1).clamp_min(1)
+        self._update_priorities(sample, per_transition)
+        return {
+            "train/td_loss": float(losses["loss_value"].detach()),
+            "train/actor_loss": float(losses["loss_actor"].detach()),
+            "train/logit_penalty": float(penalty.detach()),
+            "train/td_error": float(td_error[mask].mean()),
+            "train/q_mean": float(losses["pred_value"].detach().reshape(mask.shape)[mask].mean()),
+            "train/grad_norm": float(critic_norm),
+            "train/actor_grad_norm": float(actor_norm),
+        }
+
+
+@register
+@dataclass
+class MADDPGConfig(AlgorithmConfig):
+    """Discrete MADDPG (ch. 5 baseline): Gumbel-softmax actors on each agent's own view, one
+    centralized critic per team over the team's views, features and actions, ``DDPGLoss`` with
+    target actors and critic (soft updates). Chapter-5 values where they apply (gamma 0.9,
+    batch 128, memory 1e6, epsilon 0.5 -> 0.01, actor lr 1e-4); critic lr 1e-3 (DDPG,
+    Lillicrap et al. 2015), tau 0.01 and the logits penalty 1e-3 (MADDPG, Lowe et al. 2017),
+    which the thesis does not give."""
+
+    name: ClassVar[str] = "maddpg"
+
+    share_actor_params: bool = False
+    """One actor for all agents (``true``) or one per agent (``false``: MADDPG's own actors,
+    stacked and vmapped)."""
+    extra_agents: str = "modulo"
+    """Per-agent actors on a larger team (evaluation): agent ``i`` uses actor ``i mod n``
+    (``modulo``) or, beyond the trained agents, the agents' mean actor (``mean``)."""
+    trunk: str = "mlp"
+    """Actors' trunk: ``mlp`` (flattened view, as ch. 5's nets) or ``cnn``."""
+    critic_trunk: str = "cnn"
+    """Critic's trunk over the ``n * C`` stacked planes: ``cnn`` (the joint CNN) or ``mlp``."""
+    hidden_sizes: list[int] = field(default_factory=lambda: [256, 256])
+    """Widths of the fully connected layers (actors and critic)."""
+    channels: list[int] = field(default_factory=lambda: [32, 32])
+    """Convolution channels (``cnn`` trunks)."""
+    temperature: float = 1.0
+    """Gumbel-softmax temperature of the relaxed action in the loss."""
+    actor_lr: float = 1e-4
+    """Adam learning rate of the actors."""
+    critic_lr: float = 1e-3
+    """Adam learning rate of the critic."""
+    gamma: float = 0.9
+    """Discount factor."""
+    tau: float = 0.01
+    """Soft target update rate."""
+    logit_penalty: float = 1e-3
+    """Weight of ``mean(logits ** 2)`` in the actor loss (the MADDPG code's regularizer, 1e-3)."""
+    target_update_interval: int = 1
+    """Optimizer steps between soft target updates."""
+    updates_per_batch: int = 1
+    """Optimizer steps per collector batch."""
+    learning_starts: int = 1_000
+    """Team transitions in memory before the first optimizer step."""
+    max_grad_norm: float = 10.0
+    """Gradient-norm clip of the actors and of the critic (<= 0: none)."""
+    buffer: BufferConfig = field(default_factory=lambda: BufferConfig(kind="uniform"))
+    """Replay memory of team transitions (MADDPG samples uniformly)."""
+    exploration: ExplorationConfig = field(
+        default_factory=lambda: ExplorationConfig(kind="linear", values=[0.5, 0.01])
+    )
+    """Epsilon of the uniform random actions added to the Gumbel sampling."""
+
+    def _check(self) -> None:
+        for key, value in (("trunk", self.trunk), ("critic_trunk", self.critic_trunk)):
+            if value not in TRUNKS:
+                raise ValueError(f"maddpg {key} must be one of {TRUNKS}, got {value!r}.")
+        if self.extra_agents not in EXTRA_AGENTS:
+            raise ValueError(
+                f"maddpg extra_agents must be one of {EXTRA_AGENTS}, got {self.extra_agents!r}."
+            )
+
+    def build(
+        self, *, env: EnvBase, group: str, device: torch.device | str = "cpu", seed: int = 0
+    ) -> MADDPGLearner:
+        """The learner of ``group`` (actors and critic initialised from ``seed``)."""
+        self._check()
+        dims = group_dims(env, group)
+        with torch.random.fork_rng(devices=[]):
+            torch.manual_seed(seed)
+            actor = GumbelSoftmaxActor(
+                **dims,
+                share_params=self.share_actor_params,
+                temperature=self.temperature,
+                trunk=self.trunk,
+                hidden_sizes=self.hidden_sizes,
+                channels=self.channels,
+                extra_agents=self.extra_agents,
+                device=device,
+            )
+            critic = CentralCritic(
+                **dims,
+                trunk=self.critic_trunk,
+                hidden_sizes=self.hidden_sizes,
+                channels=self.channels,
+                device=device,
+            )
+        return MADDPGLearner(
+            config=self, env=env, group=group, actor=actor, critic=critic, seed=seed, device=device
+        )

@@ -1,0 +1,48 @@
+"""MAPF-DQN (thesis chapter 5): one network per agent (stacked parameters, vmapped), one central
+prioritized memory of the team's agent transitions, each agent training on its own minibatch,
+target = the mean of the agents' weights (eq. 5.1) every tau steps, double target (eq. 5.2);
+chapter 5's values (lr 1e-4, gamma 0.9, batch 128, target every 10,000 steps, epsilon linear
+0.5 -> 0.01, memory 1e6). With more agents than trained (zero-shot evaluation), agent ``i``
+uses network ``i mod n`` or the agents' mean network (``extra_agents``)."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Any, ClassVar
+
+from phalanx.algorithms.base import register
+from phalanx.algorithms.dqn import DQNConfig
+from phalanx.collectors.buffer import BufferConfig
+from phalanx.collectors.schedules import ExplorationConfig
+
+
+@register
+@dataclass
+class MAPFDQNConfig(DQNConfig):
+    """MAPF-DQN (module docstring)."""
+
+    name: ClassVar[str] = "mapf_dqn"
+    MODES: ClassVar[tuple[str, ...]] = ("per_agent",)
+
+    mode: str = "per_agent"
+    double_dqn: bool = True
+    gamma: float = 0.9
+    buffer: BufferConfig = field(default_factory=lambda: BufferConfig(kind="prioritized"))
+    exploration: ExplorationConfig = field(
+        default_factory=lambda: ExplorationConfig(kind="linear", values=[0.5, 0.01])
+    )
+    identical_init: bool = True
+    """Every agent's network starts from the same weights (theta^i = theta^- at t = 0, as
+    Algorithm 2 line 1), so that their mean (eq. 5.1) is a meaningful network."""
+    extra_agents: str = "modulo"
+    """Teams larger than trained (evaluation): agent ``i`` uses network ``i mod n``
+    (``modulo``) or, beyond the trained agents, the agents' mean network (``mean``)."""
+
+    def _net_options(self) -> dict[str, Any]:
+        """One network per agent, every one from the same weights (``identical_init``)."""
+        return {
+            "share_params": False,
+            "centralized": False,
+            "identical_init": self.identical_init,
+            "extra_agents": self.extra_agents,
+        }

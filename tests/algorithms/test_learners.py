@@ -1,0 +1,156 @@
+"""Every ALGOS entry builds, acts, stores, updates and resumes exactly; a DQN learns."""
+
+import dataclasses
+import io
+
+import pytest
+import torch
+from phalanx.collectors import make_collector
+from phalanx.envs.battle import BattleEnv
+from phalanx.envs.formation import FormationEnv
+from torchrl.envs.utils import ExplorationType, set_exploration_type
+
+from phalanx.algorithms import ALGOS, GroupLearner
+
+TINY = {"hidden_sizes": [8], "channels": [4], "learning_starts": 1, "target_update_interval": 2}
+
+
+def tiny_config(name):
+    config = ALGOS[name]()
+    if dataclasses.is_dataclass(config) and hasattr(config, "buffer"):
+        config = dataclasses.replace(config, **TINY)
+        config.buffer = dataclasses.replace(config.buffer, capacity=256, batch_size=8)
+        config.exploration = dataclasses.replace(config.exploration, anneal_frames=64)
+    return config
+
+
+def tiny_envs(make_corridor):
+    return {
+        "corridor": lambda: make_corridor(num_envs=2, n_agents=2, seed=0),
+        "formation": lambda: FormationEnv(
+            num_envs=2, height=6, width=6, n_agents=3, view_radius=1, max_steps=6, seed=0
+        ),
+        "battle": lambda: BattleEnv(
+            num_envs=2, height=6, width=6, n_per_team=2, view_radius=1, max_steps=6, seed=0
+        ),
+    }
+
+
+def run_iterations(learners, env, iterations, frames=8, start=0):
+    policies = [learner.policy(explore=True) for learner in learners.values()]
+
+    def policy(td):
+        for module in policies:
+            td = module(td)
+        return td
+
+    collector = make_collector(
+        env=env, policy=policy, frames_per_batch=frames, total_frames=frames * iterations
+    )
+    metrics = []
+    for index, batch in enumerate(collector):
+        for learner in learners.values():
+            learner.extend(batch)
+            metrics.append(learner.update(start + (index + 1) * frames))
+    collector.shutdown()
+    return metrics
+
+
+def build(config, env, seed):
+    return {
+        group: config.build(env=env, group=group, seed=seed + index)
+        for index, group in enumerate(env.group_map)
+    }
+
+
+def q_outputs(learners, td):
+    with torch.no_grad(), set_exploration_type(ExplorationType.DETERMINISTIC):
+        out = td.clone()
+        for learner in learners.values():
+            out = learner.policy(explore=False)(out)
+    return out
+
+
+@pytest.mark.parametrize("env_name", ["corridor", "formation", "battle"])
+@pytest.mark.parametrize("name", sorted(ALGOS))
+def test_algo_trains_and_resumes_exactly(name, env_name, make_corridor):
+    make_env = tiny_envs(make_corridor)[env_name]
+    env = make_env()
+    config = tiny_config(name)
+    if not config.supports_env(env):
+        pytest.skip(f"{name} does not support the {env_name} env")
+    learners = build(config, env, seed=0)
+    assert all(isinstance(learner, GroupLearner) for learner in learners.values())
+    metrics = run_iterations(learners, env, iterations=2)
+    trains = next(iter(learners.values())).trains
+    if trains:
+        assert "train/td_loss" in metrics[-1] and metrics[-1]["train/updates"] == 2
+        assert 0.0 <= metrics[-1]["train/epsilon"] <= 1.0
+    blob = io.BytesIO()
+    torch.save({group: learner.state_dict() for group, learner in learners.items()}, blob)
+    blob.seek(0)
+    states = torch.load(blob, weights_only=False)
+    resumed = build(config, make_env(), seed=7)
+    for group, learner in resumed.items():
+        learner.load_state_dict(states[group])
+    probe = make_env().reset()
+    torch.manual_seed(5)
+    expected = q_outputs(learners, probe)
+    torch.manual_seed(5)
+    got = q_outputs(resumed, probe)
+    for group in learners:
+        assert torch.equal(expected[group, "action"], got[group, "action"])
+        if trains:
+            torch.testing.assert_close(expected[group, "action_value"], got[group, "action_value"])
+    if trains:
+        batch_env = make_env()
+        torch.manual_seed(11)
+        after = run_iterations(learners, batch_env, iterations=1, start=16)
+        torch.manual_seed(11)
+        resumed_after = run_iterations(resumed, make_env(), iterations=1, start=16)
+        assert after == resumed_after
+
+
+def greedy_return(learner, env, steps):
+    td = env.reset()
+    total = 0.0
+    with torch.no_grad(), set_exploration_type(ExplorationType.DETERMINISTIC):
+        for _ in range(steps):
+            td = learner.policy(explore=False)(td)
+            td = env.step(td)
+            total += float(td["next", "team0", "reward"].sum())
+            td = td["next"].clone()
+    return total / env.num_envs
+
+
+def test_ddqn_beats_random_on_the_corridor(make_corridor):
+    torch.manual_seed(0)
+    env = make_corridor(num_envs=8, n_agents=1, length=5, max_steps=10, seed=0)
+    config = ALGOS["ddqn"](
+        hidden_sizes=[32],
+        lr=3e-3,
+        gamma=0.9,
+        target_update_interval=25,
+        updates_per_batch=4,
+        learning_starts=64,
+    )
+    config.buffer = dataclasses.replace(config.buffer, capacity=5000, batch_size=32)
+    config.exploration = dataclasses.replace(
+        config.exploration, kind="linear", values=[1.0, 0.05], anneal_frames=1500
+    )
+    learner = config.build(env=env, group="team0", seed=0)
+    random_learner = ALGOS["random"]().build(env=env, group="team0")
+    collector = make_collector(
+        env=env, policy=learner.policy(explore=True), frames_per_batch=32, total_frames=2400
+    )
+    for index, batch in enumerate(collector):
+        learner.extend(batch)
+        learner.update((index + 1) * 32)
+    collector.shutdown()
+    assert learner.n_updates >= 250
+    test_env = make_corridor(num_envs=16, n_agents=1, length=5, max_steps=10, seed=123)
+    learned = greedy_return(learner, test_env, 10)
+    random_env = make_corridor(num_envs=16, n_agents=1, length=5, max_steps=10, seed=123)
+    floor = greedy_return(random_learner, random_env, 10)
+    # the best return is +10 minus a few step costs; random commits rarely
+    assert learned > 9.0 and learned > floor + 3.0

@@ -1,0 +1,209 @@
+"""Discrete MADDPG: the DDPGLoss wiring (the actor loss trains only the actors, the value loss
+only the critic), exact resume with shared actors and a prioritized memory, training through
+``phalanx train`` on tiny formation and battle envs, evaluation on more agents than trained."""
+
+import dataclasses
+import io
+
+import pytest
+import torch
+from phalanx.collectors import make_collector
+from phalanx.envs.formation import FormationEnv
+from tensordict import TensorDict
+from torchrl.envs.utils import ExplorationType, set_exploration_type
+
+from phalanx.algorithms import ALGOS, MADDPGConfig, MADDPGLearner
+from phalanx.config import compose
+from phalanx.evaluate import evaluate_run
+from phalanx.outputs import read_metrics
+from phalanx.train import train
+
+COMMON = [
+    "algo=maddpg",
+    "collector.num_envs=2",
+    "eval.episodes=2",
+    "eval.final_episodes=2",
+    "eval.every=1",
+    "eval.gif=false",
+    "train.progress=false",
+    "device=cpu",
+    "threads=1",
+    "algo.learning_starts=4",
+    "algo.updates_per_batch=2",
+    "algo.buffer.capacity=500",
+    "algo.buffer.batch_size=8",
+    "algo.hidden_sizes=[16]",
+    "algo.channels=[4]",
+]
+#: two iterations on a 7x7 grid with 3 agents; the evaluation env has 5 agents on 9x9.
+FORMATION = [
+    "env=formation",
+    "env.height=7",
+    "env.width=7",
+    "env.n_landmarks=3",
+    "env.view_radius=1",
+    "env.max_steps=8",
+    "train.total_frames=32",
+    "+eval.env={height: 9, width: 9, n_landmarks: 5}",
+    *COMMON,
+]
+BATTLE = [
+    "env=battle",
+    "env.height=8",
+    "env.width=8",
+    "env.n_per_team=2",
+    "env.view_radius=1",
+    "env.max_steps=8",
+    "train.total_frames=32",
+    "algo.share_actor_params=true",
+    *COMMON,
+]
+
+
+def tiny_env(num_envs=2, n_agents=3):
+    return FormationEnv(
+        num_envs=num_envs, height=6, width=6, n_agents=n_agents, view_radius=1, max_steps=6, seed=0
+    )
+
+
+def tiny_learner(env, seed=0, kind="uniform", **overrides) -> MADDPGLearner:
+    config = dataclasses.replace(
+        MADDPGConfig(hidden_sizes=[8], channels=[4], learning_starts=1), **overrides
+    )
+    config.buffer = dataclasses.replace(config.buffer, kind=kind, capacity=256, batch_size=8)
+    return config.build(env=env, group="team0", seed=seed)
+
+
+def collect(learner, env, iterations, start=0):
+    collector = make_collector(
+        env=env,
+        policy=learner.policy(explore=True),
+        frames_per_batch=8,
+        total_frames=8 * iterations,
+    )
+    metrics = []
+    for index, batch in enumerate(collector):
+        learner.extend(batch)
+        metrics.append(learner.update(start + 8 * (index + 1)))
+    collector.shutdown()
+    return metrics
+
+
+def grads(parameters):
+    return sum(float(p.grad.abs().sum()) for p in parameters if p.grad is not None)
+
+
+def test_actor_loss_trains_the_actors_and_value_loss_the_critic():
+    env = tiny_env()
+    learner = tiny_learner(env)
+    collect(learner, env, iterations=1)
+    actor_params = list(learner.loss.actor_network_params.values(True, True))
+    critic_params = list(learner.loss.value_network_params.values(True, True))
+    for name, trained, untouched in (
+        ("loss_actor", actor_params, critic_params),
+        ("loss_value", critic_params, actor_params),
+    ):
+        learner.optimizer.zero_grad(set_to_none=True)
+        learner.loss(learner._minibatch())[name].backward()
+        assert grads(trained) > 0 and grads(untouched) == 0, name
+    # the policy acts with the parameters the optimizer changes
+    assert {id(p) for p in learner.actor.parameters()} == {id(p) for p in actor_params}
+
+
+def test_soft_targets_move_by_tau():
+    env = tiny_env()
+    learner = tiny_learner(env, tau=0.25)
+    online = learner.loss.value_network_params.clone().detach()
+    target = learner.loss.target_value_network_params.clone().detach()
+    assert (online == target).all()
+    collect(learner, env, iterations=1)
+    online = learner.loss.value_network_params.detach()
+    expected = target.apply(lambda t, o: 0.75 * t + 0.25 * o, online)
+    torch.testing.assert_close(learner.loss.target_value_network_params.detach(), expected)
+
+
+@pytest.mark.parametrize("share_actor_params,kind", [(True, "prioritized"), (False, "uniform")])
+def test_state_dict_round_trip_gives_identical_outputs(share_actor_params, kind):
+    env = tiny_env()
+    learner = tiny_learner(env, kind=kind, share_actor_params=share_actor_params)
+    collect(learner, env, iterations=2)
+    blob = io.BytesIO()
+    torch.save(learner.state_dict(), blob)
+    blob.seek(0)
+    resumed = tiny_learner(tiny_env(), seed=9, kind=kind, share_actor_params=share_actor_params)
+    resumed.load_state_dict(torch.load(blob, weights_only=False))
+    probe = tiny_env(n_agents=5).reset()
+    with torch.no_grad(), set_exploration_type(ExplorationType.DETERMINISTIC):
+        expected = learner.policy(explore=False)(probe.clone())
+        got = resumed.policy(explore=False)(probe.clone())
+    torch.testing.assert_close(expected["team0", "action_value"], got["team0", "action_value"])
+    torch.manual_seed(3)
+    after = collect(learner, tiny_env(), iterations=1, start=16)
+    torch.manual_seed(3)
+    assert collect(resumed, tiny_env(), iterations=1, start=16) == after
+    assert after[-1]["train/updates"] == 3
+
+
+def test_maddpg_learns_each_agents_rewarded_action_in_a_one_step_game():
+    """Agent ``i`` gets +1 for action ``i + 1`` and ends: each per-agent actor must learn its own
+    action through its own ``Q_i`` (the DDPGLoss signs, targets and gradient path)."""
+    torch.manual_seed(0)
+    env = tiny_env(num_envs=64)
+    learner = tiny_learner(
+        env, updates_per_batch=120, actor_lr=1e-2, critic_lr=1e-2, tau=0.1, hidden_sizes=[16]
+    )
+    team = env.reset().get("team0")
+    action = torch.randint(0, 5, (64, 3))
+    rewarded = torch.arange(1, 4)
+    end = torch.ones(64, 3, 1, dtype=torch.bool)
+    views = {"observation": team.get("observation"), "features": team.get("features")}
+    mask = torch.ones(64, 3, dtype=torch.bool)
+    reward = (action == rewarded).float()[..., None]
+    learner.buffer.extend(
+        TensorDict(
+            {
+                "team0": {**views, "action": action, "mask": mask},
+                "next": {"team0": {**views, "reward": reward, "done": end, "terminated": end}},
+            },
+            batch_size=[64],
+        )
+    )
+    probe = env.reset()
+    before = learner.policy(explore=False)(probe.clone()).get(("team0", "action"))
+    metrics = learner.update(10**6)
+    after = learner.policy(explore=False)(probe.clone()).get(("team0", "action"))
+    assert float((before == rewarded).float().mean()) < 0.6
+    assert torch.equal(after, rewarded.expand_as(after))
+    assert metrics["train/q_mean"] > 0 and metrics["train/actor_loss"] < -0.5
+
+
+def test_bad_values_stop_with_one_clear_error():
+    env = tiny_env()
+    with pytest.raises(ValueError, match="critic_trunk"):
+        tiny_learner(env, critic_trunk="rnn")
+    with pytest.raises(ValueError, match="tau"):
+        tiny_learner(env, tau=0.0)
+    with pytest.raises(ValueError, match="temperature"):
+        tiny_learner(env, temperature=0.0)
+
+
+@pytest.mark.parametrize("overrides", [FORMATION, BATTLE], ids=["formation", "battle"])
+def test_maddpg_trains_and_evaluates_on_more_agents(tmp_path, overrides):
+    assert isinstance(ALGOS["maddpg"](), MADDPGConfig)
+    summary = train(compose(overrides), tmp_path)
+    rows = read_metrics(tmp_path / "metrics.csv")
+    assert [row["iteration"] for row in rows] == [1, 2]
+    formation = "env=formation" in overrides
+    for prefix in ("train/",) if formation else ("train/red/", "train/blue/"):
+        assert rows[-1][f"{prefix}updates"] == 4 and rows[-1][f"{prefix}td_loss"] >= 0
+        assert f"{prefix}actor_loss" in rows[-1] and rows[-1][f"{prefix}actor_grad_norm"] >= 0
+    assert summary["algo"] == "maddpg" and summary["frames"] == 32
+    if formation:
+        assert 0.0 <= summary["eval"]["coverage"] <= 1.0 and "eval/coverage" in rows[0]
+        fields = evaluate_run(
+            tmp_path, ["env.n_landmarks=9", "env.height=10", "env.width=10", "episodes=2"]
+        )
+        assert 0.0 <= fields["coverage"] <= 1.0 and 0 < fields["steps"] <= 8
+    else:
+        fields = evaluate_run(tmp_path, ["env.n_per_team=5", "env.height=10", "episodes=2"])
+        assert 0.0 <= fields["alive_ratio"] <= 1.0 and 0 < fields["steps"] <= 8

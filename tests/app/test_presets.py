@@ -1,0 +1,137 @@
+"""Experiment presets: values for every run, then ``sections`` for some envs and algorithms, then
+the command line; and where each value came from (``config.yaml``, ``--cfg job``)."""
+
+from __future__ import annotations
+
+import dataclasses
+from pathlib import Path
+
+import pytest
+from omegaconf import OmegaConf
+from phalanx.envs.configs import ENVS
+
+from phalanx.algorithms import ALGOS
+from phalanx.config import (
+    CONFIG_DIR,
+    annotated_yaml,
+    compose,
+    compose_with_sources,
+    family_names,
+    read_sources,
+    section_applies,
+    to_saved,
+    validate,
+)
+
+EXPERIMENTS = sorted(path.stem for path in (CONFIG_DIR / "experiment").glob("*.yaml"))
+BATTLE_Q = ["dqn", "ddqn", "dueling_dqn", "dueling_ddqn"]
+
+
+@pytest.mark.parametrize("algo", BATTLE_Q)
+def test_quick_battle_learners_get_the_battle_settings(algo: str) -> None:
+    battle = compose(["experiment=quick", "env=battle", f"algo={algo}"])
+    formation = compose(["experiment=quick", "env=formation", f"algo={algo}"])
+    assert (battle.algo.updates_per_batch, battle.algo.lr) == (100, 0.0005)
+    assert battle.algo.target_update_interval == 500
+    assert battle.algo.exploration.anneal_frames == 160_000
+    assert (formation.algo.updates_per_batch, formation.algo.lr) == (20, 0.0001)
+    assert formation.algo.exploration.anneal_frames == formation.train.total_frames // 2
+
+
+def test_command_line_wins_over_every_section() -> None:
+    cfg, sources = compose_with_sources(["env=battle", "algo=dueling_ddqn", "algo.lr=0.003"])
+    assert cfg.algo.lr == 0.003 and sources["algo.lr"] == "command line"
+    assert sources["algo.updates_per_batch"] == (
+        "experiment/quick.yaml [env=battle, algo=dqn|ddqn|dueling_dqn|dueling_ddqn|ctdt]"
+    )
+    assert sources["eval.final_episodes"] == "experiment/quick.yaml"
+    assert "algo.gamma" not in sources  # the schema's default
+
+
+@pytest.mark.parametrize("experiment", EXPERIMENTS)
+@pytest.mark.parametrize("algo", sorted(ALGOS))
+def test_every_preset_composes_with_every_algorithm(experiment: str, algo: str) -> None:
+    cfg = compose([f"experiment={experiment}", f"algo={algo}"])
+    OmegaConf.resolve(cfg)
+    validate(cfg)
+    assert cfg.preset == experiment and list(cfg.sections) == []
+
+
+def test_the_default_run_has_three_sources_schema_preset_command_line() -> None:
+    _, sources = compose_with_sources(["seed=3"])
+    assert set(sources.values()) <= {
+        "command line",
+        "experiment/quick.yaml",
+        "experiment/quick.yaml [env=formation]",
+        "experiment/quick.yaml [family=dqn]",
+        "experiment/quick.yaml [algo=mapf_dqn]",
+        "experiment/quick.yaml [env=formation, algo=mapf_dqn]",
+    }
+    assert sources["seed"] == "command line"
+    assert sources["assist"] == "experiment/quick.yaml [env=formation, algo=mapf_dqn]"
+
+
+@pytest.mark.parametrize("algo", ["mapf_dqn", "centralized", "dqn", "maddpg", "random"])
+def test_quick_formation_assists_are_named_per_algorithm(algo: str) -> None:
+    expected = {"mapf_dqn": "search", "centralized": "explore", "dqn": "explore"}
+    assert compose(["env=formation", f"algo={algo}"]).assist == expected.get(algo, "none")
+    assert compose(["env=battle", f"algo={algo}"]).assist == "none"
+    assert compose(["env=formation", f"algo={algo}", "assist=none"]).assist == "none"
+
+
+def test_family_is_an_algorithm_and_the_ones_derived_from_it() -> None:
+    assert family_names("mapf_dqn") == ["mapf_dqn", "dqn"]
+    assert family_names("maddpg") == ["maddpg"]
+    assert section_applies({"family": "dqn"}, "formation", "centralized")
+    assert not section_applies({"family": "dqn"}, "formation", "maddpg")
+    assert section_applies({"env": ["battle", "formation"], "algo": "ddqn"}, "battle", "ddqn")
+    assert not section_applies({"env": "battle", "algo": "ddqn"}, "formation", "ddqn")
+
+
+@pytest.mark.parametrize(
+    "when, message",
+    [({"envs": "battle"}, "has key 'envs'"), ({"algo": "mapf_dq"}, r"names algo \['mapf_dq'\]")],
+)
+def test_a_section_naming_nothing_known_is_an_error(when: dict, message: str) -> None:
+    with pytest.raises(ValueError, match=message):
+        section_applies(when, "formation", "dqn")
+
+
+def test_sources_survive_the_saved_config(tmp_path) -> None:
+    cfg, sources = compose_with_sources(["env=battle", "algo=ddqn", "algo.lr=0.002"])
+    path = tmp_path / "config.yaml"
+    path.write_text(annotated_yaml(to_saved(cfg, env_name="battle", algo_name="ddqn"), sources))
+    assert read_sources(path) == sources
+    assert OmegaConf.load(path).algo.lr == 0.002
+
+
+@pytest.mark.parametrize("group, registry", [("env", ENVS), ("algo", ALGOS)])
+def test_group_files_hold_the_schema_defaults(group: str, registry: dict) -> None:
+    """A group file restates its dataclass's defaults, so it is no source of its own."""
+    for name, schema in registry.items():
+        values = OmegaConf.load(CONFIG_DIR / group / f"{name}.yaml")
+        assert list(values.pop("defaults")) == [f"{name}_config", "_self_"]
+        defaults = OmegaConf.to_container(OmegaConf.structured(schema))
+        assert OmegaConf.to_container(values) == {key: defaults[key] for key in values}, (
+            f"{group}/{name}.yaml differs from {schema.__name__}"
+        )
+        assert set(values) <= {field.name for field in dataclasses.fields(schema)}
+
+
+def test_runs_saved_with_the_assist_as_an_algorithm_option_still_load() -> None:
+    from phalanx.config import assist_from_algo, assist_override, load
+
+    old = {"algo": {"lr": 0.1, "exploration": {"kind": "linear", "empty_view": "search"}}}
+    assert assist_from_algo(old) == {
+        "algo": {"lr": 0.1, "exploration": {"kind": "linear"}},
+        "assist": "search",
+    }
+    assert assist_from_algo({"algo": {"search": True}}) == {
+        "algo": {"reachable_only": True},
+        "assist": "search",
+    }
+    assert assist_override("algo.exploration.empty_view", "policy") == [("assist", "none")]
+    assert assist_override("seed", "2") == [("seed", "2")]
+    results = Path(__file__).resolve().parents[2] / "results"
+    archived = sorted(results.glob("*/*/config.yaml"))
+    assert archived and {load(path).assist for path in archived} >= {"none", "search"}
