@@ -2,7 +2,7 @@
 
 Every battle run below the given directories (e.g. the multirun of
 ``phalanx train -m env=battle experiment=quick algo=dqn,ddqn,dueling_dqn,dueling_ddqn,ctdt
-seed=0,1,2``) is evaluated with ``phalanx evaluate`` (:func:`phalanx.evaluate.evaluate_run`)
+seed=0,1,2``) is evaluated with ``phalanx evaluate`` (:func:`phalanx.evaluation.evaluate_run`)
 against ``random``, ``scripted`` and the ``dqn`` run trained with the same seed (its own blue
 team when it learned by self-play: :func:`phalanx.teams.build_frozen`), ``--episodes`` each,
 tagged ``vs_random`` / ``vs_scripted`` / ``vs_dqn`` (``eval_<tag>.json``, columns of
@@ -25,7 +25,7 @@ from pathlib import Path
 import torch
 from omegaconf import OmegaConf
 
-from phalanx.evaluate import evaluate_run
+from phalanx.evaluation import evaluate_run
 from phalanx.report import mean_std
 
 FIELDS = ("win_rate", "alive_ratio", "return", "team_return", "steps")

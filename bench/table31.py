@@ -22,7 +22,7 @@ from pathlib import Path
 
 import numpy as np
 
-from phalanx.report import Run, find_runs, mean_std
+from phalanx.report import RunRecord, find_runs, mean_std
 
 TRAINING = {
     "loss red": "train/red/td_loss",
@@ -34,7 +34,7 @@ TRAINING = {
 EVALUATION = ("red alive", "phi", "steps", "red wins")
 
 
-def run_values(run: Run, tag: str, until_frames: float, window: int) -> dict[str, float]:
+def run_values(run: RunRecord, tag: str, until_frames: float, window: int) -> dict[str, float]:
     """The table's columns for one run."""
     rows = [row for row in run.metrics if row.get("frames", np.inf) <= until_frames][-window:]
     if not rows:

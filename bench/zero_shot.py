@@ -1,6 +1,6 @@
 """Zero-shot coverage of formation runs on unseen thin and thick shapes (prints JSON; not a test).
 
-Every run directory is evaluated with ``phalanx evaluate`` (:func:`phalanx.evaluate.evaluate_run`)
+Every run directory is evaluated with ``phalanx evaluate`` (:func:`phalanx.evaluation.evaluate_run`)
 on each shape at 40x40 with one agent per landmark and 200 steps, and the ``random`` and
 ``greedy`` yardsticks (and, for reference, the greedy bot with ``reachable_only`` and with the
 ``search`` assist, the main job's view memory) play the same episodes: for each run they are seeded
@@ -29,8 +29,7 @@ from phalanx.modules.assist import make_assist
 
 from phalanx.algorithms import ALGOS
 from phalanx.config import load
-from phalanx.evaluate import evaluate_run
-from phalanx.evaluation import run_episodes
+from phalanx.evaluation import evaluate_run, run_episodes
 from phalanx.train import zero_shot_tag
 
 THIN = ("spiral", "spiral2")

@@ -1,13 +1,12 @@
 """Collectors, replay memories, exploration schedules and transition flattening."""
 
 from phalanx.collectors.buffer import BufferConfig, make_buffer
-from phalanx.collectors.collector import CollectorConfig, history_transform, make_collector
+from phalanx.collectors.collector import history_transform, make_collector
 from phalanx.collectors.schedules import ExplorationConfig, LinearSchedule, PiecewiseLinearSchedule
 from phalanx.collectors.transitions import active_agents, agent_transitions, team_transitions
 
 __all__ = [
     "BufferConfig",
-    "CollectorConfig",
     "ExplorationConfig",
     "LinearSchedule",
     "PiecewiseLinearSchedule",

@@ -2,24 +2,10 @@
 
 from __future__ import annotations
 
-from dataclasses import dataclass
-
 import torch
 from tensordict.nn import TensorDictModuleBase
 from torchrl.collectors import Collector
 from torchrl.envs import CatFrames, EnvBase
-
-
-@dataclass
-class CollectorConfig:
-    """How experience is gathered."""
-
-    frames_per_batch: int = 1_000
-    """Env batch elements per collector batch (``num_envs * steps``; not agent steps)."""
-    total_frames: int = 1_000_000
-    """Env frames of the whole run (-1: endless)."""
-    reset_at_each_iter: bool = False
-    """Reset the envs at the start of every batch."""
 
 
 def make_collector(

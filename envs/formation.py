@@ -13,7 +13,9 @@ Observation          ``(team, "observation")`` uint8 ``[B, n, C, 2k+1, 2k+1]`` 0
                      (``history_frames * C`` planes, newest first).
                      ``(team, "features")`` float ``[B, n, 9]``: last action one-hot (5), last
                      reward, row / H, col / W, free own landmarks in view / (2k+1)^2.
-                     ``(team, "committed")`` bool ``[B, n]``.
+                     ``(team, "committed")`` bool ``[B, n]``; ``(team, "position")`` int64
+                     ``[B, n, 2]`` (row, col) and ``(team, "last_action")`` int64 ``[B, n]``
+                     for policies that read them by name (the assists).
 Actions              ``(team, "action")`` int64 ``[B, n]``: 0 stay, 1 up, 2 down, 3 left, 4 right.
 Rewards              ``(team, "reward")`` ``[B, n, 1]``: +10 on the step an agent commits (it
                      stays on a free landmark of its own team), -0.05 for every step it ends
@@ -72,6 +74,7 @@ import numpy as np
 import torch
 from tensordict import TensorDict, TensorDictBase
 from torch import Tensor
+from torchrl.data import Bounded, Categorical
 
 from .base import GridEnvBase
 from .grid import MOVES_5, random_free_cells, resolve_moves
@@ -243,8 +246,25 @@ class FormationEnv(GridEnvBase):
             seed=seed,
         )
         self.groups = list(self.group_map)
+        self._add_agent_specs()
         self._init_static(walls, landmarks, spawn)
         self._init_state()
+
+    def _add_agent_specs(self) -> None:
+        """Each agent's own ``position`` (row, col) and ``last_action``, as named entries for
+        the policies that read them (the assists of :mod:`phalanx.modules.assist`)."""
+        height, width = self.height, self.width
+        for group, n in self._group_sizes.items():
+            shape = (self.num_envs, n)
+            spec = self.observation_spec[group]
+            spec["position"] = Bounded(
+                low=0,
+                high=max(height, width) - 1,
+                shape=(*shape, 2),
+                dtype=torch.int64,
+                device=self.device,
+            )
+            spec["last_action"] = Categorical(5, shape=shape, dtype=torch.int64, device=self.device)
 
     @staticmethod
     def _parse_world(layout, height, width, shape, n_teams):
@@ -547,6 +567,8 @@ class FormationEnv(GridEnvBase):
         entries = {
             "observation": obs,
             "features": features,
+            "position": self._pos.clone(),
+            "last_action": self._last_action.clone(),
             "committed": committed.clone(),
             "terminated": agent_terminated.expand(batch, n, 1),
             "truncated": agent_truncated.expand(batch, n, 1),

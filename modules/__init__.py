@@ -4,11 +4,12 @@ actors and central critic, and the torchrl actor wrapper. The bots (``greedy``, 
 live in their own modules and are imported where used."""
 
 from phalanx.modules.actor import group_action_spec, make_q_actor
-from phalanx.modules.centralized import TiledJointQNet
+from phalanx.modules.centralized import PooledTeamQNet, TiledJointQNet
 from phalanx.modules.ctdt import DecentralizedQNet, HeadFineTuner, decentralize
 from phalanx.modules.maddpg import (
     CentralCritic,
     GumbelSoftmaxActor,
+    PooledCritic,
     make_gumbel_policy,
     straight_through_gumbel,
 )
@@ -23,6 +24,8 @@ __all__ = [
     "GumbelSoftmaxActor",
     "HeadFineTuner",
     "MultiAgentQNet",
+    "PooledCritic",
+    "PooledTeamQNet",
     "QNet",
     "RandomGroupPolicy",
     "TiledJointQNet",

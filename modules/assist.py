@@ -195,15 +195,15 @@ class EmptyViewExplorer(TensorDictModuleBase):
     (keep the last move while it is open, turn to a random open direction when blocked or with
     probability ``turn_probability``), drawn from torch's global generator (so evaluations
     seeded by :func:`phalanx.evaluation.seeded_evaluation` and checkpoints' RNG states cover it).
+    It reads the agents' ``(group, "last_action")`` beside their views.
     Agents that see a free landmark keep ``policy``'s action (``assist=explore``;
     ``explore_unreachable`` with ``reachable_only``).
 
     With a ``memory`` (:class:`ViewMemory`, ``assist=search``), exploring agents first
     follow a shortest path through what they remember of the episode to the nearest remembered
     free landmark or never-seen cell, and take the exploring move only where none is left. It
-    reads the agents' positions from their features (``row / H``, ``col / W``), the grid's
-    size from the root ``grid_height`` and ``grid_width``, and episode starts from the root
-    ``episode_step``.
+    reads the agents' ``(group, "position")``, the grid's size from the root ``grid_height``
+    and ``grid_width``, and episode starts from the root ``episode_step``.
     """
 
     def __init__(
@@ -226,9 +226,9 @@ class EmptyViewExplorer(TensorDictModuleBase):
             turn_probability=turn_probability,
             reachable_only=reachable_only,
         )
-        in_keys = [*policy.in_keys, *self.rules.in_keys]
+        in_keys = [*policy.in_keys, (group, "observation"), (group, "last_action")]
         if memory is not None:
-            in_keys.extend(GRID_KEYS)
+            in_keys.extend([(group, "position"), *GRID_KEYS])
         self.in_keys = list(dict.fromkeys(in_keys))
         self.out_keys = list(policy.out_keys)
 
@@ -244,12 +244,11 @@ class EmptyViewExplorer(TensorDictModuleBase):
     def forward(self, tensordict: TensorDictBase) -> TensorDictBase:
         tensordict = self.policy(tensordict)
         obs = tensordict.get((self.group, "observation"))
-        features = tensordict.get((self.group, "features"))
-        last = features[..., :5].argmax(-1).reshape(-1)
+        last = tensordict.get((self.group, "last_action")).reshape(-1)
         flat_obs = obs.reshape(-1, *obs.shape[-3:])
         empty, explore = self.rules.explore_empty(flat_obs, last)
         if self.memory is not None:
-            explore = self._search(tensordict, flat_obs, features, empty, explore)
+            explore = self._search(tensordict, flat_obs, empty, explore)
         action = tensordict.get((self.group, "action"))
         shape = action.shape
         action = torch.where(empty, explore, action.reshape(-1)).reshape(shape)
@@ -257,24 +256,20 @@ class EmptyViewExplorer(TensorDictModuleBase):
         return tensordict
 
     def _search(
-        self,
-        tensordict: TensorDictBase,
-        flat_obs: Tensor,
-        features: Tensor,
-        empty: Tensor,
-        explore: Tensor,
+        self, tensordict: TensorDictBase, flat_obs: Tensor, empty: Tensor, explore: Tensor
     ) -> Tensor:
         """``explore`` ``[M]`` with the memory's planned moves where a remembered path leads to
         a goal, after writing the current views into the memory."""
         step = tensordict.get("episode_step")
-        group_shape = features.shape[:-1]
+        positions = tensordict.get((self.group, "position"))
+        group_shape = positions.shape[:-1]
         fresh = step.reshape(*step.shape, *(1,) * (len(group_shape) - step.dim()))
         fresh = fresh.eq(0).expand(group_shape).reshape(-1)
         grid = (
             int(tensordict.get("grid_height").reshape(-1)[0]),
             int(tensordict.get("grid_width").reshape(-1)[0]),
         )
-        positions = (features[..., 6:8] * features.new_tensor(grid)).round().long().reshape(-1, 2)
+        positions = positions.reshape(-1, 2)
         walls, agents, landmarks = self.rules.planes(flat_obs)
         self.memory.update(fresh, positions, walls, agents, landmarks, grid)
         planners = empty.nonzero().squeeze(1)

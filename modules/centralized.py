@@ -7,12 +7,18 @@ another size ``N`` (zero-shot evaluation): the agents, in index order, are cut i
 chunk had its own lead agent. The last chunk (and a team smaller than ``n``) is filled by
 wrapping around to the first agents (agent ``j`` of the padded list is agent ``j mod N``); the
 outputs of those repeated slots are dropped. With exactly ``n`` agents it is the plain joint net.
+
+:class:`PooledTeamQNet` is the other option (``algo.network=pooled``): per-agent encoders of the
+aligned views, pooled over the team before the joint head; it serves any team size as one.
 """
 
 from __future__ import annotations
 
+from collections.abc import Sequence
+
 import torch
-from phalanx.modules.qnet import MultiAgentQNet
+from phalanx.modules.qnet import MultiAgentQNet, QNet, as_planes, make_head
+from torch import nn
 
 
 class TiledJointQNet(MultiAgentQNet):
@@ -45,3 +51,67 @@ class TiledJointQNet(MultiAgentQNet):
         )
         q_values = super()._forward_joint(tiled_view, tiled_features)
         return q_values.flatten(agent_dim, agent_dim + 1)[..., :n_agents, :]
+
+
+class PooledTeamQNet(nn.Module):
+    """One central network for a team, over the agents' aligned views: ``(*B, N, C, H, W)``
+    uint8 + ``(*B, N, F)`` -> ``(*B, N, n_actions)`` for any ``N``.
+
+    A shared encoder embeds each agent's own view (centred on it) and features, ``h_j``; every
+    agent's Q-values come from one head over ``(h_i, mean_j h_j)``. Each agent's action depends
+    on the whole team's observation, so it is a centralized network, but its size does not grow
+    with the team and a team of any size is served as one (no index chunks).
+
+    Args:
+        n_agents: the trained team size (kept for the learners; the network ignores it).
+        in_channels, view_size, n_features, n_actions: one agent's view planes, view side,
+            feature length and action count.
+        trunk, hidden_sizes, channels, dueling: the encoder's trunk and body and the head (see
+            :class:`~phalanx.modules.qnet.QNet`).
+        device: where the parameters live.
+    """
+
+    share_params = True
+    centralized = True
+
+    def __init__(
+        self,
+        *,
+        n_agents: int,
+        in_channels: int,
+        view_size: int,
+        n_features: int,
+        n_actions: int,
+        trunk: str = "cnn",
+        hidden_sizes: Sequence[int] = (256, 256),
+        channels: Sequence[int] = (32, 32),
+        dueling: bool = False,
+        device: torch.device | str | None = None,
+    ) -> None:
+        super().__init__()
+        self.n_agents, self.n_actions = n_agents, n_actions
+        self.view_shape = (in_channels, view_size, view_size)
+        width = hidden_sizes[-1]
+        self.encoder = QNet(
+            in_channels=in_channels,
+            view_size=view_size,
+            n_features=n_features,
+            n_actions=1,
+            trunk=trunk,
+            hidden_sizes=hidden_sizes,
+            channels=channels,
+            device=device,
+        )
+        self.head = nn.Sequential(
+            nn.Linear(2 * width, width),
+            nn.ReLU(),
+            make_head(in_features=width, n_actions=n_actions, dueling=dueling),
+        )
+        if device is not None:
+            self.head.to(device)
+
+    def forward(self, observation: torch.Tensor, features: torch.Tensor) -> torch.Tensor:
+        view = as_planes(observation, features, self.view_shape).to(features.dtype)
+        embedded = self.encoder.features_of(view, features)
+        team = embedded.mean(-2, keepdim=True).expand_as(embedded)
+        return self.head(torch.cat([embedded, team], -1))

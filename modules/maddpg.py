@@ -23,7 +23,7 @@ from collections.abc import Sequence
 
 import torch
 from phalanx.modules.actor import agent_action_spec
-from phalanx.modules.qnet import MultiAgentQNet
+from phalanx.modules.qnet import MultiAgentQNet, QNet
 from tensordict import TensorDictBase
 from tensordict.nn import TensorDictModule, TensorDictModuleBase, TensorDictSequential
 from torch import nn
@@ -156,6 +156,68 @@ class CentralCritic(nn.Module):
                 f"{tuple(features.shape)}, got {tuple(action.shape)}."
             )
         return self.net(observation, torch.cat([features, action.to(features.dtype)], -1))
+
+
+class PooledCritic(nn.Module):
+    """Every agent's ``Q_i`` from its own view, features and action beside the team's mean:
+    ``(*B, n, C, S, S)``, ``(*B, n, F)``, one-hot ``(*B, n, A)`` -> ``(*B, n, 1)``.
+
+    One encoder shared by the agents embeds each agent's own view (centred on it, so the input
+    is spatially aligned), features and action, ``h_j`` ``(*B, n, H)``; the head reads
+    ``(h_i, mean_j h_j)``. It is centralized (``Q_i`` depends on every agent's observation and
+    action), its size does not grow with the team, and it serves any team size.
+
+    Args:
+        in_channels, view_size, n_features, n_actions: one agent's view planes, view side,
+            feature length and action count.
+        trunk, hidden_sizes, channels: the encoder's (see :class:`~phalanx.modules.qnet.QNet`);
+            its embedding has ``hidden_sizes[-1]`` units, as the head's hidden layer.
+        device: where the parameters live.
+    """
+
+    def __init__(
+        self,
+        *,
+        in_channels: int,
+        view_size: int,
+        n_features: int,
+        n_actions: int,
+        trunk: str = "mlp",
+        hidden_sizes: Sequence[int] = (256, 256),
+        channels: Sequence[int] = (32, 32),
+        device: torch.device | str | None = None,
+    ) -> None:
+        super().__init__()
+        self.n_actions = n_actions
+        width = hidden_sizes[-1]
+        self.encoder = QNet(
+            in_channels=in_channels,
+            view_size=view_size,
+            n_features=n_features + n_actions,
+            n_actions=1,
+            trunk=trunk,
+            hidden_sizes=hidden_sizes,
+            channels=channels,
+            device=device,
+        )
+        self.head = nn.Sequential(
+            nn.Linear(2 * width, width, device=device),
+            nn.ReLU(),
+            nn.Linear(width, 1, device=device),
+        )
+
+    def forward(
+        self, observation: torch.Tensor, features: torch.Tensor, action: torch.Tensor
+    ) -> torch.Tensor:
+        if action.shape[:-1] != features.shape[:-1] or action.shape[-1] != self.n_actions:
+            raise ValueError(
+                f"expected one-hot actions (*B, n_agents, {self.n_actions}) beside features "
+                f"{tuple(features.shape)}, got {tuple(action.shape)}."
+            )
+        joined = torch.cat([features, action.to(features.dtype)], -1)
+        embedded = self.encoder.features_of(observation.float(), joined)
+        team = embedded.mean(-2, keepdim=True).expand_as(embedded)
+        return self.head(torch.cat([embedded, team], -1))
 
 
 class GumbelSample(TensorDictModuleBase):

@@ -176,7 +176,7 @@ def _hydra_train(argv: list[str]) -> None:
 def _evaluate(argv: list[str]) -> int:
     if not argv or argv[0].startswith("-") or "=" in argv[0]:
         raise UsageError("phalanx evaluate needs a run directory first: phalanx evaluate <run_dir>")
-    from phalanx.evaluate import evaluate_run
+    from phalanx.evaluation import evaluate_run
 
     fields = evaluate_run(argv[0], argv[1:])
     print(json.dumps(fields))

@@ -78,7 +78,7 @@ FINAL_EVALUATION = "final evaluation"
 
 
 @dataclass
-class Run:
+class RunRecord:
     """One run directory: its summary, flattened config and metrics rows."""
 
     path: Path
@@ -120,7 +120,7 @@ def run_dirs(root: str | Path) -> list[Path]:
     return found
 
 
-def find_runs(root: str | Path) -> list[Run]:
+def find_runs(root: str | Path) -> list[RunRecord]:
     """Every run (a folder with ``summary.json``) at or below ``root``."""
     runs = []
     for run_dir in run_dirs(root):
@@ -131,7 +131,7 @@ def find_runs(root: str | Path) -> list[Run]:
         )
         config = assist_from_algo(config) if "algo" in config else config
         runs.append(
-            Run(
+            RunRecord(
                 path=run_dir,
                 summary=json.loads(summary_path.read_text()),
                 config=_flatten(config),
@@ -193,7 +193,7 @@ def _ignored(key: str) -> bool:
     return any(key == name or key.startswith(name) for name in IGNORED_KEYS if name)
 
 
-def varying_keys(runs: list[Run]) -> list[str]:
+def varying_keys(runs: list[RunRecord]) -> list[str]:
     """The config keys (seed and bookkeeping keys excepted) whose values differ between
     ``runs``, sorted. A key missing from a run's config (made before the key existed, with the
     behaviour of its default) agrees with every value: only the runs that hold it can differ."""
@@ -206,12 +206,12 @@ def varying_keys(runs: list[Run]) -> list[str]:
     ]
 
 
-def group_settings(runs: list[Run]) -> dict[str, list[Run]]:
+def group_settings(runs: list[RunRecord]) -> dict[str, list[RunRecord]]:
     """Setting label -> its runs (see the module docstring)."""
-    by_pair: dict[tuple[str, str], list[Run]] = defaultdict(list)
+    by_pair: dict[tuple[str, str], list[RunRecord]] = defaultdict(list)
     for run in runs:
         by_pair[(run.summary["env"], run.summary["algo"])].append(run)
-    settings: dict[str, list[Run]] = {}
+    settings: dict[str, list[RunRecord]] = {}
     for (env, algo), pair_runs in by_pair.items():
         varying = varying_keys(pair_runs)
         for run in pair_runs:
@@ -239,7 +239,7 @@ def _cell(stats: tuple[float, float] | None) -> str:
     return f"{mean:.3f} ± {std:.3f}"
 
 
-def summarize_settings(settings: dict[str, list[Run]]) -> list[dict[str, Any]]:
+def summarize_settings(settings: dict[str, list[RunRecord]]) -> list[dict[str, Any]]:
     """One row per setting: seeds, frames, wall time and every eval field's (mean, std)."""
     rows = []
     for label, runs in settings.items():
@@ -272,7 +272,7 @@ def markdown_table(rows: list[dict[str, Any]]) -> str:
     return "\n".join(lines)
 
 
-def _band(runs: list[Run], names: tuple[str, ...]):
+def _band(runs: list[RunRecord], names: tuple[str, ...]):
     curves = [curve(run.metrics, names) for run in runs]
     curves = [found for found in curves if found is not None]
     if not curves:
@@ -293,7 +293,7 @@ def _pyplot():
     return plt
 
 
-def plot_settings(settings: dict[str, list[Run]], path: Path) -> Path:
+def plot_settings(settings: dict[str, list[RunRecord]], path: Path) -> Path:
     """``report.png``: per setting, mean curve and ±1 std band over seeds."""
     plt = _pyplot()
     figure, axes = plt.subplots(1, len(PLOTTED), figsize=(6 * len(PLOTTED), 4))
@@ -331,7 +331,7 @@ def step_band(
     return np.arange(1, length + 1), padded.mean(0), sample_std(padded)
 
 
-def step_curves(settings: dict[str, list[Run]]) -> dict[str, dict[str, tuple[str, list]]]:
+def step_curves(settings: dict[str, list[RunRecord]]) -> dict[str, dict[str, tuple[str, list]]]:
     """Panel title -> setting label -> ``(curve name, one curve per seed)``, for every
     evaluation with a per-step curve (the final one first, then the tags in order)."""
     panels: dict[str, dict[str, tuple[str, list]]] = {}
@@ -381,7 +381,7 @@ def plot_steps(panels: dict[str, dict[str, tuple[str, list]]], path: Path) -> Pa
     return path
 
 
-def visit_maps(settings: dict[str, list[Run]]) -> dict[str, dict[str, np.ndarray]]:
+def visit_maps(settings: dict[str, list[RunRecord]]) -> dict[str, dict[str, np.ndarray]]:
     """Row label (setting and evaluation stem) -> group -> visit density averaged over the
     seeds that recorded it."""
     rows: dict[str, dict[str, np.ndarray]] = {}
@@ -437,7 +437,9 @@ def plot_heatmaps(rows: dict[str, dict[str, np.ndarray]], path: Path, *, title: 
     return path
 
 
-def against(runs: list[Run], key: str, name: str) -> dict[str, tuple[list, np.ndarray, np.ndarray]]:
+def against(
+    runs: list[RunRecord], key: str, name: str
+) -> dict[str, tuple[list, np.ndarray, np.ndarray]]:
     """Algo -> ``(values of config key, mean, sample std)`` over seeds of the final-evaluation
     field ``name`` (thesis figures 5.4-5.6: success and reward against k or the team count);
     runs without the field are left out."""
@@ -455,7 +457,7 @@ def against(runs: list[Run], key: str, name: str) -> dict[str, tuple[list, np.nd
     return lines
 
 
-def plot_against(runs: list[Run], key: str, names: tuple[str, ...], path: Path) -> Path:
+def plot_against(runs: list[RunRecord], key: str, names: tuple[str, ...], path: Path) -> Path:
     """One panel per field of ``names``: mean and ±1 sample std (error bars) over seeds against
     the config ``key``, one line per algo."""
     plt = _pyplot()
@@ -475,7 +477,9 @@ def plot_against(runs: list[Run], key: str, names: tuple[str, ...], path: Path) 
     return path
 
 
-def late_values(runs: list[Run], key: str, name: str, share: float = 0.5) -> dict[Any, np.ndarray]:
+def late_values(
+    runs: list[RunRecord], key: str, name: str, share: float = 0.5
+) -> dict[Any, np.ndarray]:
     """Config value of ``key`` -> every logged value of metric ``name`` in the last ``share``
     of each run's iterations, pooled over the runs (thesis figure 5.7: reward distributions)."""
     pooled: dict[Any, list[float]] = defaultdict(list)
@@ -507,7 +511,7 @@ def _task_name(label: str) -> str:
     return label.split(" (", 1)[1].rstrip(")") if " (" in label else "default"
 
 
-def marl_eval_data(settings: dict[str, list[Run]]) -> dict[str, Any]:
+def marl_eval_data(settings: dict[str, list[RunRecord]]) -> dict[str, Any]:
     """The runs' evaluations in marl-eval's layout (see the module docstring)."""
     data: dict[str, Any] = {}
     for label, runs in settings.items():
@@ -592,7 +596,7 @@ class Row:
     cells: dict[str, tuple[float, float]] = field(default_factory=dict)
     """Column -> ``(mean, sample std)``; a column a row lacks is printed ``-``."""
     train_time: tuple[float, float] | None = None
-    runs: list[Run] = field(default_factory=list, repr=False)
+    runs: list[RunRecord] = field(default_factory=list, repr=False)
 
 
 def _value_order(value: Any) -> tuple:
@@ -642,10 +646,10 @@ def load_manifest(root: str | Path) -> dict[str, Any]:
     return manifest
 
 
-def section_runs(root: Path, section: dict[str, Any]) -> tuple[list[Run], list[str]]:
+def section_runs(root: Path, section: dict[str, Any]) -> tuple[list[RunRecord], list[str]]:
     """The runs of a manifest section (each once) and one ``folder (N runs)`` note per
     folder pattern; a pattern that matches nothing under ``root`` is a ``ValueError``."""
-    runs: dict[Path, Run] = {}
+    runs: dict[Path, RunRecord] = {}
     notes = []
     for pattern in section["folders"]:
         matches = sorted(path for path in root.glob(str(pattern)) if path.is_dir())
@@ -665,7 +669,7 @@ def _main_field(fields: dict[str, Any]) -> str:
     return next((name for name in MAIN_FIELDS if name in fields), "return")
 
 
-def _section_fields(runs: list[Run], section: dict[str, Any]) -> list[str]:
+def _section_fields(runs: list[RunRecord], section: dict[str, Any]) -> list[str]:
     """The final-evaluation columns: the section's ``fields``, else every field of
     :data:`FIELDS` that a run has."""
     if "fields" in section:
@@ -673,7 +677,7 @@ def _section_fields(runs: list[Run], section: dict[str, Any]) -> list[str]:
     return [name for name in FIELDS if any(name in run.summary["eval"] for run in runs)]
 
 
-def _tag_columns(runs: list[Run], section: dict[str, Any]) -> list[tuple[str, str]]:
+def _tag_columns(runs: list[RunRecord], section: dict[str, Any]) -> list[tuple[str, str]]:
     """``(tag, field)`` per tag column: the section's ``tags`` (default: every tag), each with
     its ``tag_fields`` (default: the tag's main field)."""
     tags = section["tags"] if "tags" in section else sorted({t for r in runs for t in r.tagged})
@@ -691,17 +695,17 @@ def _tag_header(tag: str, name: str, columns: list[tuple[str, str]]) -> str:
     return tag if len({field for _, field in columns}) == 1 else f"{tag}: {name}"
 
 
-def section_rows(runs: list[Run], section: dict[str, Any]) -> tuple[list[Row], list[str]]:
+def section_rows(runs: list[RunRecord], section: dict[str, Any]) -> tuple[list[Row], list[str]]:
     """One row per setting (env, algo and the values of the keys that vary between that
     pair's runs; see :func:`varying_keys`), sorted, and the varying keys (``against`` first)."""
     fields = _section_fields(runs, section)
     tag_columns = _tag_columns(runs, section)
     against_key = section.get("against")
-    by_pair: dict[tuple[str, str], list[Run]] = defaultdict(list)
+    by_pair: dict[tuple[str, str], list[RunRecord]] = defaultdict(list)
     for run in runs:
         by_pair[(run.summary["env"], run.summary["algo"])].append(run)
     keys: list[str] = [against_key] if against_key else []
-    groups: dict[tuple, list[Run]] = {}
+    groups: dict[tuple, list[RunRecord]] = {}
     for (env, algo), pair_runs in by_pair.items():
         varying = varying_keys(pair_runs)
         keys += [key for key in varying if key not in keys]
@@ -739,7 +743,9 @@ def section_rows(runs: list[Run], section: dict[str, Any]) -> tuple[list[Row], l
     return rows, keys
 
 
-def yardstick_rows(root: Path, section: dict[str, Any], runs: list[Run]) -> tuple[list[Row], str]:
+def yardstick_rows(
+    root: Path, section: dict[str, Any], runs: list[RunRecord]
+) -> tuple[list[Row], str]:
     """Rows of the bots in the section's ``yardsticks`` files (``bench/zero_shot.py`` output:
     per bot label and shape the coverage of each run's episodes), pooled over the files, each
     shape under the tag column ``zs_<shape>`` (or ``<shape>``); and the command that made them."""
@@ -795,7 +801,7 @@ def _learner_label(label: str) -> bool:
     return algo not in BOTS and not any("." in option.split("=")[0] for option in options)
 
 
-def bench_cells(root: Path, section: dict[str, Any], runs: list[Run], rows: list[Row]) -> str:
+def bench_cells(root: Path, section: dict[str, Any], runs: list[RunRecord], rows: list[Row]) -> str:
     """Take the zero-shot tag cells of learner rows from the section's ``bench`` files
     (``bench/zero_shot.py`` output, which records every run's coverage per shape) instead of
     the runs' ``eval_<tag>.json``: each file covers the runs of the folder it lies in, which
@@ -848,7 +854,7 @@ SAVE_ONLY_KEYS = ("train.final_replay", "train.checkpoint_every", "train.progres
 SAVE_ONLY_KEYS += ("logger.",)
 
 
-def _read_overrides(run: Run) -> dict[str, str] | None:
+def _read_overrides(run: RunRecord) -> dict[str, str] | None:
     """The run's Hydra overrides (``.hydra/overrides.yaml``) as key -> value, save-only keys
     (:data:`SAVE_ONLY_KEYS`) left out; ``None`` when the run recorded none."""
     path = run.path / ".hydra" / "overrides.yaml"
@@ -900,7 +906,7 @@ def _sweep_commands(items: list[dict[str, str]], keys: list[str], order) -> list
     return best or []
 
 
-def section_commands(runs: list[Run], algos: list[str] | None = None) -> list[str]:
+def section_commands(runs: list[RunRecord], algos: list[str] | None = None) -> list[str]:
     """The training commands of ``runs``, from the Hydra overrides each run recorded
     (``.hydra/overrides.yaml``; save-only keys left out). A key that some runs override and
     another run with the same config-group choices (``algo=``, ``env=``, ...) does not is given
@@ -914,7 +920,7 @@ def section_commands(runs: list[Run], algos: list[str] | None = None) -> list[st
     def order(key: str, value: str) -> tuple:
         return algo_order(value) if key == "algo" else _value_order(value)
 
-    recorded: list[tuple[Run, dict[str, str]]] = []
+    recorded: list[tuple[RunRecord, dict[str, str]]] = []
     unrecorded = []
     for run in runs:
         overrides = _read_overrides(run)
@@ -929,7 +935,7 @@ def section_commands(runs: list[Run], algos: list[str] | None = None) -> list[st
         first_seen,
         key=lambda k: (k not in groups, k in ("seed", "threads"), first_seen.index(k)),
     )
-    by_choice: dict[tuple, list[tuple[Run, dict[str, str]]]] = defaultdict(list)
+    by_choice: dict[tuple, list[tuple[RunRecord, dict[str, str]]]] = defaultdict(list)
     for run, items in recorded:
         by_choice[tuple(sorted((k, v) for k, v in items.items() if k in groups))].append(
             (run, items)
@@ -965,7 +971,9 @@ def _distinct(values, sep: str = "/") -> str:
     return sep.join(str(value) for value in found)
 
 
-def _column_notes(runs: list[Run], fields: list[str], tag_columns: list[tuple[str, str]]) -> str:
+def _column_notes(
+    runs: list[RunRecord], fields: list[str], tag_columns: list[tuple[str, str]]
+) -> str:
     """Where each column's numbers come from, with the episode counts the runs recorded."""
     notes = []
     if fields:
@@ -1011,7 +1019,7 @@ def _column_notes(runs: list[Run], fields: list[str], tag_columns: list[tuple[st
     return "Columns: " + "; ".join(notes) + "." if notes else ""
 
 
-def _settings_line(runs: list[Run], keys: list[str]) -> str:
+def _settings_line(runs: list[RunRecord], keys: list[str]) -> str:
     """``key=value`` of each config key in ``keys`` over ``runs`` (``a/b`` where they differ;
     keys no run has are left out)."""
     found = []

@@ -14,6 +14,7 @@
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
@@ -23,9 +24,12 @@ from tensordict import TensorDictBase
 from tensordict.nn import TensorDictModuleBase, TensorDictSequential
 from torchrl.envs import EnvBase
 
+from phalanx.algorithms import ALGOS
 from phalanx.checkpoint import load_checkpoint
-from phalanx.evaluation import env_task, ordered_groups
+from phalanx.config import load, training_opponent
+from phalanx.modules.assist import make_assist
 
+BATTLE_GROUPS = ("red", "blue")
 #: training opponents that mix self-play with bots: ``self+<bot>[+<bot>]`` -> the bots' ``algo``
 #: names, which split the bot sub-envs between them in this order.
 MIXED_OPPONENTS = {
@@ -36,6 +40,26 @@ MIXED_OPPONENTS = {
 BUILTIN_OPPONENTS = ("self", "random", "scripted", *MIXED_OPPONENTS)
 #: opponents whose second team is a learner built from ``algo`` (its state is in checkpoints).
 SELF_PLAY = ("self", *MIXED_OPPONENTS)
+
+
+def env_task(env: EnvBase) -> str:
+    """``"formation"``, ``"battle"`` or ``"generic"``, from the env's keys."""
+    if "coverage" in env.observation_spec:
+        return "formation"
+    if set(env.group_map) == set(BATTLE_GROUPS):
+        return "battle"
+    return "generic"
+
+
+def ordered_groups(env: EnvBase) -> list[str]:
+    """The env's groups, ``red`` then ``blue`` for two-team envs (the first one is scored)."""
+    return list(BATTLE_GROUPS) if env_task(env) == "battle" else list(env.group_map)
+
+
+def scored_groups(env: EnvBase) -> list[str]:
+    """Groups whose return is reported: ``red`` in battle, every group otherwise."""
+    groups = ordered_groups(env)
+    return groups[:1] if env_task(env) == "battle" else groups
 
 
 def _n_bot_envs(num_envs: int, fraction: float) -> int:
@@ -145,12 +169,6 @@ class MixedOpponent:
                 bot.load_state_dict(bot_state)
 
 
-def _algos() -> dict[str, type]:
-    from phalanx.algorithms import ALGOS
-
-    return ALGOS
-
-
 def _check_supported(algo, env: EnvBase, name: str) -> None:
     if not algo.supports_env(env):
         raise ValueError(
@@ -168,8 +186,6 @@ def build_frozen(run_dir: str | Path, *, group: str, device: torch.device, seed:
     with; its policy then acts on any env with the same view and features (per-agent and shared
     networks handle other agent counts).
     """
-    from phalanx.config import load, training_opponent
-
     checkpoint = load_checkpoint(run_dir, map_location=device)
     saved = load(Path(run_dir) / "config.yaml")
     source_env = OmegaConf.to_object(saved.env).build(num_envs=1, device=device, seed=seed)
@@ -190,7 +206,7 @@ def _opponent(opponent: str, *, env: EnvBase, group: str, device, seed: int):
             "'random', 'scripted' or a run directory."
         )
     if opponent in BUILTIN_OPPONENTS:
-        bot = _algos()[opponent]()
+        bot = ALGOS[opponent]()
         _check_supported(bot, env, f"{opponent} (as opponent)")
         return bot.build(env=env, group=group, device=device, seed=seed)
     if not Path(opponent).is_dir():
@@ -242,6 +258,63 @@ def build_learners(
     return learners
 
 
+@dataclass
+class Teams:
+    """Who drives each group of a run (:func:`build_teams`)."""
+
+    learners: dict
+    """``group -> GroupLearner`` of training."""
+    trained: list[str]
+    """The groups whose learner trains."""
+    frozen: tuple[str, ...]
+    """The groups that act greedily and never train (an earlier run as the opponent)."""
+    eval_learners: dict
+    """``learners`` with ``eval.opponent`` as the second team (the evaluation's)."""
+    opponent: str
+    """The training opponent now (``opponent`` or the ``opponent_schedule`` phase)."""
+
+
+def build_teams(
+    cfg: DictConfig,
+    *,
+    env: EnvBase,
+    eval_env: EnvBase,
+    algo_name: str,
+    device: torch.device,
+    frames: int = 0,
+    states: dict | None = None,
+) -> Teams:
+    """The teams of a run after ``frames`` frames (the opponent of that curriculum phase), the
+    learners restored from checkpoint ``states`` (``group -> state dict``) when given."""
+    opponent, opponent_mix = training_opponent(cfg, frames)
+    learners = build_learners(
+        env,
+        algo_cfg=cfg.algo,
+        algo_name=algo_name,
+        opponent=opponent,
+        device=device,
+        seed=cfg.seed,
+        opponent_mix=opponent_mix,
+    )
+    for group, state in (states or {}).items():
+        learners[group].load_state_dict(state)
+    frozen = frozen_groups(env, opponent)
+    eval_learners = with_opponent(
+        learners,
+        cfg.eval.opponent,
+        env=eval_env,
+        device=device,
+        seed=cfg.seed + cfg.eval.seed_offset,
+    )
+    return Teams(
+        learners=learners,
+        trained=trained_groups(learners, frozen=frozen),
+        frozen=frozen,
+        eval_learners=eval_learners,
+        opponent=opponent,
+    )
+
+
 def with_opponent(
     learners: dict, opponent: str | None, *, env: EnvBase, device: torch.device, seed: int
 ) -> dict:
@@ -282,8 +355,6 @@ def joint_policy(
     opponents). ``assist`` wraps every group's policy in that hand-written rule for ``env``
     (the env it acts on: :func:`phalanx.modules.assist.make_assist`).
     """
-    from phalanx.modules.assist import make_assist
-
     return TensorDictSequential(
         *[
             make_assist(

@@ -2,7 +2,7 @@
 
 Read it top to bottom: :func:`train` -> :func:`setup` (envs, learners, collector) ->
 :func:`run_loop` -> :func:`iteration` (one collector batch: :func:`store`, :func:`optimize`,
-:func:`episode_metrics`, :func:`evaluate`, log, checkpoint) -> :func:`finish` (final
+:func:`episode_metrics`, :func:`evaluate_policy`, log, checkpoint) -> :func:`finish` (final
 evaluation, ``episode.gif``, ``curves.png``, ``summary.json``).
 
 One iteration is one collector batch of ``collector.frames_per_batch`` env steps (counted over the
@@ -29,7 +29,6 @@ from __future__ import annotations
 
 import json
 import math
-import random
 import re
 import time
 from dataclasses import dataclass
@@ -37,13 +36,13 @@ from datetime import datetime
 from pathlib import Path
 from typing import Any
 
-import numpy as np
 import torch
 from omegaconf import DictConfig, OmegaConf
 from tensordict import TensorDictBase
 from torchrl.envs import EnvBase
 from tqdm import tqdm
 
+from phalanx.algorithms import ALGOS
 from phalanx.checkpoint import (
     CHECKPOINT,
     checkpoint_path,
@@ -64,25 +63,19 @@ from phalanx.config import (
     read_sources,
     schema_name,
     to_saved,
-    training_opponent,
     validate,
     value_sources,
 )
-from phalanx.evaluation import (
-    env_task,
-    final_metrics,
-    ordered_groups,
-    run_episodes,
-    scored_groups,
-    seeded_evaluation,
-)
+from phalanx.envs.configs import ENVS
+from phalanx.evaluation import evaluate_run, final_metrics, run_episodes, seeded_evaluation
 from phalanx.outputs import MetricsLog, make_torchrl_logger, plot_curves
+from phalanx.runtime import resolve_device, seed_everything, set_threads
 from phalanx.teams import (
-    build_learners,
-    frozen_groups,
+    build_teams,
+    env_task,
     joint_policy,
-    trained_groups,
-    with_opponent,
+    ordered_groups,
+    scored_groups,
 )
 
 #: about the most frames kept in ``episode.gif`` (longer episodes are subsampled).
@@ -112,33 +105,6 @@ class Run:
     iteration: int = 0
     frames: int = 0
     wall_time_s: float = 0.0
-
-
-def resolve_device(name: str) -> torch.device:
-    """``auto`` -> cuda when available, else cpu; ``cuda`` without a GPU is a clear error."""
-    if name == "auto":
-        return torch.device("cuda" if torch.cuda.is_available() else "cpu")
-    if name == "cuda" and not torch.cuda.is_available():
-        raise ValueError("device=cuda but no CUDA device is available; use device=cpu or auto.")
-    return torch.device(name)
-
-
-def set_threads(threads: int | None) -> None:
-    """torch threads of this process: ``threads``, or 1 inside a Hydra multirun when ``None``."""
-    if threads is None:
-        from hydra.core.hydra_config import HydraConfig
-        from hydra.types import RunMode
-
-        if HydraConfig.initialized() and HydraConfig.get().mode == RunMode.MULTIRUN:
-            threads = 1
-    if threads is not None:
-        torch.set_num_threads(threads)
-
-
-def seed_everything(seed: int) -> None:
-    torch.manual_seed(seed)
-    np.random.seed(seed % 2**32)
-    random.seed(seed)
 
 
 def default_run_dir(env_name: str, algo_name: str) -> Path:
@@ -197,39 +163,32 @@ def setup(
     checkpoint: dict | None = None,
     sources: dict[str, str] | None = None,
 ) -> Run:
-    """Build the envs, learners and collector of a run (restored from ``checkpoint`` if given);
-    write its ``config.yaml`` annotated with ``sources`` (default: traced from the preset)."""
-    from phalanx.algorithms import ALGOS
-    from phalanx.envs.configs import ENVS
-
-    validate(cfg)
-    set_threads(cfg.threads)
-    device = resolve_device(cfg.device)
-    seed_everything(cfg.seed)
-    env_name, algo_name = schema_name(cfg.env, ENVS), schema_name(cfg.algo, ALGOS)
+    """Build a run in one pass (restored from ``checkpoint`` if given): check the config and set
+    up the process, build the envs, the teams (a learner per group), the collector, then write
+    the run directory's ``config.yaml`` (annotated with ``sources``; default: traced from the
+    preset) and open its logger."""
+    env_name, algo_name, device = prepare(cfg)
     run_dir = Path(run_dir) if run_dir is not None else default_run_dir(env_name, algo_name)
     run_dir.mkdir(parents=True, exist_ok=True)
     env_cfg, env, eval_env = build_envs(cfg, device)
     done_frames = checkpoint["frames"] if checkpoint is not None else 0
-    opponent, opponent_mix = training_opponent(cfg, done_frames)
-    learners = build_learners(
-        env,
-        algo_cfg=cfg.algo,
+    teams = build_teams(
+        cfg,
+        env=env,
+        eval_env=eval_env,
         algo_name=algo_name,
-        opponent=opponent,
         device=device,
-        seed=cfg.seed,
-        opponent_mix=opponent_mix,
+        frames=done_frames,
+        states=(checkpoint or {}).get("learners", {}),
     )
-    frozen = frozen_groups(env, opponent)
-    for group, state in (checkpoint or {}).get("learners", {}).items():
-        learners[group].load_state_dict(state)
     frames_per_batch = (
         cfg.collector.frames_per_batch or cfg.collector.num_envs * env_cfg.episode_limit
     )
     collector = make_collector(
         env=env,
-        policy=joint_policy(learners, explore=True, greedy=frozen, assist=cfg.assist, env=env),
+        policy=joint_policy(
+            teams.learners, explore=True, greedy=teams.frozen, assist=cfg.assist, env=env
+        ),
         frames_per_batch=frames_per_batch,
         total_frames=max(cfg.train.total_frames - done_frames, frames_per_batch),
         device=device,
@@ -250,23 +209,27 @@ def setup(
         env_cfg=env_cfg,
         env=env,
         eval_env=eval_env,
-        learners=learners,
-        trained=trained_groups(learners, frozen=frozen),
-        eval_learners=with_opponent(
-            learners,
-            cfg.eval.opponent,
-            env=eval_env,
-            device=device,
-            seed=cfg.seed + cfg.eval.seed_offset,
-        ),
+        learners=teams.learners,
+        trained=teams.trained,
+        eval_learners=teams.eval_learners,
         collector=collector,
         metrics=MetricsLog(run_dir / "metrics.csv", logger=logger),
         frames_per_batch=frames_per_batch,
-        opponent=opponent,
+        opponent=teams.opponent,
     )
     if checkpoint is not None:
         _restore(run, checkpoint, logger)
     return run
+
+
+def prepare(cfg: DictConfig) -> tuple[str, str, torch.device]:
+    """Check ``cfg``, set this process's threads and seeds; the env's and the algorithm's
+    names and the device."""
+    validate(cfg)
+    set_threads(cfg.threads)
+    device = resolve_device(cfg.device)
+    seed_everything(cfg.seed)
+    return schema_name(cfg.env, ENVS), schema_name(cfg.algo, ALGOS), device
 
 
 def build_envs(cfg: DictConfig, device: torch.device) -> tuple[Any, EnvBase, EnvBase]:
@@ -378,7 +341,7 @@ def iteration(run: Run, batch: TensorDictBase, *, collect_time: float) -> dict[s
     row.update(episode_metrics(batch, run.env))
     every = run.cfg.eval.every
     if every and run.iteration % every == 0:
-        row.update(evaluate(run, run.cfg.eval.episodes)[0])
+        row.update(evaluate_policy(run, run.cfg.eval.episodes)[0])
     times["eval"] = time.perf_counter() - start
     row.update(perf_metrics(run, batch.numel(), times))
     run.metrics.append(row)
@@ -440,7 +403,7 @@ def episode_metrics(batch: TensorDictBase, env: EnvBase) -> dict[str, float]:
     return row
 
 
-def evaluate(
+def evaluate_policy(
     run: Run, episodes: int, *, record_frames: bool = False, per_step: bool = False
 ) -> tuple[dict[str, Any], list]:
     """Deterministic episodes on the evaluation env; the env, the global RNG and the bots are
@@ -501,7 +464,7 @@ def finish(run: Run) -> dict[str, Any]:
     """Final evaluation, ``episode.gif``, ``curves.png``, ``summary.json``; prints the paths."""
     cfg = run.cfg
     checkpoint(run, replay=cfg.train.final_replay)
-    metrics, frames = evaluate(
+    metrics, frames = evaluate_policy(
         run, cfg.eval.final_episodes, record_frames=cfg.eval.gif, per_step=True
     )
     outputs = {}
@@ -554,8 +517,6 @@ def zero_shot_tag(shape: str) -> str:
 def zero_shot(run: Run) -> dict[str, dict[str, float]]:
     """``phalanx evaluate`` of the finished run on every ``eval.zero_shot`` shape (tagged
     ``eval_<shape>.json``); returns ``{shape: {coverage, success_rate, return, steps}}``."""
-    from phalanx.evaluate import evaluate_run
-
     cfg = run.cfg
     changes = [
         f"env.{key}={'null' if value is None else value}"

@@ -31,3 +31,4 @@ exploration:
   fractions: [0.0, 0.1, 0.3, 0.6, 1.0]
   values: [0.5, 0.01]
   eval_epsilon: 0.0
+network: joint

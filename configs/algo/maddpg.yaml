@@ -6,6 +6,7 @@ defaults:
 share_actor_params: false
 extra_agents: modulo
 trunk: mlp
+critic: joint
 critic_trunk: cnn
 hidden_sizes: [256, 256]
 channels: [32, 32]
@@ -15,6 +16,9 @@ critic_lr: 0.001
 gamma: 0.9
 tau: 0.01
 logit_penalty: 0.001
+actor_objective: own
+critic_warmup: 0
+actor_update_interval: 1
 target_update_interval: 1
 updates_per_batch: 1
 learning_starts: 1000

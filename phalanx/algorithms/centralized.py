@@ -27,7 +27,10 @@ from phalanx.algorithms.base import group_dims, register
 from phalanx.algorithms.dqn import DQNConfig, TeamQLearner
 from phalanx.collectors.buffer import BufferConfig
 from phalanx.collectors.schedules import ExplorationConfig
-from phalanx.modules.centralized import TiledJointQNet
+from phalanx.modules.centralized import PooledTeamQNet, TiledJointQNet
+
+#: values of ``algo.network``.
+NETWORKS = ("joint", "pooled")
 
 
 @register
@@ -47,6 +50,18 @@ class CentralizedConfig(DQNConfig):
     exploration: ExplorationConfig = field(
         default_factory=lambda: ExplorationConfig(kind="linear", values=[0.5, 0.01])
     )
+    network: str = "joint"
+    """``joint``: the team's views stacked as channels (the thesis's input; other team sizes in
+    index chunks of the trained size); ``pooled``: each agent's aligned view encoded, pooled
+    over the team before the joint head (:class:`~phalanx.modules.PooledTeamQNet`; any team
+    size as one)."""
+
+    def _check(self) -> None:
+        super()._check()
+        if self.network not in NETWORKS:
+            raise ValueError(
+                f"centralized network must be one of {NETWORKS}, got {self.network!r}."
+            )
 
     def build(
         self, *, env: EnvBase, group: str, device: torch.device | str = "cpu", seed: int = 0
@@ -55,7 +70,8 @@ class CentralizedConfig(DQNConfig):
         self._check()
         with torch.random.fork_rng(devices=[]):
             torch.manual_seed(seed)
-            net = TiledJointQNet(
+            net_class = TiledJointQNet if self.network == "joint" else PooledTeamQNet
+            net = net_class(
                 **group_dims(env, group),
                 trunk=self.trunk,
                 hidden_sizes=self.hidden_sizes,

@@ -38,7 +38,7 @@ Metrics of :meth:`MADDPGLearner.update`: ``train/td_loss`` (critic loss), ``trai
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from typing import ClassVar
+from typing import Any, ClassVar
 
 import torch
 from tensordict import TensorDictBase
@@ -50,8 +50,18 @@ from phalanx.collectors.buffer import BufferConfig
 from phalanx.collectors.schedules import ExplorationConfig
 from phalanx.collectors.transitions import team_transitions
 from phalanx.losses.maddpg import make_maddpg_loss
-from phalanx.modules.maddpg import CentralCritic, GumbelSoftmaxActor, make_gumbel_policy
+from phalanx.modules.maddpg import (
+    CentralCritic,
+    GumbelSoftmaxActor,
+    PooledCritic,
+    make_gumbel_policy,
+    straight_through_gumbel,
+)
 from phalanx.modules.qnet import EXTRA_AGENTS, TRUNKS
+
+#: values of ``algo.actor_objective`` and ``algo.critic``.
+ACTOR_OBJECTIVES = ("own", "team")
+CRITICS = ("joint", "pooled")
 
 
 class MADDPGLearner(Algorithm):
@@ -78,7 +88,18 @@ class MADDPGLearner(Algorithm):
             raise ValueError(f"logit_penalty must be >= 0, got {config.logit_penalty}.")
         self.logit_penalty = float(config.logit_penalty)
         self.target_update_interval = config.target_update_interval
+        if config.critic_warmup < 0 or config.actor_update_interval < 1:
+            raise ValueError(
+                f"need critic_warmup >= 0 and actor_update_interval >= 1, got "
+                f"{config.critic_warmup} and {config.actor_update_interval}."
+            )
+        if config.actor_objective not in ACTOR_OBJECTIVES:
+            raise ValueError(
+                f"maddpg actor_objective must be one of {ACTOR_OBJECTIVES}, got "
+                f"{config.actor_objective!r}."
+            )
         self.actor, self.critic = actor, critic
+        self.n_actor_updates = 0
         super().__init__(config=config, env=env, group=group, seed=seed, device=device)
 
     def _make_actors(self, env: EnvBase):
@@ -124,40 +145,90 @@ class MADDPGLearner(Algorithm):
             sample.set("group_priority_weight", weight.expand_as(action).contiguous())
         return sample
 
-    def _logit_penalty(self, sample: TensorDictBase) -> torch.Tensor:
-        """``mean(logits ** 2)`` over the active agents' actions (0 when the weight is 0)."""
-        if self.logit_penalty == 0:
-            return torch.zeros((), device=self.device)
+    def _one_agent(self, mask: torch.Tensor) -> torch.Tensor:
+        """``[B, n]`` bool: one active agent per row, drawn uniformly (none where none is)."""
+        scores = torch.where(mask, torch.rand(mask.shape, device=mask.device), -1.0)
+        chosen = torch.nn.functional.one_hot(scores.argmax(-1), mask.shape[-1]).bool()
+        return chosen & mask
+
+    def _actor_loss(self, sample: TensorDictBase) -> tuple[torch.Tensor, torch.Tensor]:
+        """``(-Q, logits)``: the actors' objective through the critic (its parameters
+        detached) and the actors' logits ``[B, n, A]``.
+
+        ``actor_objective=own`` (Lowe et al. 2017): in each row one active agent ``i`` acts by
+        its actor's straight-through Gumbel sample, the others keep their stored actions, and
+        only ``Q_i`` is maximized, so each actor's gradient is its own action's effect on its
+        own value. ``team``: every agent acts by its actor and every active agent's ``Q_j``
+        is maximized (each actor's gradient then sums its effect on all teammates' values)."""
         group = sample.get(self.group)
-        logits = self.actor.logits(group.get("observation"), group.get("features"))
-        return logits.pow(2).mean(-1)[group.get("mask")].mean()
+        observation, features = group.get("observation"), group.get("features")
+        mask = group.get("mask")
+        logits = self.actor.logits(observation, features)
+        acted = straight_through_gumbel(logits, self.actor.temperature)
+        if self.config.actor_objective == "own":
+            scored = self._one_agent(mask)
+            acted = torch.where(scored.unsqueeze(-1), acted, group.get("action_onehot"))
+        else:
+            scored = mask
+        with self.loss._cached_detached_value_params.to_module(self.loss.value_network):
+            value = self.critic(observation, features, acted).squeeze(-1)
+        weight = sample.get("group_priority_weight", None)
+        value = value if weight is None else value * weight
+        return -value[scored].mean(), logits
 
     def _optimizer_step(self) -> dict[str, float]:
         sample = self._minibatch()
-        losses = self.loss(sample)
-        penalty = self._logit_penalty(sample)
+        loss_value, metadata = self.loss.loss_value(sample)
+        update_actor = self.n_updates >= self.config.critic_warmup and (
+            self.n_updates % self.config.actor_update_interval == 0
+        )
+        mask = sample.get((self.group, "mask"))
+        total = loss_value
+        metrics = {}
+        if update_actor:
+            loss_actor, logits = self._actor_loss(sample)
+            active = logits[mask]
+            penalty = active.pow(2).mean()
+            total = total + loss_actor + self.logit_penalty * penalty
+            probabilities = active.detach().softmax(-1)
+            entropy = -(probabilities * probabilities.clamp_min(1e-12).log()).sum(-1)
+            metrics = {
+                "train/actor_loss": float(loss_actor.detach()),
+                "train/logit_penalty": float(penalty.detach()),
+                "train/entropy": float(entropy.mean()),
+            }
         self.optimizer.zero_grad()
-        (losses["loss_actor"] + losses["loss_value"] + self.logit_penalty * penalty).backward()
+        total.backward()
         actor_norm = self._clip(self.loss.actor_network_params.values(True, True))
         critic_norm = self._clip(self.loss.value_network_params.values(True, True))
         self.optimizer.step()
         self.n_updates += 1
+        self.n_actor_updates += int(update_actor)
         if self.n_updates % self.target_update_interval == 0:
             self.target_updater.step()
-        mask = sample.get((self.group, "mask"))
-        weight = mask.to(losses["pred_value"].dtype)
+        weight = mask.to(metadata["pred_value"].dtype)
         td_error = sample.get((self.group, "td_error")).reshape(mask.shape).sqrt()
         per_transition = (td_error * weight).sum(-1) / weight.sum(-1).clamp_min(1)
         self._update_priorities(sample, per_transition)
+        pred_value = metadata["pred_value"].reshape(mask.shape)[mask]
+        target_value = metadata["target_value"].reshape(mask.shape)[mask]
         return {
-            "train/td_loss": float(losses["loss_value"].detach()),
-            "train/actor_loss": float(losses["loss_actor"].detach()),
-            "train/logit_penalty": float(penalty.detach()),
+            "train/td_loss": float(loss_value.detach()),
+            **metrics,
             "train/td_error": float(td_error[mask].mean()),
-            "train/q_mean": float(losses["pred_value"].detach().reshape(mask.shape)[mask].mean()),
+            "train/q_mean": float(pred_value.detach().mean()),
+            "train/q_target_mean": float(target_value.mean()),
             "train/grad_norm": float(critic_norm),
             "train/actor_grad_norm": float(actor_norm),
+            "train/actor_updates": float(self.n_actor_updates),
         }
+
+    def state_dict(self) -> dict[str, Any]:
+        return {**super().state_dict(), "n_actor_updates": self.n_actor_updates}
+
+    def load_state_dict(self, state_dict: dict[str, Any]) -> None:
+        super().load_state_dict(state_dict)
+        self.n_actor_updates = int(state_dict.get("n_actor_updates", self.n_updates))
 
 
 @register
@@ -180,8 +251,14 @@ class MADDPGConfig(AlgorithmConfig):
     (``modulo``) or, beyond the trained agents, the agents' mean actor (``mean``)."""
     trunk: str = "mlp"
     """Actors' trunk: ``mlp`` (flattened view, as ch. 5's nets) or ``cnn``."""
+    critic: str = "joint"
+    """``joint``: one network over the ``n * C`` stacked planes and every agent's features and
+    action (:class:`~phalanx.modules.CentralCritic`, the thesis's joint input; built for the
+    trained team size); ``pooled``: one encoder per agent's own view, features and action,
+    pooled over the team (:class:`~phalanx.modules.maddpg.PooledCritic`: aligned views, any
+    team size)."""
     critic_trunk: str = "cnn"
-    """Critic's trunk over the ``n * C`` stacked planes: ``cnn`` (the joint CNN) or ``mlp``."""
+    """Critic's trunk: ``cnn`` or ``mlp`` (over the stacked planes, or over each agent's view)."""
     hidden_sizes: list[int] = field(default_factory=lambda: [256, 256])
     """Widths of the fully connected layers (actors and critic)."""
     channels: list[int] = field(default_factory=lambda: [32, 32])
@@ -198,6 +275,14 @@ class MADDPGConfig(AlgorithmConfig):
     """Soft target update rate."""
     logit_penalty: float = 1e-3
     """Weight of ``mean(logits ** 2)`` in the actor loss (the MADDPG code's regularizer, 1e-3)."""
+    actor_objective: str = "own"
+    """``own``: each actor maximizes its own ``Q_i`` through its own action, the teammates'
+    stored actions held (Lowe et al. 2017); ``team``: every actor acts and every ``Q_j`` is
+    maximized (as BenchMARL's MADDPG on ``DDPGLoss``)."""
+    critic_warmup: int = 0
+    """Optimizer steps of the critic alone before the actors' updates start."""
+    actor_update_interval: int = 1
+    """Optimizer steps between actor updates (delayed policy updates, as TD3)."""
     target_update_interval: int = 1
     """Optimizer steps between soft target updates."""
     updates_per_batch: int = 1
@@ -217,6 +302,8 @@ class MADDPGConfig(AlgorithmConfig):
         for key, value in (("trunk", self.trunk), ("critic_trunk", self.critic_trunk)):
             if value not in TRUNKS:
                 raise ValueError(f"maddpg {key} must be one of {TRUNKS}, got {value!r}.")
+        if self.critic not in CRITICS:
+            raise ValueError(f"maddpg critic must be one of {CRITICS}, got {self.critic!r}.")
         if self.extra_agents not in EXTRA_AGENTS:
             raise ValueError(
                 f"maddpg extra_agents must be one of {EXTRA_AGENTS}, got {self.extra_agents!r}."
@@ -240,8 +327,14 @@ class MADDPGConfig(AlgorithmConfig):
                 extra_agents=self.extra_agents,
                 device=device,
             )
-            critic = CentralCritic(
-                **dims,
+            critic_class = CentralCritic if self.critic == "joint" else PooledCritic
+            sizes = (
+                dims
+                if self.critic == "joint"
+                else {k: v for k, v in dims.items() if k != "n_agents"}
+            )
+            critic = critic_class(
+                **sizes,
                 trunk=self.critic_trunk,
                 hidden_sizes=self.hidden_sizes,
                 channels=self.channels,

@@ -10,7 +10,7 @@ from phalanx.modules import MultiAgentQNet, TiledJointQNet
 
 from phalanx.algorithms import ALGOS, CentralizedConfig, TeamQLearner
 from phalanx.config import compose
-from phalanx.evaluate import evaluate_run
+from phalanx.evaluation import evaluate_run
 from phalanx.outputs import read_metrics
 from phalanx.train import train
 
@@ -142,3 +142,20 @@ def test_centralized_trains_and_evaluates_on_other_team_sizes(tmp_path, override
         assert 0.0 <= summary["eval"]["win_rate"] <= 1.0
         fields = evaluate_run(tmp_path, ["env.n_per_team=5", "env.height=10", "episodes=2"])
         assert 0.0 <= fields["alive_ratio"] <= 1.0
+
+
+def test_pooled_network_acts_for_any_team_size_and_reads_the_whole_team():
+    from phalanx.modules import PooledTeamQNet
+
+    net = PooledTeamQNet(
+        n_agents=3, in_channels=2, view_size=3, n_features=4, n_actions=5, hidden_sizes=[8]
+    )
+    observation = torch.randint(0, 2, (2, 6, 2, 3, 3), dtype=torch.uint8)
+    features = torch.randn(2, 6, 4)
+    q_values = net(observation, features)
+    assert q_values.shape == (2, 6, 5)
+    moved = features.clone()
+    moved[:, -1] += 1.0
+    assert not torch.allclose(q_values[:, 0], net(observation, moved)[:, 0])
+    with pytest.raises(ValueError, match="centralized network must be one of"):
+        ALGOS["centralized"](network="tiled").build(env=None, group="team0")

@@ -14,7 +14,7 @@ from torchrl.envs.utils import ExplorationType, set_exploration_type
 
 from phalanx.algorithms import ALGOS, MADDPGConfig, MADDPGLearner
 from phalanx.config import compose
-from phalanx.evaluate import evaluate_run
+from phalanx.evaluation import evaluate_run
 from phalanx.outputs import read_metrics
 from phalanx.train import train
 
@@ -207,3 +207,68 @@ def test_maddpg_trains_and_evaluates_on_more_agents(tmp_path, overrides):
     else:
         fields = evaluate_run(tmp_path, ["env.n_per_team=5", "env.height=10", "episodes=2"])
         assert 0.0 <= fields["alive_ratio"] <= 1.0 and 0 < fields["steps"] <= 8
+
+
+@pytest.mark.parametrize("objective", ["own", "team"])
+def test_the_learners_actor_objective_trains_only_the_actors(objective):
+    env = tiny_env()
+    learner = tiny_learner(env, actor_objective=objective)
+    collect(learner, env, iterations=1)
+    learner.optimizer.zero_grad(set_to_none=True)
+    loss, logits = learner._actor_loss(learner._minibatch())
+    loss.backward()
+    assert logits.shape[-1] == 5
+    assert grads(learner.actor.parameters()) > 0 and grads(learner.critic.parameters()) == 0
+
+
+@pytest.mark.parametrize("objective, others_move", [("own", False), ("team", True)])
+def test_own_objective_moves_an_actor_by_its_own_value_only(objective, others_move):
+    """Per-agent actors, agent 0 acting in every row: under ``own`` only agent 0's actor gets a
+    gradient (its own Q through its own action, the others' stored actions held)."""
+    env = tiny_env()
+    learner = tiny_learner(env, actor_objective=objective, share_actor_params=False)
+    collect(learner, env, iterations=1)
+    sample = learner._minibatch()
+    mask = sample.get(("team0", "mask"))
+    sample.set(("team0", "mask"), torch.ones_like(mask))
+    learner._one_agent = lambda active: torch.zeros_like(active).index_fill_(-1, torch.tensor(0), 1)
+    learner.optimizer.zero_grad(set_to_none=True)
+    learner._actor_loss(sample)[0].backward()
+    stacked = [p for p in learner.actor.parameters() if p.grad is not None and p.dim() > 1]
+    assert stacked and all(p.grad[0].abs().sum() > 0 for p in stacked)
+    others = sum(float(p.grad[1:].abs().sum()) for p in stacked)
+    assert (others > 0) == others_move
+
+
+def test_one_agent_per_row_acts_and_rows_without_active_agents_score_none():
+    learner = tiny_learner(tiny_env())
+    mask = torch.tensor([[True, False, True], [False, False, False], [False, True, False]])
+    chosen = learner._one_agent(mask)
+    assert chosen.sum(-1).tolist() == [1, 0, 1] and not (chosen & ~mask).any()
+
+
+def test_critic_warmup_holds_the_actors_until_it_ends():
+    env = tiny_env()
+    learner = tiny_learner(env, critic_warmup=3, updates_per_batch=1)
+    before = [p.detach().clone() for p in learner.actor.parameters()]
+    metrics = collect(learner, env, iterations=3)
+    assert metrics[-1]["train/updates"] == 3 and metrics[-1]["train/actor_updates"] == 0
+    assert all(torch.equal(a, b) for a, b in zip(before, learner.actor.parameters(), strict=True))
+    metrics = collect(learner, env, iterations=1, start=24)
+    assert metrics[-1]["train/actor_updates"] == 1 and "train/entropy" in metrics[-1]
+    assert any(
+        not torch.equal(a, b) for a, b in zip(before, learner.actor.parameters(), strict=True)
+    )
+
+
+@pytest.mark.parametrize(
+    "overrides, message",
+    [
+        ({"critic_warmup": -1}, "critic_warmup >= 0"),
+        ({"actor_update_interval": 0}, "actor_update_interval >= 1"),
+        ({"actor_objective": "mine"}, "actor_objective must be one of"),
+    ],
+)
+def test_bad_actor_schedule_values_are_refused(overrides, message):
+    with pytest.raises(ValueError, match=message):
+        tiny_learner(tiny_env(), **overrides)

@@ -12,8 +12,7 @@ import torch
 from tensordict import TensorDict
 
 from phalanx.cli import main
-from phalanx.evaluate import evaluate_run
-from phalanx.evaluation import final_metrics, summarize
+from phalanx.evaluation import evaluate_run, final_metrics, summarize
 
 
 def test_evaluate_reproduces_the_final_training_evaluation(formation_run: Path) -> None:

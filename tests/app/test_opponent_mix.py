@@ -92,7 +92,7 @@ def test_mixed_run_trains_both_teams_and_evaluates(
     assert states["blue"]["n_updates"] > 0 and states["red"]["n_updates"] > 0
     assert len(states["blue"]["mix_bots"]) == len(opponent.split("+")) - 1
     assert OmegaConf.load(run_dir / "config.yaml").opponent_mix == 0.5
-    from phalanx.evaluate import evaluate_run
+    from phalanx.evaluation import evaluate_run
 
     fields = evaluate_run(run_dir, ["opponent=random", "episodes=2"])
     assert json.loads((run_dir / "eval.json").read_text()) == fields

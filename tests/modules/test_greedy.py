@@ -130,7 +130,16 @@ def test_empty_view_explorer_overrides_only_agents_with_nothing_in_view():
     features = torch.zeros(1, 4, 9)
     features[0, :, RIGHT] = 1
     td = TensorDict(
-        {"team0": TensorDict({"observation": obs, "features": features}, batch_size=(1, 4))},
+        {
+            "team0": TensorDict(
+                {
+                    "observation": obs,
+                    "features": features,
+                    "last_action": torch.full((1, 4), RIGHT),
+                },
+                batch_size=(1, 4),
+            )
+        },
         batch_size=(1,),
     )
     explorer = EmptyViewExplorer(
@@ -189,7 +198,11 @@ def test_explore_unreachable_assist_walks_away_from_a_cut_off_landmark(assist, e
     policy.rules.turn_probability = 0.0
     features = torch.zeros(1, 1, 9)
     features[..., LEFT] = 1
-    entries = {"observation": _cut_off_view().view(1, 1, 3, SIDE, SIDE), "features": features}
+    entries = {
+        "observation": _cut_off_view().view(1, 1, 3, SIDE, SIDE),
+        "features": features,
+        "last_action": torch.full((1, 1), LEFT),
+    }
     td = TensorDict({"team0": TensorDict(entries, batch_size=(1, 1))}, batch_size=(1,))
     # the Q-policy keeps the agent that sees a landmark; explore_unreachable walks it away
     assert policy(td)["team0", "action"].item() == expected

@@ -142,3 +142,21 @@ def test_gumbel_policy_is_greedy_or_sampled():
     # uniform over 5 actions: about one in five matches the greedy action
     greedy_big = bigger.get(("team0", "action_value")).argmax(-1)
     assert 0.1 < float((random_action == greedy_big).float().mean()) < 0.35
+
+
+def test_pooled_critic_serves_any_team_size_and_reads_the_teammates():
+    from phalanx.modules.maddpg import PooledCritic
+
+    critic = PooledCritic(
+        in_channels=3, view_size=3, n_features=4, n_actions=5, hidden_sizes=[8], trunk="mlp"
+    )
+    for n in (2, 7):
+        observation = torch.randint(0, 2, (4, n, 3, 3, 3), dtype=torch.uint8)
+        features = torch.randn(4, n, 4)
+        action = torch.nn.functional.one_hot(torch.randint(0, 5, (4, n)), 5)
+        value = critic(observation, features, action)
+        assert value.shape == (4, n, 1)
+    changed = action.clone()
+    changed[:, -1] = torch.roll(action[:, -1], 1, -1)
+    # agent 0's value moves when only the last teammate's action changes: it is centralized
+    assert not torch.allclose(value[:, 0], critic(observation, features, changed)[:, 0])

@@ -1,0 +1,79 @@
+"""Does every learner learn? The tiny formation of ``experiment=sanity`` (6x6, 2 agents, 2
+landmarks, 20 steps), every learner and the yardsticks on the same seeds (prints JSON; not a
+test: ``tests/app/test_sanity.py`` runs a short version).
+
+A learner passes when its final coverage (mean over seeds) is at least ``random + 0.3`` and
+within 0.1 of the greedy bot's, on the same evaluation episodes.
+
+    python bench/sanity.py                          # every learner, seeds 0-2
+    python bench/sanity.py --algos maddpg --seeds 0 --set algo.critic_warmup=200
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import statistics
+import tempfile
+import time
+from pathlib import Path
+
+import torch
+
+from phalanx.algorithms import ALGOS
+from phalanx.config import compose
+from phalanx.train import train
+
+LEARNERS = (
+    "dqn",
+    "ddqn",
+    "dueling_dqn",
+    "dueling_ddqn",
+    "ctdt",
+    "mapf_dqn",
+    "centralized",
+    "maddpg",
+)
+YARDSTICKS = ("random", "greedy")
+
+
+def coverage(algo: str, seed: int, extra: list[str], root: Path) -> tuple[float, float]:
+    """Final coverage and training seconds of one ``experiment=sanity`` run."""
+    overrides = ["experiment=sanity", f"algo={algo}", f"seed={seed}", "train.progress=false"]
+    cfg = compose([*overrides, *(extra if algo in LEARNERS else [])])
+    started = time.perf_counter()
+    summary = train(cfg, root / f"{algo}_s{seed}")
+    return float(summary["eval"]["coverage"]), time.perf_counter() - started
+
+
+def summarize(values: list[float]) -> dict[str, float]:
+    std = statistics.stdev(values) if len(values) > 1 else 0.0
+    return {"mean": round(statistics.fmean(values), 3), "std": round(std, 3)}
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--algos", nargs="+", default=list(LEARNERS), choices=sorted(ALGOS))
+    parser.add_argument("--seeds", nargs="+", type=int, default=[0, 1, 2])
+    parser.add_argument("--set", nargs="*", default=[], metavar="KEY=VALUE")
+    args = parser.parse_args()
+    torch.set_num_threads(1)
+    results = {}
+    with tempfile.TemporaryDirectory() as root:
+        for algo in [*YARDSTICKS, *args.algos]:
+            runs = [coverage(algo, seed, args.set, Path(root)) for seed in args.seeds]
+            results[algo] = {
+                "coverage": summarize([value for value, _ in runs]),
+                "runs": [round(value, 3) for value, _ in runs],
+                "seconds": round(sum(seconds for _, seconds in runs), 1),
+            }
+    floor = results["random"]["coverage"]["mean"] + 0.3
+    ceiling = results["greedy"]["coverage"]["mean"] - 0.1
+    for algo in args.algos:
+        mean = results[algo]["coverage"]["mean"]
+        results[algo]["passes"] = bool(mean >= floor and mean >= ceiling)
+    print(json.dumps({"seeds": args.seeds, "set": args.set, "results": results}))
+
+
+if __name__ == "__main__":
+    main()

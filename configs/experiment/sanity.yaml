@@ -1,0 +1,55 @@
+# @package _global_
+# A tiny formation (6x6, 2 agents, 2 landmarks, 20 steps) on which every learner should come
+# close to the greedy bot within a few CPU minutes: a check that learning works at all.
+defaults:
+  - override /env: formation
+
+preset: sanity
+env:
+  height: 6
+  width: 6
+  shape: random
+  n_agents: null
+  n_landmarks: 2
+  view_radius: 2
+  max_steps: 20
+collector:
+  num_envs: 8
+  frames_per_batch: null
+train:
+  total_frames: 24000
+  checkpoint_every: 50
+eval:
+  every: 25
+  episodes: 32
+  final_episodes: 64
+  gif: false
+sections:
+  # Small memories and frequent targets, epsilon over half the budget, every learner alike.
+  - when: {family: dqn}
+    values:
+      algo:
+        lr: 0.001
+        learning_starts: 500
+        updates_per_batch: 8
+        target_update_interval: 200
+        buffer:
+          capacity: 20000
+          batch_size: 64
+          beta_frames: ${train.total_frames}
+        exploration:
+          kind: linear
+          anneal_frames: ${frac:${train.total_frames},0.5}
+          values: [1.0, 0.05]
+  - when: {algo: maddpg}
+    values:
+      algo:
+        learning_starts: 500
+        updates_per_batch: 8
+        buffer:
+          capacity: 20000
+          batch_size: 64
+        exploration:
+          kind: linear
+          anneal_frames: ${frac:${train.total_frames},0.5}
+          values: [1.0, 0.05]
