@@ -21,6 +21,7 @@ from __future__ import annotations
 
 import dataclasses
 import importlib.resources
+import math
 import os
 from dataclasses import dataclass, field
 from typing import Any, ClassVar
@@ -53,11 +54,21 @@ def _without_layout_sizes(kwargs: dict[str, Any], sizes: tuple[str, ...]) -> dic
     return {key: value for key, value in kwargs.items() if key not in sizes}
 
 
+def _finite(config: object, *names: str) -> None:
+    for name in names:
+        value = getattr(config, name)
+        if not math.isfinite(value):
+            raise ValueError(f"env.{name} must be a finite number, got {value}.")
+
+
 def _battle_rewards(rewards: dict[str, float]) -> BattleRewards:
     known = {f.name for f in dataclasses.fields(BattleRewards)}
     unknown = sorted(set(rewards) - known)
     if unknown:
         raise ValueError(f"env.rewards has unknown entries {unknown}; known: {sorted(known)}.")
+    for name, value in rewards.items():
+        if not math.isfinite(float(value)):
+            raise ValueError(f"env.rewards.{name} must be a finite number, got {value}.")
     return BattleRewards(**{name: float(value) for name, value in rewards.items()})
 
 
@@ -144,6 +155,7 @@ class FormationConfig(EnvConfig):
     def __post_init__(self) -> None:
         _positive(self, "height", "width", "n_agents", "n_landmarks", "n_teams", "max_steps")
         _non_negative(self, "view_radius")
+        _finite(self, "team_reward", "approach_reward", "success_threshold")
         _fraction(self, "obstacle_density")
 
     def build(self, *, num_envs: int, device: torch.device | str, seed: int) -> EnvBase:
@@ -185,6 +197,7 @@ class BattleConfig(EnvConfig):
         _positive(self, "height", "width", "n_per_team", "max_steps", "hp")
         _non_negative(self, "view_radius")
         _fraction(self, "obstacle_density")
+        _battle_rewards(dict(self.rewards))
 
     def build(self, *, num_envs: int, device: torch.device | str, seed: int) -> EnvBase:
         from phalanx.envs.battle import BattleEnv

@@ -10,6 +10,7 @@ the env at each iteration) makes a resumed CPU run reproduce the uninterrupted r
 
 from __future__ import annotations
 
+import pickle
 import random
 from pathlib import Path
 from typing import Any
@@ -83,5 +84,16 @@ def load_checkpoint(
     run_dir: str | Path, map_location: torch.device | str = "cpu"
 ) -> dict[str, Any]:
     """The checkpoint of ``run_dir`` with its tensors on ``map_location`` (the device of the
-    run that continues or evaluates it)."""
-    return torch.load(checkpoint_path(run_dir), map_location=map_location, weights_only=False)
+    run that continues or evaluates it); a truncated, empty or foreign file is one clear
+    ``ValueError``."""
+    path = checkpoint_path(run_dir)
+    try:
+        checkpoint = torch.load(path, map_location=map_location, weights_only=False)
+    except (RuntimeError, EOFError, OSError, pickle.UnpicklingError, AttributeError) as error:
+        raise ValueError(
+            f"{path} is not a readable checkpoint ({type(error).__name__}); it may be "
+            "truncated or come from elsewhere."
+        ) from None
+    if not isinstance(checkpoint, dict) or not {"learners", "frames"} <= set(checkpoint):
+        raise ValueError(f"{path} is not a Phalanx checkpoint (no learners and frames in it).")
+    return checkpoint

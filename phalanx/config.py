@@ -73,6 +73,9 @@ class TrainConfig:
     evaluated and serve as an opponent, but not resumed."""
     progress: bool = True
     """Show a tqdm progress bar with frames/s."""
+    overwrite: bool = False
+    """Let a new run write into a directory that holds another run's checkpoint or summary
+    (by default that stops with one sentence: ``resume=`` continues a run)."""
 
 
 @dataclass
@@ -502,6 +505,7 @@ def validate(cfg: DictConfig) -> None:
         if value is not None and value < 1:
             raise ValueError(f"{key} must be a positive integer or null, got {value}.")
     _check_share("opponent_mix", cfg.opponent_mix)
+    _check_opponent_env(cfg)
     _validate_schedule(cfg)
     if cfg.eval.zero_shot and "shape" not in cfg.env:
         raise ValueError(
@@ -512,6 +516,18 @@ def validate(cfg: DictConfig) -> None:
     OmegaConf.to_object(cfg.env)
     eval_env_config(cfg)
     OmegaConf.to_object(cfg.algo)
+
+
+def _check_opponent_env(cfg: DictConfig) -> None:
+    """Opponents are for two-team envs: on formation they would be recorded but ignored."""
+    from phalanx.envs.configs import ENVS
+
+    two_teams = ENVS[schema_name(cfg.env, ENVS)].task != "formation"
+    chosen = [("opponent", cfg.opponent != "self"), ("eval.opponent", cfg.eval.opponent)]
+    chosen.append(("opponent_schedule", bool(cfg.opponent_schedule)))
+    for key, used in chosen:
+        if used and not two_teams:
+            raise ValueError(f"{key} is for two-team envs (battle); formation has no opponent.")
 
 
 def _check_share(key: str, value: float) -> None:

@@ -80,6 +80,7 @@ from phalanx.teams import (
     build_learners,
     env_task,
     joint_policy,
+    load_learner_state,
     ordered_groups,
     scored_groups,
 )
@@ -379,7 +380,7 @@ def _load_states(learners: dict, checkpoint: dict, *, opponent: str, task: str) 
         state = states.get(group) or {}
         if not state and index > 0:
             state = states[groups[0]]
-        learners[group].load_state_dict(state)
+        load_learner_state(learners[group], state, group=group)
 
 
 def evaluate_run(run_dir: str | Path, overrides: list[str] | tuple[str, ...] = ()) -> dict:

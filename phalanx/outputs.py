@@ -76,14 +76,24 @@ class MetricsLog:
         tmp.replace(self.path)
 
 
+#: columns that count (written as integers, also after a resume read them back).
+COUNT_COLUMNS = ("iteration", "frames")
+
+
+def _number(name: str, value: str) -> float:
+    number = float(value)
+    return int(number) if name in COUNT_COLUMNS else number
+
+
 def read_metrics(path: Path) -> list[dict[str, float]]:
-    """``metrics.csv`` as a list of rows (empty cells left out; all values float)."""
+    """``metrics.csv`` as a list of rows (empty cells left out; ``iteration`` and ``frames``
+    int, the rest float)."""
     path = Path(path)
     if not path.is_file():
         return []
     with open(path, newline="") as handle:
         return [
-            {name: float(value) for name, value in row.items() if value not in ("", None)}
+            {name: _number(name, value) for name, value in row.items() if value not in ("", None)}
             for row in csv.DictReader(handle)
         ]
 

@@ -258,6 +258,20 @@ def build_learners(
     return learners
 
 
+def load_learner_state(learner, state: dict, *, group: str) -> None:
+    """``learner.load_state_dict(state)``; a state that does not fit (networks or memories of
+    other sizes: another env or algorithm setting than the checkpoint's) is one sentence."""
+    try:
+        learner.load_state_dict(state)
+    except (RuntimeError, KeyError, ValueError, TypeError) as error:
+        raise ValueError(
+            f"the checkpoint's {group!r} learner does not fit this config "
+            f"({type(error).__name__}: its networks or memory were built with other sizes); "
+            "keep the run's own env and algo sizes (evaluate accepts other grids, shapes and "
+            "team sizes, not other views)"
+        ) from None
+
+
 @dataclass
 class Teams:
     """Who drives each group of a run (:func:`build_teams`)."""
@@ -297,7 +311,7 @@ def build_teams(
         opponent_mix=opponent_mix,
     )
     for group, state in (states or {}).items():
-        learners[group].load_state_dict(state)
+        load_learner_state(learners[group], state, group=group)
     frozen = frozen_groups(env, opponent)
     eval_learners = with_opponent(
         learners,

@@ -27,10 +27,15 @@ Logged metrics (``metrics.csv``, one row per iteration; also sent to the torchrl
 
 from __future__ import annotations
 
+import contextlib
 import json
 import math
 import re
+import signal
+import sys
+import threading
 import time
+from collections.abc import Iterator
 from dataclasses import dataclass
 from datetime import datetime
 from pathlib import Path
@@ -78,6 +83,8 @@ from phalanx.teams import (
     scored_groups,
 )
 
+#: exit status of a run stopped by Ctrl-C (128 + SIGINT, as shells report it).
+EXIT_INTERRUPTED = 130
 #: about the most frames kept in ``episode.gif`` (longer episodes are subsampled).
 GIF_FRAMES = 200
 _RENAMED = {"success": "success_rate", "win": "win_rate"}
@@ -169,6 +176,8 @@ def setup(
     preset) and open its logger."""
     env_name, algo_name, device = prepare(cfg)
     run_dir = Path(run_dir) if run_dir is not None else default_run_dir(env_name, algo_name)
+    if checkpoint is None:
+        refuse_overwrite(run_dir, cfg.train.overwrite)
     run_dir.mkdir(parents=True, exist_ok=True)
     env_cfg, env, eval_env = build_envs(cfg, device)
     done_frames = checkpoint["frames"] if checkpoint is not None else 0
@@ -184,6 +193,13 @@ def setup(
     frames_per_batch = (
         cfg.collector.frames_per_batch or cfg.collector.num_envs * env_cfg.episode_limit
     )
+    if checkpoint is None and cfg.train.total_frames < frames_per_batch:
+        print(
+            f"Note: train.total_frames={cfg.train.total_frames} is less than one iteration "
+            f"({frames_per_batch} frames: collector.num_envs x the episode length); training "
+            "one iteration.",
+            file=sys.stderr,
+        )
     collector = make_collector(
         env=env,
         policy=joint_policy(
@@ -220,6 +236,16 @@ def setup(
     if checkpoint is not None:
         _restore(run, checkpoint, logger)
     return run
+
+
+def refuse_overwrite(run_dir: Path, overwrite: bool) -> None:
+    """A new run never writes over another run's checkpoint or summary unless asked to."""
+    taken = [name for name in (CHECKPOINT, "summary.json") if (run_dir / name).exists()]
+    if taken and not overwrite:
+        raise ValueError(
+            f"run directory {str(run_dir)!r} already holds a run ({taken[0]}); continue it with "
+            f"resume={run_dir}, pick another hydra.run.dir, or pass train.overwrite=true."
+        )
 
 
 def prepare(cfg: DictConfig) -> tuple[str, str, torch.device]:
@@ -274,11 +300,20 @@ def run_loop(run: Run) -> dict[str, Any]:
         desc=f"{run.env_name}/{run.algo_name}",
     )
     try:
-        while collect_phase(run, progress):
-            run = switch_opponent(run)
+        with interrupt_at_iteration_end() as interrupted:
+            while collect_phase(run, progress, interrupted):
+                run = switch_opponent(run)
     finally:
         progress.close()
         run.collector.shutdown()
+    if interrupted.is_set():
+        checkpoint(run)
+        print(
+            f"Interrupted at iteration {run.iteration} ({run.frames} frames), checkpoint saved; "
+            f"continue with: phalanx train resume={run.run_dir}",
+            file=sys.stderr,
+        )
+        raise SystemExit(EXIT_INTERRUPTED)
     stop_after = cfg.train.stop_after_iterations
     if (
         stop_after is not None
@@ -290,7 +325,29 @@ def run_loop(run: Run) -> dict[str, Any]:
     return finish(run)
 
 
-def collect_phase(run: Run, progress: tqdm) -> bool:
+@contextlib.contextmanager
+def interrupt_at_iteration_end() -> Iterator[threading.Event]:
+    """While inside, a first Ctrl-C (SIGINT) sets the yielded event instead of raising, so the
+    loop ends at the next iteration boundary and checkpoints; a second one raises as usual."""
+    interrupted = threading.Event()
+
+    def on_sigint(signum, frame) -> None:
+        if interrupted.is_set():
+            raise KeyboardInterrupt
+        interrupted.set()
+
+    try:
+        previous = signal.signal(signal.SIGINT, on_sigint)
+    except ValueError:  # not the main thread: no handler, Ctrl-C raises as usual
+        yield interrupted
+        return
+    try:
+        yield interrupted
+    finally:
+        signal.signal(signal.SIGINT, previous)
+
+
+def collect_phase(run: Run, progress: tqdm, interrupted: threading.Event) -> bool:
     """Iterations with the current opponent; True when they stopped at an opponent switch."""
     cfg = run.cfg
     stop_after = cfg.train.stop_after_iterations
@@ -299,6 +356,8 @@ def collect_phase(run: Run, progress: tqdm) -> bool:
     while run.frames < cfg.train.total_frames and (
         stop_after is None or run.iteration < stop_after
     ):
+        if interrupted.is_set():
+            return False
         if switch is not None and run.frames >= switch:
             return True
         start = time.perf_counter()
@@ -339,6 +398,7 @@ def iteration(run: Run, batch: TensorDictBase, *, collect_time: float) -> dict[s
     times["learner"] = time.perf_counter() - start
     start = time.perf_counter()
     row.update(episode_metrics(batch, run.env))
+    check_finite(run, row)
     every = run.cfg.eval.every
     if every and run.iteration % every == 0:
         row.update(evaluate_policy(run, run.cfg.eval.episodes)[0])
@@ -348,6 +408,23 @@ def iteration(run: Run, batch: TensorDictBase, *, collect_time: float) -> dict[s
     if run.iteration % run.cfg.train.checkpoint_every == 0:
         checkpoint(run)
     return row
+
+
+class TrainingDiverged(ValueError):
+    """A loss, gradient or reward went NaN or infinite; the last good checkpoint is kept."""
+
+
+def check_finite(run: Run, row: dict[str, float]) -> None:
+    """Stop with one sentence when a ``train/`` metric of this iteration is NaN or infinite
+    (before it is logged or checkpointed, so ``checkpoint.pt`` stays the last good one)."""
+    bad = [name for name, value in row.items() if name.startswith("train/")]
+    bad = [name for name in bad if not math.isfinite(row[name])]
+    if bad:
+        raise TrainingDiverged(
+            f"training went non-finite at iteration {run.iteration} ({run.frames} frames): "
+            f"{', '.join(bad)}; the last good checkpoint is in {run.run_dir} (lower algo.lr, "
+            "or check the reward terms)"
+        )
 
 
 def store(run: Run, batch: TensorDictBase) -> None:
@@ -461,22 +538,12 @@ def checkpoint(run: Run, *, replay: bool = True) -> Path:
 
 
 def finish(run: Run) -> dict[str, Any]:
-    """Final evaluation, ``episode.gif``, ``curves.png``, ``summary.json``; prints the paths."""
+    """Final evaluation and ``summary.json`` first, then the optional outputs (``episode.gif``,
+    ``curves.png``, the zero-shot shapes, which update the summary); prints the paths."""
     cfg = run.cfg
     checkpoint(run, replay=cfg.train.final_replay)
     metrics, frames = evaluate_policy(
         run, cfg.eval.final_episodes, record_frames=cfg.eval.gif, per_step=True
-    )
-    outputs = {}
-    if cfg.eval.gif and frames:
-        from phalanx.envs.render import save_gif
-
-        outputs["GIF"] = run.run_dir / "episode.gif"
-        save_gif(frames, outputs["GIF"], fps=cfg.eval.gif_fps)
-    outputs["Curves"] = plot_curves(
-        run.metrics.rows,
-        run.run_dir / "curves.png",
-        title=f"{run.env_name} / {method_name(cfg, run.algo_name)}",
     )
     summary = {
         "env": run.env_name,
@@ -490,10 +557,23 @@ def finish(run: Run) -> dict[str, Any]:
         "wall_time_s": run.wall_time_s,
         "eval": {name.removeprefix("eval/"): value for name, value in metrics.items()},
     }
+    summary_path = run.run_dir / "summary.json"
+    summary_path.write_text(json.dumps(summary, indent=2) + "\n")
+    outputs = {}
+    if cfg.eval.gif and frames:
+        from phalanx.envs.render import save_gif
+
+        outputs["GIF"] = run.run_dir / "episode.gif"
+        save_gif(frames, outputs["GIF"], fps=cfg.eval.gif_fps)
+    outputs["Curves"] = plot_curves(
+        run.metrics.rows,
+        run.run_dir / "curves.png",
+        title=f"{run.env_name} / {method_name(cfg, run.algo_name)}",
+    )
     if cfg.eval.zero_shot:
         summary["zero_shot"] = zero_shot(run)
-    outputs["Summary"] = run.run_dir / "summary.json"
-    outputs["Summary"].write_text(json.dumps(summary, indent=2) + "\n")
+        summary_path.write_text(json.dumps(summary, indent=2) + "\n")
+    outputs["Summary"] = summary_path
     print(f"{'Method:':9s}{method_name(cfg, run.algo_name)}, {run.env_name}, seed {cfg.seed}")
     for label, path in outputs.items():
         print(f"{label + ':':9s}{Path(path)}")

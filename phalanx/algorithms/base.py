@@ -90,6 +90,49 @@ def supports_q_learning(env: EnvBase) -> bool:
     return True
 
 
+def _rows(data: Any, rows: int, change) -> Any:
+    """A storage state ``data`` (a flat mapping of tensors whose ``_metadata`` holds the batch
+    sizes, as ``TensorDict.state_dict`` writes it) with ``change`` applied to each tensor and
+    the batch sizes set to ``rows``."""
+    changed = type(data)((key, change(value)) for key, value in data.items())
+    metadata = getattr(data, "_metadata", None)
+    if metadata is not None:
+        changed._metadata = type(metadata)(
+            (prefix, {**entry, "batch_size": torch.Size([rows, *entry["batch_size"][1:]])})
+            for prefix, entry in metadata.items()
+        )
+    return changed
+
+
+def _first_rows(data: Any) -> int | None:
+    return next((value.shape[0] for value in data.values() if value.dim()), None)
+
+
+def filled_part(buffer_state: dict[str, Any]) -> dict[str, Any]:
+    """A replay buffer's state dict with only the filled rows of its storage (a memory not yet
+    full holds its transitions in rows ``[0, len)``; the rest is preallocated space)."""
+    storage = buffer_state.get("_storage", {})
+    data, length = storage.get("_storage"), storage.get("_len", 0)
+    if data is None or isinstance(data, torch.Tensor) or (_first_rows(data) or 0) <= length:
+        return buffer_state
+    trimmed = _rows(data, length, lambda tensor: tensor[:length].clone())
+    return {**buffer_state, "_storage": {**storage, "_storage": trimmed}}
+
+
+def with_capacity(buffer_state: dict[str, Any], capacity: int) -> dict[str, Any]:
+    """:func:`filled_part`'s state with its storage grown back to ``capacity`` rows (zeros)."""
+    storage = buffer_state.get("_storage", {})
+    data = storage.get("_storage")
+    if data is None or isinstance(data, torch.Tensor) or (_first_rows(data) or 0) >= capacity:
+        return buffer_state
+
+    def grow(tensor: torch.Tensor) -> torch.Tensor:
+        missing = capacity - tensor.shape[0]
+        return torch.cat([tensor, tensor.new_zeros((missing, *tensor.shape[1:]))])
+
+    return {**buffer_state, "_storage": {**storage, "_storage": _rows(data, capacity, grow)}}
+
+
 class AlgorithmConfig:
     """Base of every algorithm config: its registry ``name``, what envs it supports, and
     ``build(env=..., group=..., device=..., seed=...) -> GroupLearner``."""
@@ -292,7 +335,7 @@ class Algorithm(GroupLearner):
         state = {
             "loss": self.loss.state_dict(),
             "optimizer": self.optimizer.state_dict(),
-            REPLAY_STATE_KEY: self.buffer.state_dict(),
+            REPLAY_STATE_KEY: filled_part(self.buffer.state_dict()),
             "n_updates": self.n_updates,
             "epsilon": self.explore_actor[-1].eps.clone(),
             "generator": self.generator.get_state(),
@@ -305,7 +348,8 @@ class Algorithm(GroupLearner):
         self.loss.load_state_dict(state_dict["loss"])
         self.optimizer.load_state_dict(state_dict["optimizer"])
         if REPLAY_STATE_KEY in state_dict:  # absent with train.final_replay=false: stays empty
-            self.buffer.load_state_dict(state_dict[REPLAY_STATE_KEY])
+            replay = with_capacity(state_dict[REPLAY_STATE_KEY], self.buffer_config.capacity)
+            self.buffer.load_state_dict(replay)
         self.n_updates = int(state_dict["n_updates"])
         self.explore_actor[-1].eps.copy_(state_dict["epsilon"])
         self.generator.set_state(state_dict["generator"])

@@ -95,6 +95,12 @@ class ScriptedConfig(AlgorithmConfig):
     def build(
         self, *, env: EnvBase, group: str, device: torch.device | str = "cpu", seed: int = 0
     ) -> GroupLearner:
+        view_size = group_dims(env, group)["view_size"]
+        if view_size < 3:
+            raise ValueError(
+                f"the scripted bot (algo=scripted, or as an opponent) needs env.view_radius >= 1, "
+                f"got {view_size // 2}."
+            )
         from phalanx.modules.scripted import ScriptedBattlePolicy
 
         return _bot(ScriptedBattlePolicy, env, group, seed)
