@@ -72,6 +72,7 @@ from tensordict.nn import TensorDictModuleBase
 from torchrl.envs import EnvBase, ExplorationType, set_exploration_type
 from torchrl.envs.utils import step_mdp
 
+from phalanx.algorithms import group_dims
 from phalanx.checkpoint import checkpoint_path, load_checkpoint
 from phalanx.config import eval_num_envs, load, validate
 from phalanx.runtime import resolve_device, seed_everything
@@ -383,6 +384,26 @@ def _load_states(learners: dict, checkpoint: dict, *, opponent: str, task: str) 
         load_learner_state(learners[group], state, group=group)
 
 
+#: what a trained network reads per agent: an evaluation env must give the same.
+PER_AGENT_INPUT = ("in_channels", "view_size", "n_features", "n_actions")
+
+
+def check_same_views(trained_on: EnvBase, evaluated_on: EnvBase) -> None:
+    """The evaluation env gives every agent the view, features and actions the run's networks
+    were trained on (grid, shape and team size may differ); else one sentence."""
+    for group in evaluated_on.group_map:
+        if group not in trained_on.group_map:
+            continue
+        trained, evaluated = group_dims(trained_on, group), group_dims(evaluated_on, group)
+        for key in PER_AGENT_INPUT:
+            if trained[key] != evaluated[key]:
+                raise ValueError(
+                    f"the run's {group!r} networks read {trained[key]} {key} per agent, the "
+                    f"evaluation env gives {evaluated[key]}: overrides may change the grid, the "
+                    "shape and the team size, not the view radius, the history or the teams"
+                )
+
+
 def evaluate_run(run_dir: str | Path, overrides: list[str] | tuple[str, ...] = ()) -> dict:
     """Evaluate the run in ``run_dir``; writes ``<run_dir>/<stem>.json`` (and the gif and visit
     maps when asked, see the module docstring) and returns the JSON's fields."""
@@ -400,6 +421,7 @@ def evaluate_run(run_dir: str | Path, overrides: list[str] | tuple[str, ...] = (
         seed=cfg.seed + cfg.eval.seed_offset,
     )
     source_env = OmegaConf.to_object(saved.env).build(num_envs=1, device=device, seed=cfg.seed)
+    check_same_views(source_env, env)
     algo_name = str(OmegaConf.load(run_dir / "config.yaml").algo_name)
     learners = build_learners(
         env,

@@ -103,7 +103,7 @@ def test_evaluating_with_views_of_another_size_is_one_sentence(tmp_path, tiny):
 
     run_dir = tmp_path / "run"
     tiny["train"](run_dir, [*tiny["formation"], *FAST])
-    with pytest.raises(ValueError, match="learner does not fit this config"):
+    with pytest.raises(ValueError, match="read 3 view_size per agent, the evaluation env gives 5"):
         evaluate_run(run_dir, ["env.view_radius=2"])
 
 
