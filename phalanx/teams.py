@@ -296,10 +296,8 @@ def build_teams(
     algo_name: str,
     device: torch.device,
     frames: int = 0,
-    states: dict | None = None,
 ) -> Teams:
-    """The teams of a run after ``frames`` frames (the opponent of that curriculum phase), the
-    learners restored from checkpoint ``states`` (``group -> state dict``) when given."""
+    """The teams of a run after ``frames`` frames (the opponent of that curriculum phase)."""
     opponent, opponent_mix = training_opponent(cfg, frames)
     learners = build_learners(
         env,
@@ -310,8 +308,6 @@ def build_teams(
         seed=cfg.seed,
         opponent_mix=opponent_mix,
     )
-    for group, state in (states or {}).items():
-        load_learner_state(learners[group], state, group=group)
     frozen = frozen_groups(env, opponent)
     eval_learners = with_opponent(
         learners,

@@ -79,6 +79,7 @@ from phalanx.teams import (
     build_teams,
     env_task,
     joint_policy,
+    load_learner_state,
     ordered_groups,
     scored_groups,
 )
@@ -182,13 +183,7 @@ def setup(
     env_cfg, env, eval_env = build_envs(cfg, device)
     done_frames = checkpoint["frames"] if checkpoint is not None else 0
     teams = build_teams(
-        cfg,
-        env=env,
-        eval_env=eval_env,
-        algo_name=algo_name,
-        device=device,
-        frames=done_frames,
-        states=(checkpoint or {}).get("learners", {}),
+        cfg, env=env, eval_env=eval_env, algo_name=algo_name, device=device, frames=done_frames
     )
     frames_per_batch = (
         cfg.collector.frames_per_batch or cfg.collector.num_envs * env_cfg.episode_limit
@@ -210,6 +205,10 @@ def setup(
         device=device,
         reset_at_each_iter=True,
     )
+    # after the collector: building it runs the policy once, which must not advance the
+    # restored bots' generators (an uninterrupted run ran that step before its first iteration)
+    for group, state in (checkpoint or {}).get("learners", {}).items():
+        load_learner_state(teams.learners[group], state, group=group)
     if sources is None:
         sources = value_sources(cfg, env_name, algo_name, {})
     saved = to_saved(cfg, env_name=env_name, algo_name=algo_name)

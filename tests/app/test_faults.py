@@ -118,3 +118,19 @@ def test_evaluating_with_views_of_another_size_is_one_sentence(tmp_path, tiny):
 def test_an_opponent_on_formation_is_refused_not_ignored(override):
     with pytest.raises(ValueError, match="for two-team envs .*formation has no opponent"):
         validate(compose(["env=formation", override]))
+
+
+@pytest.mark.parametrize("opponent", ["scripted", "self+scripted"])
+def test_resume_is_exact_with_the_scripted_bot_as_training_opponent(tmp_path, tiny, opponent):
+    overrides = [*tiny["battle"], *FAST, f"opponent={opponent}", "opponent_schedule=[]"]
+    tiny["train"](tmp_path / "whole", overrides)
+    tiny["train"](tmp_path / "split", [*overrides, "train.stop_after_iterations=2"])
+    resume(tmp_path / "split", ["train.stop_after_iterations=null"])
+
+    def rows(name):
+        lines = (tmp_path / name / "metrics.csv").read_text().splitlines()
+        header = lines[0].split(",")
+        keep = [i for i, column in enumerate(header) if not column.startswith("perf/")]
+        return [[line.split(",")[i] for i in keep] for line in lines]
+
+    assert rows("split") == rows("whole")
