@@ -63,7 +63,7 @@ class PooledTeamQNet(nn.Module):
     with the team and a team of any size is served as one (no index chunks).
 
     Args:
-        n_agents: the trained team size (kept for the learners; the network ignores it).
+        n_agents: the trained team size, if any (kept for the learners; the network ignores it).
         in_channels, view_size, n_features, n_actions: one agent's view planes, view side,
             feature length and action count.
         trunk, hidden_sizes, channels, dueling: the encoder's trunk and body and the head (see
@@ -77,11 +77,11 @@ class PooledTeamQNet(nn.Module):
     def __init__(
         self,
         *,
-        n_agents: int,
         in_channels: int,
         view_size: int,
         n_features: int,
         n_actions: int,
+        n_agents: int | None = None,
         trunk: str = "cnn",
         hidden_sizes: Sequence[int] = (256, 256),
         channels: Sequence[int] = (32, 32),

@@ -23,7 +23,8 @@ from collections.abc import Sequence
 
 import torch
 from phalanx.modules.actor import agent_action_spec
-from phalanx.modules.qnet import MultiAgentQNet, QNet
+from phalanx.modules.centralized import PooledTeamQNet
+from phalanx.modules.qnet import MultiAgentQNet
 from tensordict import TensorDictBase
 from tensordict.nn import TensorDictModule, TensorDictModuleBase, TensorDictSequential
 from torch import nn
@@ -162,16 +163,16 @@ class PooledCritic(nn.Module):
     """Every agent's ``Q_i`` from its own view, features and action beside the team's mean:
     ``(*B, n, C, S, S)``, ``(*B, n, F)``, one-hot ``(*B, n, A)`` -> ``(*B, n, 1)``.
 
-    One encoder shared by the agents embeds each agent's own view (centred on it, so the input
-    is spatially aligned), features and action, ``h_j`` ``(*B, n, H)``; the head reads
+    A :class:`~phalanx.modules.PooledTeamQNet` over the features joined with the one-hot
+    action: one encoder shared by the agents embeds each agent's own view (centred on it, so
+    the input is spatially aligned), features and action, ``h_j``; the head reads
     ``(h_i, mean_j h_j)``. It is centralized (``Q_i`` depends on every agent's observation and
     action), its size does not grow with the team, and it serves any team size.
 
     Args:
         in_channels, view_size, n_features, n_actions: one agent's view planes, view side,
             feature length and action count.
-        trunk, hidden_sizes, channels: the encoder's (see :class:`~phalanx.modules.qnet.QNet`);
-            its embedding has ``hidden_sizes[-1]`` units, as the head's hidden layer.
+        trunk, hidden_sizes, channels: the encoder's (see :class:`~phalanx.modules.qnet.QNet`).
         device: where the parameters live.
     """
 
@@ -189,8 +190,7 @@ class PooledCritic(nn.Module):
     ) -> None:
         super().__init__()
         self.n_actions = n_actions
-        width = hidden_sizes[-1]
-        self.encoder = QNet(
+        self.net = PooledTeamQNet(
             in_channels=in_channels,
             view_size=view_size,
             n_features=n_features + n_actions,
@@ -199,11 +199,6 @@ class PooledCritic(nn.Module):
             hidden_sizes=hidden_sizes,
             channels=channels,
             device=device,
-        )
-        self.head = nn.Sequential(
-            nn.Linear(2 * width, width, device=device),
-            nn.ReLU(),
-            nn.Linear(width, 1, device=device),
         )
 
     def forward(
@@ -214,10 +209,7 @@ class PooledCritic(nn.Module):
                 f"expected one-hot actions (*B, n_agents, {self.n_actions}) beside features "
                 f"{tuple(features.shape)}, got {tuple(action.shape)}."
             )
-        joined = torch.cat([features, action.to(features.dtype)], -1)
-        embedded = self.encoder.features_of(observation.float(), joined)
-        team = embedded.mean(-2, keepdim=True).expand_as(embedded)
-        return self.head(torch.cat([embedded, team], -1))
+        return self.net(observation, torch.cat([features, action.to(features.dtype)], -1))
 
 
 class GumbelSample(TensorDictModuleBase):
