@@ -14,14 +14,19 @@ intro: >-
   trains.
 sections:
   - title: "Pattern formation: MAPF-DQN against the baselines"
-    folders: ch5
+    folders: [ch5, ch5_maddpg]
     text: >-
       Every method trained with the formation quick preset on random patterns and evaluated on
       unseen random patterns of the training size, then zero-shot on five named shapes on a
       larger grid with one agent per landmark. `mapf_dqn` gives each agent its own network,
       with one shared replay memory and an averaged target network; `centralized` is one
-      joint network per team; `maddpg` has per-agent Gumbel-softmax actors and a central
-      critic. Coverage is the fraction of the landmarks taken by an agent at the episode end;
+      joint network per team; `maddpg` has Gumbel-softmax actors and a central critic, in two
+      settings: per-agent actors with the joint critic over the stacked views (the first
+      `maddpg` row), and one shared actor with the pooled critic over each agent's aligned
+      view, trained alone for its first 500 steps (the preset's setting now). The methods do
+      not get the same assists (the preset's `assist`: `search` for `mapf_dqn`, `explore` for
+      `centralized`, none for `maddpg` and the bots), so this is not yet a fair comparison.
+      Coverage is the fraction of the landmarks taken by an agent at the episode end;
       success, the share of episodes whose coverage reaches `env.success_threshold`.
     algos: [mapf_dqn, centralized, maddpg, greedy, random]
     fields: [coverage, success_rate, return]
@@ -106,3 +111,16 @@ sections:
     fields: [coverage, success_rate, return]
     settings: [env.height, env.width, env.n_landmarks, env.view_radius, env.max_steps,
                env.approach_reward, train.total_frames]
+
+  - title: "MADDPG: what makes it learn"
+    folders: [maddpg_diagnosis]
+    text: >-
+      One seed (0) of `maddpg` on the formation quick preset, without the zero-shot shapes,
+      changing one thing at a time from the setting of the first `maddpg` row above (per-agent
+      actors, joint critic, every teammate's value in each actor's objective; it covers 0.04
+      at seed 0, below `random`'s 0.34): the pooled critic with each actor maximizing its own
+      value (`algo.actor_objective=own`) and a critic warm-up, then one shared actor, with each
+      objective. A diagnosis on one seed, not a comparison.
+    algos: [maddpg]
+    fields: [coverage, return]
+

@@ -93,6 +93,13 @@ sections:
       algo:
         learning_starts: 2000
         updates_per_batch: 20
+        # one actor learns from every agent's rows (per-agent actors see 1/30 of them each)
+        share_actor_params: true
+        # each agent's aligned view pooled over the team, not 30 stacked unaligned views
+        critic: pooled
+        critic_trunk: mlp
+        # the critic alone first, so the actors do not follow an untrained critic
+        critic_warmup: 500
         buffer:
           capacity: 20000
         exploration:

@@ -1,0 +1,5 @@
+- algo=maddpg
+- seed=1
+- threads=1
+- train.progress=false
+- train.final_replay=false

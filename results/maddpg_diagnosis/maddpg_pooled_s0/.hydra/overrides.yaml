@@ -1,0 +1,9 @@
+- algo=maddpg
+- seed=0
+- threads=1
+- train.progress=false
+- train.final_replay=false
+- eval.zero_shot=[]
+- algo.critic=pooled
+- algo.critic_trunk=mlp
+- algo.critic_warmup=500

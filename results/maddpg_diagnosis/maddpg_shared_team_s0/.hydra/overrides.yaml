@@ -1,0 +1,11 @@
+- algo=maddpg
+- seed=0
+- threads=1
+- train.progress=false
+- train.final_replay=false
+- eval.zero_shot=[]
+- algo.critic=pooled
+- algo.critic_trunk=mlp
+- algo.critic_warmup=500
+- algo.share_actor_params=true
+- algo.actor_objective=team
