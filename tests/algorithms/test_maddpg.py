@@ -34,6 +34,7 @@ COMMON = [
     "algo.buffer.batch_size=8",
     "algo.hidden_sizes=[16]",
     "algo.channels=[4]",
+    "algo.critic_warmup=0",
 ]
 #: two iterations on a 7x7 grid with 3 agents; the evaluation env has 5 agents on 9x9.
 FORMATION = [
