@@ -101,6 +101,15 @@ class GumbelSoftmaxActor(nn.Module):
         return straight_through_gumbel(self.logits(observation, features), self.temperature)
 
 
+def _check_actions(action: torch.Tensor, features: torch.Tensor, n_actions: int) -> None:
+    """A critic's actions must be one-hot ``(*B, n_agents, n_actions)`` beside the features."""
+    if action.shape[:-1] != features.shape[:-1] or action.shape[-1] != n_actions:
+        raise ValueError(
+            f"expected one-hot actions (*B, n_agents, {n_actions}) beside features "
+            f"{tuple(features.shape)}, got {tuple(action.shape)}."
+        )
+
+
 class CentralCritic(nn.Module):
     """Every agent's ``Q_i`` from the whole team's views, features and actions:
     ``(*B, n, C, S, S)``, ``(*B, n, F)``, one-hot ``(*B, n, A)`` -> ``(*B, n, 1)``.
@@ -151,11 +160,7 @@ class CentralCritic(nn.Module):
     def forward(
         self, observation: torch.Tensor, features: torch.Tensor, action: torch.Tensor
     ) -> torch.Tensor:
-        if action.shape[:-1] != features.shape[:-1] or action.shape[-1] != self.n_actions:
-            raise ValueError(
-                f"expected one-hot actions (*B, n_agents, {self.n_actions}) beside features "
-                f"{tuple(features.shape)}, got {tuple(action.shape)}."
-            )
+        _check_actions(action, features, self.n_actions)
         return self.net(observation, torch.cat([features, action.to(features.dtype)], -1))
 
 
@@ -204,11 +209,7 @@ class PooledCritic(nn.Module):
     def forward(
         self, observation: torch.Tensor, features: torch.Tensor, action: torch.Tensor
     ) -> torch.Tensor:
-        if action.shape[:-1] != features.shape[:-1] or action.shape[-1] != self.n_actions:
-            raise ValueError(
-                f"expected one-hot actions (*B, n_agents, {self.n_actions}) beside features "
-                f"{tuple(features.shape)}, got {tuple(action.shape)}."
-            )
+        _check_actions(action, features, self.n_actions)
         return self.net(observation, torch.cat([features, action.to(features.dtype)], -1))
 
 
