@@ -101,16 +101,25 @@ class GumbelSoftmaxActor(nn.Module):
         return straight_through_gumbel(self.logits(observation, features), self.temperature)
 
 
-def _check_actions(action: torch.Tensor, features: torch.Tensor, n_actions: int) -> None:
-    """A critic's actions must be one-hot ``(*B, n_agents, n_actions)`` beside the features."""
-    if action.shape[:-1] != features.shape[:-1] or action.shape[-1] != n_actions:
-        raise ValueError(
-            f"expected one-hot actions (*B, n_agents, {n_actions}) beside features "
-            f"{tuple(features.shape)}, got {tuple(action.shape)}."
-        )
+class _ActionCritic(nn.Module):
+    """A critic whose ``net`` reads the views and the features joined with the one-hot actions:
+    ``(*B, n, C, S, S)``, ``(*B, n, F)``, ``(*B, n, A)`` -> ``(*B, n, 1)``."""
+
+    net: nn.Module
+    n_actions: int
+
+    def forward(
+        self, observation: torch.Tensor, features: torch.Tensor, action: torch.Tensor
+    ) -> torch.Tensor:
+        if action.shape[:-1] != features.shape[:-1] or action.shape[-1] != self.n_actions:
+            raise ValueError(
+                f"expected one-hot actions (*B, n_agents, {self.n_actions}) beside features "
+                f"{tuple(features.shape)}, got {tuple(action.shape)}."
+            )
+        return self.net(observation, torch.cat([features, action.to(features.dtype)], -1))
 
 
-class CentralCritic(nn.Module):
+class CentralCritic(_ActionCritic):
     """Every agent's ``Q_i`` from the whole team's views, features and actions:
     ``(*B, n, C, S, S)``, ``(*B, n, F)``, one-hot ``(*B, n, A)`` -> ``(*B, n, 1)``.
 
@@ -157,14 +166,8 @@ class CentralCritic(nn.Module):
             device=device,
         )
 
-    def forward(
-        self, observation: torch.Tensor, features: torch.Tensor, action: torch.Tensor
-    ) -> torch.Tensor:
-        _check_actions(action, features, self.n_actions)
-        return self.net(observation, torch.cat([features, action.to(features.dtype)], -1))
 
-
-class PooledCritic(nn.Module):
+class PooledCritic(_ActionCritic):
     """Every agent's ``Q_i`` from its own view, features and action beside the team's mean:
     ``(*B, n, C, S, S)``, ``(*B, n, F)``, one-hot ``(*B, n, A)`` -> ``(*B, n, 1)``.
 
@@ -205,12 +208,6 @@ class PooledCritic(nn.Module):
             channels=channels,
             device=device,
         )
-
-    def forward(
-        self, observation: torch.Tensor, features: torch.Tensor, action: torch.Tensor
-    ) -> torch.Tensor:
-        _check_actions(action, features, self.n_actions)
-        return self.net(observation, torch.cat([features, action.to(features.dtype)], -1))
 
 
 class GumbelSample(TensorDictModuleBase):
