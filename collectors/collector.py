@@ -6,6 +6,7 @@ import torch
 from tensordict.nn import TensorDictModuleBase
 from torchrl.collectors import Collector
 from torchrl.envs import CatFrames, EnvBase
+from torchrl.modules.utils import get_primers_from_module
 
 
 def make_collector(
@@ -22,7 +23,11 @@ def make_collector(
     ``frames_per_batch`` counts env batch elements: with ``env.batch_size = [B]`` each batch is
     ``[B, frames_per_batch // B]`` (T steps of every sub-env), with ``next`` entries and the
     groups nested as ``(group, key)`` ``[B, T, n, ...]``. Partial resets follow the root
-    ``done``. The policy is trusted as given (no env transforms are appended for it).
+    ``done``. The policy is trusted as given. A policy that carries state in the tensordict
+    (a module with ``make_tensordict_primer()``, as the ``search`` assist,
+    :class:`~phalanx.modules.assist.MemorySearch`) gets the env transforms it needs appended
+    by the collector: :class:`~torchrl.envs.InitTracker` (``is_init``) and the module's
+    :class:`~torchrl.envs.TensorDictPrimer`; other policies leave the env as it is.
     """
     num_envs = env.batch_size.numel() if env.batch_size else 1
     if frames_per_batch < num_envs or frames_per_batch % num_envs:
@@ -37,9 +42,14 @@ def make_collector(
         total_frames=total_frames,
         device=device,
         reset_at_each_iter=reset_at_each_iter,
-        auto_register_policy_transforms=False,
+        auto_register_policy_transforms=_carries_state(policy),
         trust_policy=True,
     )
+
+
+def _carries_state(policy) -> bool:
+    """Whether ``policy`` has a submodule declaring tensordict state (``make_tensordict_primer``)."""
+    return hasattr(policy, "apply") and get_primers_from_module(policy, warn=False) is not None
 
 
 def history_transform(*, groups: list[str], n_frames: int = 2) -> CatFrames:
