@@ -48,7 +48,7 @@ def make_collector(
 
 
 def _carries_state(policy) -> bool:
-    """Whether ``policy`` has a submodule declaring tensordict state (``make_tensordict_primer``)."""
+    """Whether a submodule of ``policy`` declares tensordict state (``make_tensordict_primer``)."""
     return hasattr(policy, "apply") and get_primers_from_module(policy, warn=False) is not None
 
 

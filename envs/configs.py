@@ -287,21 +287,15 @@ class PettingZooConfig(EnvConfig):
     PettingZoo; e.g. ``magent2.environments.adversarial_pursuit_v4:parallel_env``)."""
     max_steps: int = 100
     """Most steps per episode (evaluation bound; pass the env's own limit in ``extra``)."""
-    channels_first: bool = False
+    channels_first: bool | None = False
     """Turn image observations ``H x W x C`` into ``C x H x W`` (what the Q-networks read;
-    the default env already gives ``C x H x W``)."""
+    the default env already gives ``C x H x W``); ``null``: decide per group (square ``H x W x C``
+    images are permuted; channel-first images and vectors are left as they are)."""
     parallel: bool = False
     """Run the ``num_envs`` copies in worker processes instead of one after the other."""
-    extra: dict[str, Any] = field(
-        default_factory=lambda: {
-            "height": 12,
-            "width": 12,
-            "n_per_team": 4,
-            "view_radius": 3,
-            "max_steps": 100,
-        }
-    )
-    """Keyword arguments for the callable."""
+    extra: dict[str, Any] = field(default_factory=dict)
+    """Keyword arguments for the callable (none by default: the default env's own defaults);
+    set them with ``env.extra={key: value}`` or ``+env.extra.key=value``."""
 
     def __post_init__(self) -> None:
         if ":" not in self.env_path:

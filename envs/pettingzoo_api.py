@@ -206,9 +206,21 @@ def formation_parallel_env(*, render_mode: str | None = None, **kwargs) -> GridP
     return GridParallelEnv(env, render_mode=render_mode)
 
 
-def battle_parallel_env(*, render_mode: str | None = None, **kwargs) -> GridParallelEnv:
-    """:class:`~phalanx.envs.battle.BattleEnv` (``kwargs``: its arguments) for PettingZoo."""
+def battle_parallel_env(
+    *,
+    render_mode: str | None = None,
+    height: int = 12,
+    width: int = 12,
+    n_per_team: int = 4,
+    view_radius: int = 3,
+    max_steps: int = 100,
+    **kwargs,
+) -> GridParallelEnv:
+    """:class:`~phalanx.envs.battle.BattleEnv` (``kwargs``: its other arguments) for PettingZoo;
+    by default a small 12x12 battle of 4 against 4 (``env=pettingzoo``'s default env)."""
     from .battle import BattleEnv
 
-    env = BattleEnv(**_single_env_kwargs("battle_parallel_env", kwargs))
+    sizes = {"height": height, "width": width, "n_per_team": n_per_team}
+    sizes.update(view_radius=view_radius, max_steps=max_steps)
+    env = BattleEnv(**_single_env_kwargs("battle_parallel_env", {**sizes, **kwargs}))
     return GridParallelEnv(env, render_mode=render_mode)

@@ -140,6 +140,9 @@ def _train(argv: list[str]) -> int:
     if job is not None:
         print_job_config(job)
         return 0
+    from phalanx.config import hydra_overrides
+
+    rest = hydra_overrides(rest)
     if not any(arg.split("=", 1)[0] in HYDRA_INFO_FLAGS for arg in rest):
         check_overrides(rest)
     _hydra_train(rest)

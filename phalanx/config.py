@@ -249,6 +249,21 @@ def section_applies(when: dict[str, Any], env_name: str, algo_name: str) -> bool
     return matches
 
 
+#: keys of free-form keyword arguments (``Dict[str, Any]``): ``key={...}`` sets entries there.
+FREE_FORM_KEYS = ("env.extra",)
+
+
+def hydra_overrides(overrides: list[str] | tuple[str, ...]) -> list[str]:
+    """``overrides`` with ``env.extra={...}`` written as Hydra's ``++env.extra={...}``, which
+    may add keys (plain ``key=`` may only change existing ones, and ``extra`` starts empty)."""
+    return [
+        f"++{override}"
+        if override.split("=", 1)[0] in FREE_FORM_KEYS and "=" in override
+        else override
+        for override in overrides
+    ]
+
+
 def value_overrides(overrides: list[str] | tuple[str, ...]) -> list:
     """The parsed command-line overrides that set values (not group choices nor ``hydra.*``)."""
     from hydra.core.override_parser.overrides_parser import OverridesParser
@@ -417,7 +432,8 @@ def compose_with_sources(
     if GlobalHydra.instance().is_initialized():
         GlobalHydra.instance().clear()
     with initialize_config_module(config_module=CONFIG_MODULE, version_base="1.3"):
-        cfg = hydra_compose(config_name="config", overrides=list(overrides))
+        overrides = hydra_overrides(overrides)
+        cfg = hydra_compose(config_name="config", overrides=overrides)
     return finalize(cfg, overrides)
 
 

@@ -6,9 +6,4 @@ env_path: "phalanx.envs.pettingzoo_api:battle_parallel_env"
 max_steps: 100
 channels_first: false
 parallel: false
-extra:
-  height: 12
-  width: 12
-  n_per_team: 4
-  view_radius: 3
-  max_steps: 100
+extra: {}

@@ -41,9 +41,14 @@ sections:
           kind: linear
           anneal_frames: ${frac:${train.total_frames},0.5}
           values: [1.0, 0.05]
+  # The same memory, steps and rate; one actor and the pooled critic, as the quick preset.
   - when: {algo: maddpg}
     values:
       algo:
+        actor_lr: 0.001
+        share_actor_params: true
+        critic: pooled
+        critic_trunk: mlp
         learning_starts: 500
         updates_per_batch: 8
         buffer:

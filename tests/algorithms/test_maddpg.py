@@ -178,6 +178,62 @@ def test_maddpg_learns_each_agents_rewarded_action_in_a_one_step_game():
     assert metrics["train/q_mean"] > 0 and metrics["train/actor_loss"] < -0.5
 
 
+@pytest.mark.parametrize(
+    "critic, share", [("joint", False), ("pooled", True)], ids=["joint-per-agent", "pooled-shared"]
+)
+def test_maddpg_climbs_a_cooperative_matrix_game_to_its_best_joint_action(critic, share):
+    """A one-step cooperative matrix game: every agent gets the team's reward, the share of
+    agents taking the target action plus 1 when all of them do (the target: the action the
+    untrained actors take least). The stored actions are uniform, so the
+    critic must tell each agent's part in the shared reward; each actor's gradient through its
+    own Q_i must point at the target (the joint optimum), with the joint critic and per-agent
+    actors as with the pooled critic and one shared actor."""
+    torch.manual_seed(1)
+    env = tiny_env(num_envs=128)
+    learner = tiny_learner(
+        env,
+        critic=critic,
+        critic_trunk="mlp",
+        share_actor_params=share,
+        updates_per_batch=150,
+        actor_lr=1e-2,
+        critic_lr=1e-2,
+        tau=0.1,
+        hidden_sizes=[32],
+    )
+    probe = env.reset()
+    before = learner.policy(explore=False)(probe.clone()).get(("team0", "action"))
+    target = int(torch.bincount(before.flatten(), minlength=5).argmin())  # not the untrained one
+    team = probe.get("team0")
+    action = torch.randint(0, 5, (128, 3))
+    chose = (action == target).float()
+    reward = (chose.mean(-1, keepdim=True) + chose.prod(-1, keepdim=True)).expand(128, 3)
+    end = torch.ones(128, 3, 1, dtype=torch.bool)
+    views = {"observation": team.get("observation"), "features": team.get("features")}
+    mask = torch.ones(128, 3, dtype=torch.bool)
+    learner.buffer.extend(
+        TensorDict(
+            {
+                "team0": {**views, "action": action, "mask": mask},
+                "next": {
+                    "team0": {**views, "reward": reward[..., None], "done": end, "terminated": end}
+                },
+            },
+            batch_size=[128],
+        )
+    )
+    learner.update(10**6)
+    after = learner.policy(explore=False)(probe.clone()).get(("team0", "action"))
+    assert float(before.eq(target).float().mean()) < 0.2
+    assert float(after.eq(target).float().mean()) > 0.95
+    with torch.no_grad():
+        one_hot = torch.nn.functional.one_hot(torch.full((128, 3), target), 5).float()
+        best = learner.critic(views["observation"], views["features"], one_hot).mean()
+        stored = torch.nn.functional.one_hot(action, 5).float()
+        typical = learner.critic(views["observation"], views["features"], stored).mean()
+    assert float(best) > float(typical) + 0.5  # the critic values the joint optimum
+
+
 def test_bad_values_stop_with_one_clear_error():
     env = tiny_env()
     with pytest.raises(ValueError, match="critic_trunk"):

@@ -274,3 +274,63 @@ def test_pettingzoo_bad_env_path(env_path, error, message):
 def test_bad_num_envs(num_envs):
     with pytest.raises(ValueError, match="num_envs must be a positive integer"):
         wrappers.make_pettingzoo(env_path=RPS, num_envs=num_envs)
+
+
+def test_pettingzoo_extra_starts_empty_and_takes_new_keys_from_the_command_line():
+    """``env.extra={...}`` adds keyword arguments (the default env needs none: its own
+    defaults), and ``channels_first=null`` is accepted as documented (decide per group)."""
+    from phalanx.config import compose
+
+    assert dict(compose(["env=pettingzoo"]).env.extra) == {}
+    cfg = compose(
+        ["env=pettingzoo", "env.extra={n_per_team: 3, height: 10}", "env.channels_first=null"]
+    )
+    assert dict(cfg.env.extra) == {"n_per_team": 3, "height": 10} and cfg.env.channels_first is None
+    cfg = compose(["env=vmas", "+env.extra.shared_rew=false"])
+    assert dict(cfg.env.extra) == {"shared_rew": False}
+
+
+OUTSIDE_ENVS = {
+    "mpe2": [
+        "env.env_path=mpe2.simple_spread_v4:parallel_env",
+        "env.extra={N: 2, max_cycles: 10}",
+        "env.max_steps=10",
+    ],
+    "magent2": [
+        "env.env_path=magent2.environments.adversarial_pursuit_v4:parallel_env",
+        "env.channels_first=null",
+        "env.extra={map_size: 10, max_cycles: 10}",
+        "env.max_steps=10",
+    ],
+}
+
+
+@pytest.mark.parametrize("package", sorted(OUTSIDE_ENVS))
+def test_outside_pettingzoo_envs_train_through_phalanx_train(tmp_path, package):
+    """Envs nobody here wrote, one with vector observations (MPE's simple spread) and one with
+    images (MAgent2's adversarial pursuit, two groups), train and evaluate by the config."""
+    pytest.importorskip(package)
+    from phalanx.config import compose
+    from phalanx.train import train
+
+    overrides = [
+        "env=pettingzoo",
+        *OUTSIDE_ENVS[package],
+        "algo=ddqn",
+        "collector.num_envs=2",
+        "train.total_frames=40",
+        "algo.learning_starts=8",
+        "algo.updates_per_batch=2",
+        "algo.buffer.capacity=200",
+        "algo.buffer.batch_size=8",
+        "algo.hidden_sizes=[8]",
+        "eval.every=1",
+        "eval.episodes=2",
+        "eval.final_episodes=2",
+        "eval.gif=false",
+        "train.progress=false",
+        "threads=1",
+    ]
+    summary = train(compose(overrides), tmp_path)
+    assert summary["frames"] == 40 and summary["eval"]["steps"] == 10.0
+    assert np.isfinite(summary["eval"]["return"])

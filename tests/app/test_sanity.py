@@ -1,0 +1,50 @@
+"""Every learner learns: a smoke version of ``bench/sanity.py`` on a 5x5 formation with 2
+agents and 2 landmarks (12 steps, 6,000 frames, the ``sanity`` preset's values). It fails when
+a learner's final coverage is not clearly above the random policy's on the same evaluation
+episodes, as when a sign, a target or a gradient path breaks (seconds per learner)."""
+
+from __future__ import annotations
+
+import sys
+from pathlib import Path
+
+import pytest
+
+from phalanx.config import compose
+from phalanx.train import train
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[2] / "bench"))
+from sanity import LEARNERS  # noqa: E402  (the bench's list of learners)
+
+SMOKE = [
+    "experiment=sanity",
+    "env.height=5",
+    "env.width=5",
+    "env.max_steps=12",
+    "train.total_frames=6048",
+    "eval.every=1000",
+    "eval.final_episodes=32",
+    "train.progress=false",
+    "threads=1",
+    "device=cpu",
+]
+#: coverage above random's that every learner reaches here (they reach 0.23-0.55 above it).
+MARGIN = 0.15
+
+
+def smoke_coverage(algo: str, run_dir) -> float:
+    return float(train(compose([*SMOKE, f"algo={algo}"]), run_dir)["eval"]["coverage"])
+
+
+@pytest.fixture(scope="module")
+def random_coverage(tmp_path_factory) -> float:
+    return smoke_coverage("random", tmp_path_factory.mktemp("random"))
+
+
+@pytest.mark.parametrize("algo", LEARNERS)
+def test_every_learner_beats_random_on_a_tiny_formation(algo, tmp_path, random_coverage):
+    coverage = smoke_coverage(algo, tmp_path)
+    assert random_coverage < 0.3
+    assert coverage >= random_coverage + MARGIN, (
+        f"{algo} covers {coverage:.3f}, random {random_coverage:.3f}: it no longer learns."
+    )
