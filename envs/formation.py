@@ -302,12 +302,14 @@ class FormationEnv(GridEnvBase):
 
     def _check_room(self, walls: Tensor, total: int, n_agents: int, spawn: Tensor | None) -> None:
         open_cells = int((~walls).sum())
+        if total > open_cells:
+            raise ValueError(
+                f"{total} landmarks (env.n_landmarks) do not fit in the {open_cells} free cells."
+            )
         if n_agents > open_cells - self.n_obstacles:
             raise ValueError(
                 f"n_agents={n_agents} is more than the {open_cells - self.n_obstacles} free cells."
             )
-        if total > open_cells:
-            raise ValueError(f"{total} landmarks do not fit in {open_cells} free cells.")
         spare = open_cells - total - (0 if spawn is None else spawn.shape[0])
         if self.n_obstacles > spare:
             raise ValueError(

@@ -15,8 +15,10 @@ with one line ``phalanx <command>: error: ...`` on stderr and exit code 2.
 from __future__ import annotations
 
 import json
+import shutil
 import sys
 from collections.abc import Callable, Sequence
+from pathlib import Path
 
 USAGE = __doc__.split("::", 1)[1].split("Bad input", 1)[0].strip("\n")
 EXIT_USAGE = 2
@@ -38,7 +40,7 @@ def _hydra_hints(text: str) -> str:
 def one_line(error: BaseException) -> str:
     """A single sentence for ``error`` (Hydra/OmegaConf errors carry the detail in their cause)."""
     parts = [str(error).strip()]
-    cause = error.__cause__ or error.__context__
+    cause = error.__cause__ or (None if error.__suppress_context__ else error.__context__)
     if cause is not None and str(cause).strip() and str(cause).strip() not in parts[0]:
         parts.append(str(cause).strip())
     text = ": ".join(parts)
@@ -149,6 +151,17 @@ def _train(argv: list[str]) -> int:
     return 0
 
 
+#: what Hydra writes into a run directory before the run starts.
+HYDRA_FILES = {".hydra", "cli.log", "train.log", "multirun.yaml"}
+
+
+def discard_unstarted(run_dir: Path) -> None:
+    """Remove ``run_dir`` when it holds only Hydra's own files: a run that failed in its set-up
+    leaves no directory behind (one holding anything of a run is kept)."""
+    if run_dir.is_dir() and {path.name for path in run_dir.iterdir()} <= HYDRA_FILES:
+        shutil.rmtree(run_dir, ignore_errors=True)
+
+
 def _hydra_train(argv: list[str]) -> None:
     """Run ``phalanx.train.train`` under ``hydra.main`` with ``argv`` as the command line."""
     import hydra
@@ -161,10 +174,12 @@ def _hydra_train(argv: list[str]) -> None:
 
     @hydra.main(config_path="pkg://phalanx.configs", config_name="config", version_base="1.3")
     def task(cfg) -> None:
+        run_dir = Path(HydraConfig.get().runtime.output_dir)
         try:
             cfg, sources = finalize(cfg, HydraConfig.get().overrides.task)
-            train(cfg, HydraConfig.get().runtime.output_dir, sources=sources)
+            train(cfg, run_dir, sources=sources)
         except _errors() as error:
+            discard_unstarted(run_dir)
             print(f"phalanx train: error: {one_line(error)}", file=sys.stderr)
             sys.exit(EXIT_USAGE)
 

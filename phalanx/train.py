@@ -179,7 +179,6 @@ def setup(
     run_dir = Path(run_dir) if run_dir is not None else default_run_dir(env_name, algo_name)
     if checkpoint is None:
         refuse_overwrite(run_dir, cfg.train.overwrite)
-    run_dir.mkdir(parents=True, exist_ok=True)
     env_cfg, env, eval_env = build_envs(cfg, device)
     done_frames = checkpoint["frames"] if checkpoint is not None else 0
     teams = build_teams(
@@ -212,6 +211,7 @@ def setup(
     if sources is None:
         sources = value_sources(cfg, env_name, algo_name, {})
     saved = to_saved(cfg, env_name=env_name, algo_name=algo_name)
+    run_dir.mkdir(parents=True, exist_ok=True)  # once everything is built: no stray directory
     (run_dir / "config.yaml").write_text(annotated_yaml(saved, sources))
     logger = make_torchrl_logger(
         cfg.logger.backend, run_dir=run_dir, project=cfg.logger.project, run_name=run_dir.name

@@ -112,6 +112,8 @@ def test_python_configs_check_values() -> None:
         (["env=formation", "env.history=false", "algo.recurrent=true"], "env.history=true"),
         (["env=battle", "algo=ctdt", "algo.recurrent=true"], "mode 'joint'"),
         (["env=formation", "env.history=true", "env.history_frames=1"], "history_frames"),
+        (["env.height=12", "env.width=12", "env.n_landmarks=200"], "(env.n_landmarks)"),
+        (["env.height=12", "env.width=12", "env.n_agents=200"], "n_agents=200"),
     ],
 )
 def test_bad_overrides_stop_with_one_line(overrides, named, capsys) -> None:

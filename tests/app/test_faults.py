@@ -45,6 +45,25 @@ def test_a_corrupt_checkpoint_is_one_sentence_and_exit_2(tmp_path, capsys, conte
     assert error.startswith("phalanx evaluate: error:") and "\n" not in error
 
 
+def test_a_failed_set_up_leaves_no_run_directory_and_one_sentence(tmp_path, tiny, capsys):
+    """An opponent checkpoint that cannot be read fails inside the set-up (after Hydra made the
+    run directory): the message names the file, with no chained detail, and no directory stays."""
+    opponent = tmp_path / "opponent"
+    opponent.mkdir()
+    (opponent / "checkpoint.pt").write_bytes(b"junk")
+    run_dir = tmp_path / "run"
+    argv = [*tiny["battle"], f"opponent={opponent}", f"hydra.run.dir={run_dir}"]
+    with pytest.raises(SystemExit) as stopped:  # inside hydra.main: the exit code is raised
+        main(["train", *argv])
+    assert stopped.value.code == 2
+    error = capsys.readouterr().err.strip()
+    assert error.endswith("it may be truncated or come from elsewhere.") and "\n" not in error
+    assert not run_dir.exists()
+    with pytest.raises(ValueError, match="not a readable checkpoint"):
+        tiny["train"](run_dir, [*tiny["battle"], f"opponent={opponent}"])
+    assert not run_dir.exists()  # the Python API makes the directory once everything is built
+
+
 def test_a_finished_run_is_not_overwritten(tmp_path, tiny):
     run_dir = tmp_path / "run"
     tiny["train"](run_dir, [*tiny["formation"], *FAST])
