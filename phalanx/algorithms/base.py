@@ -29,7 +29,7 @@ from tensordict import TensorDictBase
 from tensordict.nn import TensorDictModuleBase, TensorDictSequential
 from torch import nn
 from torchrl.data import Categorical, TensorDictReplayBuffer
-from torchrl.envs import EnvBase
+from torchrl.envs import EnvBase, TransformedEnv
 
 #: name -> config class of every algorithm (Hydra group ``algo``); filled by :func:`register`.
 ALGOS: dict[str, type] = {}
@@ -47,8 +47,10 @@ def register(config_class: type) -> type:
 
 
 def unwrapped(env: EnvBase) -> EnvBase:
-    """The base env below torchrl transforms (``TransformedEnv.base_env``)."""
-    while hasattr(env, "base_env"):
+    """The base env below torchrl transforms (``TransformedEnv.base_env``). Only transformed
+    envs are unwrapped: a batched env (``ParallelEnv``) answers any attribute, ``base_env``
+    included, from its workers."""
+    while isinstance(env, TransformedEnv):
         env = env.base_env
     return env
 

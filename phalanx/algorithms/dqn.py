@@ -248,6 +248,8 @@ class DQNConfig(AlgorithmConfig):
 
     def _frames(self, env: EnvBase) -> int:
         frames = getattr(unwrapped(env), "n_frames", 1)
+        if not isinstance(frames, int):  # a batched env answers from its workers: no history
+            frames = 1
         if self.recurrent and frames < 2:
             raise ValueError(
                 f"{self.name} recurrent=true unrolls over the view history, but the env emits "

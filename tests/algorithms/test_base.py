@@ -43,3 +43,21 @@ def test_checkpoint_holds_the_filled_rows_and_resumes_exactly(kind):
     assert restored.update(24)["train/td_loss"] == expected["train/td_loss"]
     restored.extend(env.rollout(6, restored.policy(explore=True), break_when_any_done=False))
     assert len(restored.buffer) > len(learner.buffer)
+
+
+def test_unwrapped_stops_at_envs_that_answer_every_attribute():
+    """torchrl's ParallelEnv answers any attribute (``base_env`` too) from its workers: only
+    transformed envs are unwrapped, so such an env is returned, not looped on forever."""
+    from phalanx.envs.formation import FormationEnv
+    from torchrl.envs import StepCounter, TransformedEnv
+
+    from phalanx.algorithms.base import unwrapped
+
+    class AnswersEverything:
+        def __getattr__(self, name):
+            return lambda *args: None
+
+    batched = AnswersEverything()
+    assert unwrapped(batched) is batched
+    base = FormationEnv(num_envs=1, height=5, width=5, n_landmarks=2, view_radius=1, max_steps=4)
+    assert unwrapped(TransformedEnv(TransformedEnv(base, StepCounter()), StepCounter())) is base
