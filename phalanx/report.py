@@ -28,6 +28,11 @@ BenchMARL exports), ``{env: {task: {algo: {"run_<seed>": {"step_<i>": {"step_cou
 <metric>: [value]}, "absolute_metrics": {<metric>: [value]}}}}}}``, with the task named by the
 setting's varying keys (``default`` when none) and one value per evaluation (its mean over
 episodes).
+
+Above the table, ``report.md`` flags every env whose algorithms ran with different values of a
+key that is neither the algorithm's own (``algo.*``) nor swept on purpose (varying within one
+algorithm's runs): a different ``assist``, frame budget, env size or reward makes those rows no
+like-for-like comparison (:func:`unequal_settings`).
 """
 
 from __future__ import annotations
@@ -98,6 +103,8 @@ class Report:
     rows: list[dict[str, Any]]
     table: str
     files: dict[str, Path]
+    warnings: list[str] = field(default_factory=list)
+    """:func:`unequal_settings` of the runs (also at the top of ``report.md``)."""
 
 
 def _flatten(node: Any, prefix: str = "") -> dict[str, Any]:
@@ -219,6 +226,38 @@ def group_settings(runs: list[RunRecord]) -> dict[str, list[RunRecord]]:
             label = f"{env} / {algo}" + (f" ({details})" if details else "")
             settings.setdefault(label, []).append(run)
     return settings
+
+
+def unequal_settings(runs: list[RunRecord]) -> list[str]:
+    """One sentence per env whose methods (its algorithms) ran with different values of a key
+    that is not the algorithm's own (``algo.*``) and not swept on purpose (a key counts as
+    swept when it varies among the runs of one algorithm): different assists, budgets, env
+    sizes or rewards make the rows of that env no like-for-like comparison."""
+    warnings = []
+    by_env: dict[str, list[RunRecord]] = defaultdict(list)
+    for run in runs:
+        by_env[run.summary["env"]].append(run)
+    for env, env_runs in sorted(by_env.items()):
+        by_algo: dict[str, list[RunRecord]] = defaultdict(list)
+        for run in env_runs:
+            by_algo[run.summary["algo"]].append(run)
+        if len(by_algo) < 2:
+            continue
+        swept = {key for algo_runs in by_algo.values() for key in varying_keys(algo_runs)}
+        for key in varying_keys(env_runs):
+            if key.startswith("algo.") or key in ("algo_name", "env_name") or key in swept:
+                continue
+            values = {
+                algo: repr(algo_runs[0].config[key])
+                for algo, algo_runs in sorted(by_algo.items())
+                if key in algo_runs[0].config
+            }
+            listed = "; ".join(f"{algo}: {value}" for algo, value in values.items())
+            warnings.append(
+                f"{env}: the methods ran with different {key} ({listed}), so their rows are "
+                "not a like-for-like comparison."
+            )
+    return warnings
 
 
 def sample_std(values: np.ndarray) -> np.ndarray:
@@ -544,9 +583,12 @@ def report(root: str | Path) -> Report:
     (``Report.files``: ``table``, ``plot``, ``marl_eval``, and ``steps`` / ``heatmaps`` when
     the runs recorded per-step curves / visit maps)."""
     root = Path(root)
-    settings = group_settings(find_runs(root))
+    runs = find_runs(root)
+    settings = group_settings(runs)
     rows = summarize_settings(settings)
-    table = markdown_table(rows)
+    warnings = unequal_settings(runs)
+    table = "".join(f"> **Not comparable.** {warning}\n\n" for warning in warnings)
+    table += markdown_table(rows)
     files = {
         "table": root / "report.md",
         "plot": root / "report.png",
@@ -562,7 +604,7 @@ def report(root: str | Path) -> Report:
     if heatmaps:
         title = "Where each team goes: visit density (mean over seeds)"
         files["heatmaps"] = plot_heatmaps(heatmaps, root / "report_heatmaps.png", title=title)
-    return Report(rows=rows, table=table, files=files)
+    return Report(rows=rows, table=table, files=files, warnings=warnings)
 
 
 # ``phalanx report <dir> --markdown``: a results page laid out by ``<dir>/sections.yaml``
@@ -1083,6 +1125,11 @@ def section_markdown(root: Path, section: dict[str, Any]) -> str:
     if section.get("text"):
         parts.append(" ".join(str(section["text"]).split()))
     parts.append("\n".join(lines))
+    parts += [  # a key shown as a column is told by the rows themselves
+        f"> **Not comparable.** {warning}"
+        for warning in unequal_settings(runs)
+        if not any(f" different {key} (" in warning for key in keys)
+    ]
     parts += [note for note in notes if note]
     parts.append(f"Runs: {', '.join(folder_notes)}, trained with:")
     parts.append("```bash\n" + "\n".join(commands) + "\n```")

@@ -369,3 +369,26 @@ def test_markdown_page_errors_are_one_sentence(tmp_path: Path, capsys) -> None:
     manifest.write_text("sections:\n  - title: x\n    folders: sweep\n    colour: red\n")
     with pytest.raises(ValueError, match="unknown keys \\['colour'\\]"):
         results_page(tmp_path / "results")
+
+
+def test_methods_run_with_unequal_settings_are_flagged():
+    """Algorithms of one env that differ in a key other than their own (``algo.*``) and not
+    swept within one algorithm's runs are flagged; swept keys and algorithm values are not."""
+    from phalanx.report import RunRecord, unequal_settings
+
+    def run(algo, seed, **config):
+        values = {"seed": seed, "algo_name": algo, "algo.lr": 0.1 if algo == "a" else 0.2}
+        return RunRecord(
+            path=Path(f"{algo}{seed}"),
+            summary={"env": "formation", "algo": algo},
+            config={**values, **config},
+        )
+
+    fair = [run("a", 0, assist="none"), run("a", 1, assist="none"), run("b", 0, assist="none")]
+    assert unequal_settings(fair) == []
+    unfair = [*fair[:2], run("b", 0, assist="search")]
+    (warning,) = unequal_settings(unfair)
+    assert warning.startswith("formation: the methods ran with different assist")
+    assert "a: 'none'; b: 'search'" in warning
+    swept = [run("a", 0, **{"env.k": 2}), run("a", 0, **{"env.k": 4}), run("b", 0, **{"env.k": 2})]
+    assert unequal_settings(swept) == []  # env.k is swept on purpose (it varies within a)
