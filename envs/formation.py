@@ -32,11 +32,11 @@ Metrics (root, [B])  ``coverage`` (committed landmarks / landmarks), ``success``
                      output) and ``grid_height``, ``grid_width`` (H and W).
 ===================  ==========================================================================
 
-Rules (DESIGN.md "FormationEnv"): moves are simultaneous (:func:`~phalanx.envs.grid.resolve_moves`):
+Rules: moves are simultaneous (:func:`~phalanx.envs.grid.resolve_moves`):
 a move into a wall, the border or a cell occupied at the start of the step fails, and one
 seeded-random mover wins a contested free cell. An agent that chooses "stay" (0) on a free
 landmark of its own team commits: it gets +10 once, keeps occupying its cell, never moves again
-and is done. Choices written down here (DESIGN.md is silent on them):
+and is done. Further choices:
 
 - The landmark planes show *free* landmarks only: a landmark under a committed agent
   disappears from every view (the agent itself still shows on the agent planes), so a visible

@@ -1,7 +1,7 @@
 """External multi-agent envs (MAgent2, VMAS, any PettingZoo parallel env) as Phalanx envs.
 
-Each factory returns a torchrl env whose groups carry what the Phalanx learners read
-(DESIGN.md "Data contract"), as far as the external env allows:
+Each factory returns a torchrl env whose groups carry what the Phalanx learners read (the keys
+every Phalanx env emits), as far as the external env allows:
 
 ==========================  ==================================  ==================================
 key                         shape                               notes
@@ -270,7 +270,7 @@ def _pettingzoo_env(factory, *, device: torch.device | str, seed: int | None) ->
     from torchrl.envs.libs.pettingzoo import PettingZooWrapper
 
     with warnings.catch_warnings():
-        # torchrl 0.14 warns on every PettingZoo other than 1.24.3; DESIGN.md pins >= 1.27.
+        # torchrl 0.14 warns on every PettingZoo other than 1.24.3; pyproject.toml asks >= 1.27.
         warnings.filterwarnings("ignore", message="PettingZoo in TorchRL is tested")
         return PettingZooWrapper(
             env=factory(),

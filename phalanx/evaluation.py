@@ -3,7 +3,7 @@ command itself.
 
 :func:`run_episodes` plays whole episodes on a batched env (each sub-env plays one episode per
 round; sub-envs that finish early wait for the others without being reset) and returns the
-summary fields of DESIGN.md:
+summary fields:
 
 - formation (root ``coverage``): ``coverage``, ``success_rate``, ``return``, ``steps``;
 - battle (groups ``red`` and ``blue``, the first one scored): ``win_rate``, ``alive_ratio``,
