@@ -60,4 +60,5 @@ def test_unwrapped_stops_at_envs_that_answer_every_attribute():
     batched = AnswersEverything()
     assert unwrapped(batched) is batched
     base = FormationEnv(num_envs=1, height=5, width=5, n_landmarks=2, view_radius=1, max_steps=4)
-    assert unwrapped(TransformedEnv(TransformedEnv(base, StepCounter()), StepCounter())) is base
+    inner = TransformedEnv(base, StepCounter())
+    assert unwrapped(TransformedEnv(inner, StepCounter(), auto_unwrap=False)) is base
