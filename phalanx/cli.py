@@ -15,6 +15,7 @@ with one line ``phalanx <command>: error: ...`` on stderr and exit code 2.
 from __future__ import annotations
 
 import json
+import os
 import shutil
 import sys
 from collections.abc import Callable, Sequence
@@ -240,8 +241,19 @@ COMMANDS: dict[str, Callable[[list[str]], int]] = {
 }
 
 
+def prefer_passive_threads() -> None:
+    """Let torch's idle OpenMP threads sleep instead of spinning (``OMP_WAIT_POLICY=PASSIVE``)
+    unless the environment says otherwise; only before torch is loaded, when it still counts.
+    On a shared machine spinning threads fight the neighbours for the cores: 12k frames of the
+    main job with 2 threads beside two busy processes take 326 s spinning and 95 s sleeping,
+    for 43 s against 47 s on the idle 2-core machine (``bench/threads.py``)."""
+    if "torch" not in sys.modules:
+        os.environ.setdefault("OMP_WAIT_POLICY", "PASSIVE")
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     """Entry point of the ``phalanx`` console script and of ``python -m phalanx``."""
+    prefer_passive_threads()
     argv = list(sys.argv[1:] if argv is None else argv)
     if not argv or argv[0] in ("-h", "--help", "help"):
         print(f"usage:\n{USAGE}")

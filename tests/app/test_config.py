@@ -3,6 +3,8 @@
 from __future__ import annotations
 
 import dataclasses
+import os
+import sys
 from pathlib import Path
 
 import pytest
@@ -130,3 +132,17 @@ def test_unknown_command_and_usage(capsys) -> None:
     assert "unknown command 'trian'" in capsys.readouterr().err
     assert main(["--help"]) == 0
     assert "phalanx evaluate <run_dir>" in capsys.readouterr().out
+
+
+def test_the_cli_lets_idle_openmp_threads_sleep_unless_told(monkeypatch):
+    from phalanx import cli
+
+    monkeypatch.delenv("OMP_WAIT_POLICY", raising=False)
+    cli.prefer_passive_threads()  # torch is loaded in this process: too late to count
+    assert "OMP_WAIT_POLICY" not in os.environ
+    monkeypatch.delitem(sys.modules, "torch")
+    cli.prefer_passive_threads()
+    assert os.environ["OMP_WAIT_POLICY"] == "PASSIVE"
+    monkeypatch.setenv("OMP_WAIT_POLICY", "ACTIVE")
+    cli.prefer_passive_threads()
+    assert os.environ["OMP_WAIT_POLICY"] == "ACTIVE"
