@@ -33,6 +33,8 @@ from pathlib import Path
 
 #: BenchMARL's task values of vmas/navigation that differ from VMAS's defaults.
 TASK = {"n_agents": 3, "max_steps": 100, "shared_rew": False}
+#: how Phalanx's ``env=vmas`` takes them: its own keys, the rest as scenario arguments.
+PHALANX_TASK = ["env.n_agents=3", "env.max_steps=100", "env.extra={shared_rew: false}"]
 BENCHMARL_ALGOS = ("iql", "vdn", "qmix")
 PHALANX_ALGOS = ("dqn", "ddqn", "maddpg", "centralized", "random")
 #: BenchMARL's off-policy defaults (experiment/base_experiment.yaml): frames per iteration,
@@ -116,10 +118,7 @@ def run_phalanx(algo: str, seed: int, frames: int, root: Path, episodes: int) ->
     run_dir = root / f"phalanx_{algo}_s{seed}"
     overrides = [
         "env=vmas",
-        *(
-            f"{'+env.extra.' if key == 'shared_rew' else 'env.'}{key}={str(value).lower()}"
-            for key, value in TASK.items()
-        ),
+        *PHALANX_TASK,
         f"algo={algo}",
         "experiment=quick",
         f"collector.num_envs={BENCHMARL_ENVS}",

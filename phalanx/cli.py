@@ -244,9 +244,8 @@ COMMANDS: dict[str, Callable[[list[str]], int]] = {
 def prefer_passive_threads() -> None:
     """Let torch's idle OpenMP threads sleep instead of spinning (``OMP_WAIT_POLICY=PASSIVE``)
     unless the environment says otherwise; only before torch is loaded, when it still counts.
-    On a shared machine spinning threads fight the neighbours for the cores: 12k frames of the
-    main job with 2 threads beside two busy processes take 326 s spinning and 95 s sleeping,
-    for 43 s against 47 s on the idle 2-core machine (``bench/threads.py``)."""
+    Spinning threads fight a shared machine's other processes for the cores; the cost of
+    sleeping ones on an idle machine is small (``bench/threads.py``, docs/benchmarks.md)."""
     if "torch" not in sys.modules:
         os.environ.setdefault("OMP_WAIT_POLICY", "PASSIVE")
 

@@ -41,6 +41,7 @@ import json
 import shlex
 import shutil
 from collections import defaultdict
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -228,11 +229,12 @@ def group_settings(runs: list[RunRecord]) -> dict[str, list[RunRecord]]:
     return settings
 
 
-def unequal_settings(runs: list[RunRecord]) -> list[str]:
+def unequal_settings(runs: list[RunRecord], shown: Sequence[str] = ()) -> list[str]:
     """One sentence per env whose methods (its algorithms) ran with different values of a key
-    that is not the algorithm's own (``algo.*``) and not swept on purpose (a key counts as
-    swept when it varies among the runs of one algorithm): different assists, budgets, env
-    sizes or rewards make the rows of that env no like-for-like comparison."""
+    that is not the algorithm's own (``algo.*``), not swept on purpose (a key counts as swept
+    when it varies among the runs of one algorithm) and not ``shown`` (a column of the table,
+    so the rows tell it): different assists, budgets, env sizes or rewards make the rows of
+    that env no like-for-like comparison."""
     warnings = []
     by_env: dict[str, list[RunRecord]] = defaultdict(list)
     for run in runs:
@@ -245,7 +247,7 @@ def unequal_settings(runs: list[RunRecord]) -> list[str]:
             continue
         swept = {key for algo_runs in by_algo.values() for key in varying_keys(algo_runs)}
         for key in varying_keys(env_runs):
-            if key.startswith("algo.") or key in ("algo_name", "env_name") or key in swept:
+            if key.startswith("algo.") or key in ("algo_name", "env_name", *swept, *shown):
                 continue
             values = {
                 algo: repr(algo_runs[0].config[key])
@@ -1125,11 +1127,7 @@ def section_markdown(root: Path, section: dict[str, Any]) -> str:
     if section.get("text"):
         parts.append(" ".join(str(section["text"]).split()))
     parts.append("\n".join(lines))
-    parts += [  # a key shown as a column is told by the rows themselves
-        f"> **Not comparable.** {warning}"
-        for warning in unequal_settings(runs)
-        if not any(f" different {key} (" in warning for key in keys)
-    ]
+    parts += [f"> **Not comparable.** {warning}" for warning in unequal_settings(runs, keys)]
     parts += [note for note in notes if note]
     parts.append(f"Runs: {', '.join(folder_notes)}, trained with:")
     parts.append("```bash\n" + "\n".join(commands) + "\n```")

@@ -390,5 +390,6 @@ def test_methods_run_with_unequal_settings_are_flagged():
     (warning,) = unequal_settings(unfair)
     assert warning.startswith("formation: the methods ran with different assist")
     assert "a: 'none'; b: 'search'" in warning
+    assert unequal_settings(unfair, shown=["assist"]) == []  # a table column tells it
     swept = [run("a", 0, **{"env.k": 2}), run("a", 0, **{"env.k": 4}), run("b", 0, **{"env.k": 2})]
     assert unequal_settings(swept) == []  # env.k is swept on purpose (it varies within a)
