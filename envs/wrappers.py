@@ -51,6 +51,7 @@ from torchrl.envs import (
     Transform,
     TransformedEnv,
 )
+from torchrl.envs.libs.pettingzoo import PettingZooWrapper
 
 #: smallest MAgent2 battle map (its generator refuses smaller ones).
 MAGENT2_MIN_MAP_SIZE = 12
@@ -265,14 +266,34 @@ def _check_discrete(env: EnvBase, source: str) -> None:
             )
 
 
+class _PettingZooWrapper(PettingZooWrapper):
+    """torchrl's PettingZooWrapper that, stepped after its episode ended (no agent left in
+    ``env.agents``), repeats that last step with zero rewards instead of stepping the PettingZoo
+    env, which MAgent2's engine answers with a segfault. A batched env steps every copy, also
+    the finished ones that wait for the others in an evaluation round."""
+
+    _ended: TensorDictBase | None = None
+
+    def _step(self, tensordict: TensorDictBase) -> TensorDictBase:
+        if self._ended is not None and self.parallel and not self._env.agents:
+            repeat = self._ended.clone()
+            for key in self.reward_keys:
+                repeat.get(key).zero_()
+            return repeat
+        self._ended = super()._step(tensordict)
+        return self._ended
+
+    def _reset(self, tensordict: TensorDictBase | None = None, **kwargs) -> TensorDictBase:
+        self._ended = None
+        return super()._reset(tensordict, **kwargs)
+
+
 def _pettingzoo_env(factory, *, device: torch.device | str, seed: int | None) -> EnvBase:
     """One PettingZoo parallel env (built by ``factory()``) as a torchrl env with batch ``[]``."""
-    from torchrl.envs.libs.pettingzoo import PettingZooWrapper
-
     with warnings.catch_warnings():
         # torchrl 0.14 warns on every PettingZoo other than 1.24.3; pyproject.toml asks >= 1.27.
         warnings.filterwarnings("ignore", message="PettingZoo in TorchRL is tested")
-        return PettingZooWrapper(
+        return _PettingZooWrapper(
             env=factory(),
             use_mask=True,
             done_on_any=False,

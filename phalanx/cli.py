@@ -167,6 +167,7 @@ def _hydra_train(argv: list[str]) -> None:
     """Run ``phalanx.train.train`` under ``hydra.main`` with ``argv`` as the command line."""
     import hydra
     from hydra.core.hydra_config import HydraConfig
+    from hydra.types import RunMode
 
     from phalanx.config import finalize, register_configs
     from phalanx.train import train
@@ -178,6 +179,8 @@ def _hydra_train(argv: list[str]) -> None:
         run_dir = Path(HydraConfig.get().runtime.output_dir)
         try:
             cfg, sources = finalize(cfg, HydraConfig.get().overrides.task)
+            if HydraConfig.get().mode == RunMode.MULTIRUN and cfg.logger.group is None:
+                cfg.logger.group = HydraConfig.get().sweep.dir
             train(cfg, run_dir, sources=sources)
         except _errors() as error:
             discard_unstarted(run_dir)

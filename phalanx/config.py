@@ -123,6 +123,14 @@ class LoggerConfig:
     """torchrl logger: ``csv``, ``tensorboard``, ``wandb``, ``mlflow`` or ``none``."""
     project: str = "phalanx"
     """Project / experiment name for wandb and mlflow."""
+    run_name: str | None = None
+    """The run's name in the tracker; default ``<env>-<algo>-s<seed>``."""
+    group: str | None = None
+    """The group of runs it belongs to (W&B group, MLflow tag ``group``); default: a ``-m``
+    sweep's directory, none for a single run."""
+    uri: str | None = None
+    """MLflow tracking store; default ``$MLFLOW_TRACKING_URI``, else ``sqlite:///mlflow.db`` in
+    the current directory."""
 
 
 LOGGER_BACKENDS = ("csv", "tensorboard", "wandb", "mlflow", "none")

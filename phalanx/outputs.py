@@ -3,45 +3,21 @@
 ``metrics.csv`` is written here, not by torchrl's ``CSVLogger`` (which writes one file per
 scalar): one row per iteration, one column per metric, the union of all metrics seen so far
 (metrics not logged at an iteration, e.g. ``eval/...`` between evaluations, are empty).
-Every row is also sent to torchrl's logger chosen by ``logger.backend``.
+Every row is also sent to the run's torchrl logger (:mod:`phalanx.tracking`).
 """
 
 from __future__ import annotations
 
 import csv
-import importlib.util
 import math
 from pathlib import Path
 
-#: torchrl logger name -> the Python package it needs (and the extra that installs it).
-BACKEND_PACKAGES = {"tensorboard": "tensorboard", "wandb": "wandb", "mlflow": "mlflow"}
 #: x-axis and the curves of ``curves.png`` (the first present name of each tuple is drawn).
 CURVES = (
     ("train/episode_return", "train/reward"),
     ("eval/coverage", "eval/win_rate", "eval/return"),
     ("train/td_loss",),
 )
-
-
-def make_torchrl_logger(backend: str, *, run_dir: Path, project: str, run_name: str):
-    """The torchrl logger for ``backend`` (``None`` for ``none``); missing packages: ImportError."""
-    if backend == "none":
-        return None
-    package = BACKEND_PACKAGES.get(backend)
-    if package is not None and importlib.util.find_spec(package) is None:
-        raise ImportError(
-            f"logger.backend={backend} needs the '{package}' package: "
-            f"pip install {package} (or pip install 'phalanx[loggers]')."
-        )
-    from torchrl.record.loggers import get_logger
-
-    kwargs = {"wandb_kwargs": {"project": project}} if backend == "wandb" else {}
-    return get_logger(
-        backend,
-        logger_name=str(run_dir / "logs"),
-        experiment_name=run_name,
-        **kwargs,
-    )
 
 
 class MetricsLog:

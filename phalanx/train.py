@@ -73,7 +73,7 @@ from phalanx.config import (
 )
 from phalanx.envs.configs import ENVS
 from phalanx.evaluation import evaluate_run, final_metrics, run_episodes, seeded_evaluation
-from phalanx.outputs import MetricsLog, make_torchrl_logger, plot_curves
+from phalanx.outputs import MetricsLog, plot_curves
 from phalanx.runtime import resolve_device, seed_everything, set_threads
 from phalanx.teams import (
     build_teams,
@@ -83,6 +83,7 @@ from phalanx.teams import (
     ordered_groups,
     scored_groups,
 )
+from phalanx.tracking import log_outputs, open_logger
 
 #: exit status of a run stopped by Ctrl-C (128 + SIGINT, as shells report it).
 EXIT_INTERRUPTED = 130
@@ -213,8 +214,12 @@ def setup(
     saved = to_saved(cfg, env_name=env_name, algo_name=algo_name)
     run_dir.mkdir(parents=True, exist_ok=True)  # once everything is built: no stray directory
     (run_dir / "config.yaml").write_text(annotated_yaml(saved, sources))
-    logger = make_torchrl_logger(
-        cfg.logger.backend, run_dir=run_dir, project=cfg.logger.project, run_name=run_dir.name
+    logger = open_logger(
+        cfg,
+        run_dir=run_dir,
+        env_name=env_name,
+        algo_name=algo_name,
+        state=(checkpoint or {}).get("logger"),
     )
     run = Run(
         cfg=cfg,
@@ -307,6 +312,7 @@ def run_loop(run: Run) -> dict[str, Any]:
         run.collector.shutdown()
     if interrupted.is_set():
         checkpoint(run)
+        close_logger(run)
         print(
             f"Interrupted at iteration {run.iteration} ({run.frames} frames), checkpoint saved; "
             f"continue with: phalanx train resume={run.run_dir}",
@@ -320,6 +326,7 @@ def run_loop(run: Run) -> dict[str, Any]:
         and run.frames < cfg.train.total_frames
     ):
         checkpoint(run)
+        close_logger(run)
         return {"stopped_at_iteration": run.iteration, "frames": run.frames}
     return finish(run)
 
@@ -369,10 +376,17 @@ def collect_phase(run: Run, progress: tqdm, interrupted: threading.Event) -> boo
     return False
 
 
+def close_logger(run: Run) -> None:
+    """Flush and close the run's torchrl logger (a resume or an opponent switch reopens it)."""
+    if run.metrics.logger is not None:
+        run.metrics.logger.shutdown()
+
+
 def switch_opponent(run: Run) -> Run:
     """Checkpoint ``run`` and rebuild it from that checkpoint (the next opponent's phase)."""
     checkpoint(run)
     run.collector.shutdown()
+    close_logger(run)
     device = resolve_device(run.cfg.device)
     saved = load_checkpoint(run.run_dir, map_location=device)
     sources = read_sources(run.run_dir / "config.yaml")
@@ -533,6 +547,8 @@ def checkpoint(run: Run, *, replay: bool = True) -> Path:
         "wall_time_s": run.wall_time_s,
         "rng": rng_state({"train": run.env, "eval": run.eval_env}),
     }
+    if run.metrics.logger is not None:
+        payload["logger"] = run.metrics.logger.state_dict()
     return save_checkpoint(run.run_dir / CHECKPOINT, payload)
 
 
@@ -573,6 +589,7 @@ def finish(run: Run) -> dict[str, Any]:
         summary["zero_shot"] = zero_shot(run)
         summary_path.write_text(json.dumps(summary, indent=2) + "\n")
     outputs["Summary"] = summary_path
+    log_outputs(run.metrics.logger, run.run_dir, summary)
     print(f"{'Method:':9s}{method_name(cfg, run.algo_name)}, {run.env_name}, seed {cfg.seed}")
     for label, path in outputs.items():
         print(f"{label + ':':9s}{Path(path)}")

@@ -113,6 +113,18 @@ sections:
         target_update_interval: 500
         exploration:
           anneal_frames: 160000
+  # MAgent2's battle (300-step episodes, 12 a side at map 20): batches of 100 steps and one
+  # update per 13 frames; with one per 120 (the DQN family's 20 per 2,400-frame episode batch)
+  # a learner never attacks, since a missed attack costs more than a step.
+  - when: {env: magent2_battle, family: dqn}
+    values:
+      collector:
+        frames_per_batch: 800
+      algo:
+        updates_per_batch: 60
+        lr: 0.0005
+      train:
+        total_frames: 80000
   # Hand-written help on formation: agents with nothing in view take the exploring walk...
   - when: {env: formation, algo: [dqn, ddqn, dueling_dqn, dueling_ddqn, centralized]}
     values:

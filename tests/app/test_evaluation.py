@@ -2,6 +2,10 @@
 
 from __future__ import annotations
 
+import subprocess
+import sys
+
+import pytest
 import torch
 from phalanx.envs.battle import BattleEnv
 from phalanx.envs.formation import FormationEnv
@@ -87,3 +91,33 @@ def test_battle_visits_and_alive_by_step_on_a_standoff() -> None:
         assert torch.equal(grid, expected[group]), group
     assert fields["alive_by_step"] == [0.5, 0.5, 0.5]
     assert fields["steps"] == 3.0 and "coverage_by_step" not in fields
+
+
+FINISHED_COPY_WAITS = """
+import torch
+from phalanx.envs.wrappers import make_magent2_battle
+from phalanx.evaluation import run_episodes
+
+env = make_magent2_battle(map_size=12, num_envs=2, max_cycles=4, seed=0)
+env.base_env._envs[1]._env.max_cycles = 2  # the second copy's episodes end first
+
+
+def act(td):
+    for group in ("red", "blue"):
+        td[group, "action"] = torch.randint(0, 21, td[group, "observation"].shape[:2])
+    return td
+
+
+fields, _ = run_episodes(env, act, episodes=2)
+print(fields["steps"], fields["steps_std"])
+"""
+
+
+def test_a_finished_magent2_copy_is_not_stepped_while_the_others_play() -> None:
+    # MAgent2 segfaults when stepped after its episode ended: a child process, so a crash fails
+    pytest.importorskip("magent2")
+    done = subprocess.run(
+        [sys.executable, "-c", FINISHED_COPY_WAITS], capture_output=True, text=True, timeout=120
+    )
+    assert done.returncode == 0, done.stderr[-2000:]
+    assert done.stdout.split()[:2] == ["3.0", "1.0"]  # episodes of 4 and 2 steps

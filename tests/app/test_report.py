@@ -393,3 +393,5 @@ def test_methods_run_with_unequal_settings_are_flagged():
     assert unequal_settings(unfair, shown=["assist"]) == []  # a table column tells it
     swept = [run("a", 0, **{"env.k": 2}), run("a", 0, **{"env.k": 4}), run("b", 0, **{"env.k": 2})]
     assert unequal_settings(swept) == []  # env.k is swept on purpose (it varies within a)
+    logged = [run("a", 0, **{"logger.group": "x", "threads": 1}), run("b", 0, threads=2)]
+    assert unequal_settings(logged) == []  # how a run is logged or threaded is not a setting

@@ -74,6 +74,8 @@ def test_local_launcher_runs_a_two_job_sweep_in_parallel_workers(tmp_path: Path,
         assert [row["iteration"] for row in read_metrics(job_dir / "metrics.csv")] == [1, 2]
         assert (job_dir / "checkpoint.pt").is_file() and (job_dir / "config.yaml").is_file()
         assert "JoblibLauncher" in (job_dir / ".hydra" / "hydra.yaml").read_text()
+        # the tracker groups a sweep's runs by its directory
+        assert f"group: {sweep_dir}" in (job_dir / "config.yaml").read_text()
     assert algos == {"0": "centralized", "1": "maddpg"}
 
 
