@@ -276,7 +276,39 @@ def unequal_settings(runs: list[RunRecord], shown: Sequence[str] = ()) -> list[s
                 f"{env}: the methods ran with different {key} ({listed}), so their rows are "
                 "not a like-for-like comparison."
             )
+        warnings += unequal_replay(env, by_algo)
     return warnings
+
+
+#: methods whose replay ratios differ by more than this factor are flagged.
+REPLAY_TOLERANCE = 1.1
+
+
+def replay_ratio(run: RunRecord) -> float | None:
+    """The run's last logged ``train/replay_ratio`` (agent transitions drawn per agent
+    transition collected; the first trained group's with several), ``None`` if not logged."""
+    for row in reversed(run.metrics):
+        names = sorted(name for name in row if name.endswith("replay_ratio"))
+        if names:
+            return float(row[names[0]])
+    return None
+
+
+def unequal_replay(env: str, by_algo: dict[str, list[RunRecord]]) -> list[str]:
+    """One sentence when the learners of ``env`` replayed their memories at ratios more than
+    :data:`REPLAY_TOLERANCE` apart (mean over each algorithm's runs; bots have none)."""
+    ratios = {}
+    for algo, algo_runs in sorted(by_algo.items()):
+        known = [ratio for ratio in map(replay_ratio, algo_runs) if ratio is not None]
+        if known:
+            ratios[algo] = sum(known) / len(known)
+    if len(ratios) < 2 or max(ratios.values()) <= REPLAY_TOLERANCE * min(ratios.values()):
+        return []
+    listed = "; ".join(f"{algo}: {ratio:.3g}" for algo, ratio in ratios.items())
+    return [
+        f"{env}: the methods replayed different numbers of agent transitions per collected one "
+        f"(train/replay_ratio {listed}), so their rows are not a like-for-like comparison."
+    ]
 
 
 def sample_std(values: np.ndarray) -> np.ndarray:

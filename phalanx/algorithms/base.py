@@ -250,6 +250,7 @@ class Algorithm(GroupLearner):
                 f"{config.target_update_interval} and {config.updates_per_batch}."
             )
         self.config, self.group, self.device = config, group, torch.device(device)
+        self.group_size = len(env.group_map[group])
         self.epsilon = config.exploration.build()
         self.eval_epsilon = config.exploration.eval_epsilon
         self.buffer_config = config.buffer
@@ -295,6 +296,21 @@ class Algorithm(GroupLearner):
         """Stored transitions drawn per optimizer step."""
         return self.buffer_config.batch_size
 
+    #: agents' transitions in one stored transition (a team transition holds the whole group's)
+    team_memory = False
+
+    @property
+    def agent_samples_per_update(self) -> int:
+        """Agent transitions drawn per optimizer step (a team transition counts its agents)."""
+        return self._samples_per_step() * (self.group_size if self.team_memory else 1)
+
+    def replay_ratio(self, frames_seen: int) -> float:
+        """Agent transitions drawn so far per agent transition collected (``frames_seen`` env
+        steps of the whole group): how often each collected transition is replayed on average,
+        the quantity a fair comparison holds equal."""
+        sampled = self.n_updates * self.agent_samples_per_update
+        return sampled / max(frames_seen * self.group_size, 1)
+
     @property
     def prioritized(self) -> bool:
         return self.buffer_config.kind == "prioritized"
@@ -316,6 +332,7 @@ class Algorithm(GroupLearner):
             for _ in range(self.updates_per_batch):
                 metrics.update(self._optimizer_step())
         metrics["train/updates"] = float(self.n_updates)
+        metrics["train/replay_ratio"] = self.replay_ratio(frames_seen)
         return metrics
 
     def _store(self, transitions: TensorDictBase) -> None:

@@ -9,7 +9,8 @@ update every tau steps; ``double_dqn`` picks eq. 3.4's target; ``dueling`` the h
 Metrics of :meth:`QLearner.update`: ``train/td_loss`` (Huber loss of the last minibatch),
 ``train/td_error`` (mean |delta|), ``train/q_mean`` (mean Q of the taken actions, on the first
 16 rows of the minibatch), ``train/grad_norm``, ``train/epsilon``, ``train/beta`` (prioritized
-memories), ``train/buffer_size``, ``train/updates`` (optimizer steps so far).
+memories), ``train/buffer_size``, ``train/updates`` (optimizer steps so far),
+``train/replay_ratio`` (agent transitions drawn per agent transition collected).
 """
 
 from __future__ import annotations
@@ -145,6 +146,8 @@ class QLearner(Algorithm):
 class TeamQLearner(QLearner):
     """The DQN family on a memory of team transitions with a per-agent mask (joint nets:
     ``mode=joint``, CTDT, the centralized baseline)."""
+
+    team_memory = True
 
     def _make_loss(self, env: EnvBase) -> DQNLoss:
         return make_dqn_loss(

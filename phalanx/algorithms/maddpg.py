@@ -32,7 +32,7 @@ Metrics of :meth:`MADDPGLearner.update`: ``train/td_loss`` (critic loss), ``trai
 ``train/logit_penalty``, ``train/td_error`` (mean |delta| of active agents), ``train/q_mean``
 (mean ``Q_i`` of the stored actions, active agents), ``train/grad_norm`` (critic),
 ``train/actor_grad_norm``, ``train/epsilon``, ``train/beta`` (prioritized memory),
-``train/buffer_size``, ``train/updates``.
+``train/buffer_size``, ``train/updates``, ``train/replay_ratio``.
 """
 
 from __future__ import annotations
@@ -70,6 +70,8 @@ class MADDPGLearner(Algorithm):
     ``actor_lr``, ``critic_lr``, ``tau`` (soft target update rate), ``logit_penalty`` (weight of
     ``mean(logits ** 2)`` of the active agents in the actor loss) and ``gamma`` from ``config``;
     soft target updates every ``target_update_interval`` optimizer steps."""
+
+    team_memory = True
 
     def __init__(
         self,

@@ -395,3 +395,17 @@ def test_methods_run_with_unequal_settings_are_flagged():
     assert unequal_settings(swept) == []  # env.k is swept on purpose (it varies within a)
     logged = [run("a", 0, **{"logger.group": "x", "threads": 1}), run("b", 0, threads=2)]
     assert unequal_settings(logged) == []  # how a run is logged or threaded is not a setting
+
+
+def test_methods_with_unequal_replay_ratios_are_flagged():
+    from phalanx.report import RunRecord, unequal_settings
+
+    def run(algo, *ratios):
+        rows = [{"iteration": i + 1, "train/replay_ratio": r} for i, r in enumerate(ratios)]
+        summary = {"env": "formation", "algo": algo}
+        return RunRecord(path=Path(algo), summary=summary, config={}, metrics=rows)
+
+    bot = RunRecord(path=Path("random"), summary={"env": "formation", "algo": "random"}, config={})
+    assert unequal_settings([run("a", 9.0, 2.0), run("b", 2.1), bot]) == []  # the last row counts
+    (warning,) = unequal_settings([run("a", 2.0), run("b", 4.0), bot])
+    assert "train/replay_ratio a: 2; b: 4" in warning
