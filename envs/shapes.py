@@ -10,7 +10,8 @@ A pattern is a bool mask ``[H, W]`` (True = landmark). Sources:
   thinning every component a little instead of cutting one off. Vectorized over sub-envs.
 - :func:`named_shape`: the thesis's test shapes "x", "o", "house", "dolphin", "mandala",
   drawn procedurally as outlines at any grid size (strokes ``max(1, round(min(H, W) / 60))``
-  cells wide: 2 cells on 150x150, like the ~550-agent X of figure 5.9).
+  cells wide: 2 cells on 150x150), sized so that on 150x150 they hold the thesis's landmark
+  counts (X 532, dolphin 853, mandala 1,636); "x_full" ... "mandala_full" fill the grid.
 - :func:`load_shape`: a name, a text file (``#`` = landmark, any other character empty),
   a PNG (dark pixel, luminance < 128 after compositing on white, = landmark; one pixel one
   cell) or a bool tensor ``[h, w]``. Files and tensors keep their size and are centred on the
@@ -202,6 +203,21 @@ _DRAWERS = {
     "dolphin": _draw_dolphin,
     "mandala": _draw_mandala,
 }
+#: the old drawings that fill the grid (what runs before the thesis sizes were evaluated on).
+FULL_NAMES = tuple(f"{name}_full" for name in SHAPE_NAMES)
+#: side of the named shapes' drawing square over the grid's, chosen so that on the thesis's
+#: 150x150 grid they hold its landmark counts: the X 532 (510-550 agents, figure 5.9), the
+#: dolphin 853 (864) and the mandala 1,636 (1,669, section 5.5.4); the thesis gives no count
+#: for the O and the house, drawn at the X's size (560 and 1,038).
+THESIS_SIDE = {"x": 0.707, "o": 0.707, "house": 0.707, "dolphin": 0.893, "mandala": 0.587}
+
+
+def _thesis_size(name: str, height: int, width: int, stroke: int) -> Tensor:
+    """``name`` drawn in a centred square of :data:`THESIS_SIDE` of the grid (the stroke
+    stays the full grid's), the margins kept even so the shape stays centred."""
+    side = THESIS_SIDE[name]
+    inner = [size - 2 * round(size * (1 - side) / 2) for size in (height, width)]
+    return center_mask(_DRAWERS[name](*inner, stroke), height, width, source=name)
 
 
 def _zero_shot(name: str, height: int, width: int, stroke: int | None) -> Tensor:
@@ -225,19 +241,21 @@ def split_stroke(name: str) -> tuple[str, int | None]:
 def is_named(name: str) -> bool:
     """Whether ``name`` (with an optional ``:<stroke>``) is a named or zero-shot shape."""
     base = name.partition(":")[0]
-    return base in _DRAWERS or base in ZERO_SHOT_NAMES
+    return base in _DRAWERS or base in FULL_NAMES or base in ZERO_SHOT_NAMES
 
 
 def named_shape(name: str, height: int, width: int, stroke: int | None = None) -> Tensor:
     """A named shape rasterized to an ``height x width`` grid.
 
     Args:
-        name: one of :data:`SHAPE_NAMES`, drawn to fill the grid: "x" (two thick diagonals),
-            "o" (a ring), "house" (outline with roof, door and windows), "dolphin" (silhouette
-            outline with an eye), "mandala" (rings, petals and dots); all but the dolphin are
-            distance fields around cell centres, so they keep their mirror symmetries on every
-            grid size. Or one of :data:`ZERO_SHOT_NAMES` (see the module docstring). A suffix
-            ``":<stroke>"`` sets the stroke (``"o:3"``).
+        name: one of :data:`SHAPE_NAMES`, drawn at the thesis's size (:data:`THESIS_SIDE`:
+            on 150x150 the X has 532 landmarks, the dolphin 853, the mandala 1,636): "x" (two
+            thick diagonals), "o" (a ring), "house" (outline with roof, door and windows),
+            "dolphin" (silhouette outline with an eye), "mandala" (rings, petals and dots); all
+            but the dolphin are distance fields around cell centres, so they keep their mirror
+            symmetries on every grid size. ``"<name>_full"`` (:data:`FULL_NAMES`) draws the same
+            to fill the grid. Or one of :data:`ZERO_SHOT_NAMES` (see the module docstring). A
+            suffix ``":<stroke>"`` sets the stroke (``"o:3"``).
         stroke: line width in cells (default :func:`stroke_width`; zero-shot shapes: their own).
 
     Returns:
@@ -248,12 +266,15 @@ def named_shape(name: str, height: int, width: int, stroke: int | None = None) -
     stroke = suffix if stroke is None else stroke
     if base in ZERO_SHOT_NAMES:
         return _zero_shot(base, height, width, stroke)
+    stroke = stroke_width(height, width) if stroke is None else stroke
+    if base in FULL_NAMES:
+        return _DRAWERS[base.removesuffix("_full")](height, width, stroke)
     if base not in _DRAWERS:
         raise ValueError(
             f"unknown shape name {name!r}; expected one of "
-            f"{', '.join((*SHAPE_NAMES, *ZERO_SHOT_NAMES))} (optionally ':<stroke>')."
+            f"{', '.join((*SHAPE_NAMES, *FULL_NAMES, *ZERO_SHOT_NAMES))} (optionally ':<stroke>')."
         )
-    return _DRAWERS[base](height, width, stroke_width(height, width) if stroke is None else stroke)
+    return _thesis_size(base, height, width, stroke)
 
 
 def spiral(height: int, width: int, stroke: int = 1, turns: float = 3.0) -> Tensor:

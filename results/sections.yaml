@@ -18,7 +18,9 @@ sections:
     text: >-
       Every method trained with the formation quick preset on random patterns and evaluated on
       unseen random patterns of the training size, then zero-shot on five named shapes on a
-      larger grid with one agent per landmark. `mapf_dqn` gives each agent its own network,
+      larger grid with one agent per landmark: the shapes as drawn to fill the grid (their
+      names today are `x_full` ... `mandala_full`; `x` ... `mandala` are now drawn at the
+      thesis's size, with its landmark counts on 150x150). `mapf_dqn` gives each agent its own network,
       with one shared replay memory and an averaged target network; `centralized` is one
       joint network per team; `maddpg` has Gumbel-softmax actors and a central critic, in two
       settings: per-agent actors with the joint critic over the stacked views (the first

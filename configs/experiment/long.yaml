@@ -1,6 +1,7 @@
 # @package _global_
 # About 2 hours of one CPU core: the main job's learner on random patterns of 80 landmarks at
-# 40x40, evaluated zero-shot on the thesis's large case, a 150x150 X with 510 agents.
+# 40x40, evaluated zero-shot on the thesis's large case, a 150x150 X with one agent per
+# landmark (532 agents; figure 5.9: 510-550).
 defaults:
   - override /env: formation
   - override /algo: mapf_dqn
@@ -32,7 +33,7 @@ eval:
     height: 150
     width: 150
     shape: x
-    n_agents: 510
+    n_agents: null
     n_landmarks: null
     max_steps: 300
 sections:

@@ -3,7 +3,7 @@
 # pattern of 700 landmarks at every episode (one agent per landmark), 10,000 episodes.
 # Figure 5.4 (view radius):  phalanx train -m experiment=thesis_ch5 env.view_radius=1,2,3,4,5 seed=0,1,2
 # Figures 5.5-5.8 (teams):   phalanx train -m experiment=thesis_ch5 env.n_teams=1,2,3,4,5
-# Figure 5.9 (zero-shot X):  phalanx evaluate <run> env.shape=x env.n_agents=510 episodes=10
+# Figure 5.9 (zero-shot X):  phalanx evaluate <run> env.shape=x env.n_agents=null episodes=10
 defaults:
   - override /env: formation
   - override /algo: mapf_dqn

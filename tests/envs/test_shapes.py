@@ -8,6 +8,7 @@ from phalanx.envs.formation import FormationEnv
 from phalanx.envs.shapes import (
     SHAPE_NAMES,
     ZERO_SHOT_NAMES,
+    is_named,
     letter,
     load_shape,
     named_shape,
@@ -52,6 +53,20 @@ def test_named_shapes_scale_and_keep_their_symmetry():
     assert torch.equal(house, house.flip(1))
     mandala = named_shape("mandala", 60, 60)
     assert torch.equal(mandala, mandala.flip(1)) and torch.equal(mandala, mandala.flip(0))
+
+
+def test_named_shapes_hold_the_thesis_landmark_counts_on_150x150():
+    """Figure 5.9's X has 510-550 agents, section 5.5.4's dolphin 864 and mandala 1,669 (one
+    agent per landmark); the old drawings that fill the grid stay as ``<name>_full``."""
+    counts = {name: int(named_shape(name, 150, 150).sum()) for name in SHAPE_NAMES}
+    assert 510 <= counts["x"] <= 550
+    assert abs(counts["dolphin"] - 864) <= 0.03 * 864
+    assert abs(counts["mandala"] - 1669) <= 0.03 * 1669
+    assert counts["o"] < counts["dolphin"] < counts["house"] < counts["mandala"]
+    for name in SHAPE_NAMES:
+        full = named_shape(f"{name}_full", 150, 150)
+        assert full.sum() > counts[name] and is_named(f"{name}_full:3")
+    assert int(named_shape("x_full", 150, 150).sum()) == 756
 
 
 def test_random_landmarks_exact_count_blocked_and_seeded():
