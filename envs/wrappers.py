@@ -378,17 +378,19 @@ def _render_magent2_battle(batched: EnvBase, env_index: int) -> np.ndarray:
     """MAgent2's global state drawn with :func:`~phalanx.envs.render.draw_grid`."""
     from .render import draw_grid
 
-    # state() is indexed [x, y] with planes 0 walls, then presence and hp per team (red 1-2,
-    # blue 3-4); transposed to [row, col] so red stands west as in MAgent2's own frames.
-    state = _copy(batched, env_index)._env.unwrapped.state().transpose(1, 0, 2)
+    # read like MAgent2's state(), which fails once a team has no agent left: positions are
+    # [x, y], drawn as [row, col] = [y, x] so red stands west as in MAgent2's own frames; an
+    # agent's hp is the centre of its own view's hp plane
+    raw = _copy(batched, env_index)._env.unwrapped
     positions, teams, hp = [], [], []
-    for team in (0, 1):
-        cells = np.argwhere(state[..., 1 + 2 * team] > 0)
+    for team, handle in enumerate(raw._all_handles[:2]):
+        cells = np.asarray(raw.env.get_pos(handle), dtype=np.int64).reshape(-1, 2)[:, ::-1]
+        view, _ = raw.env.get_observation(handle)
         positions.append(cells)
         teams.append(np.full(len(cells), team))
-        hp.append(state[cells[:, 0], cells[:, 1], 2 + 2 * team])
+        hp.append(view[:, view.shape[1] // 2, view.shape[2] // 2, 2])
     return draw_grid(
-        walls=state[..., 0] > 0,
+        walls=raw.base_state[..., 0].T > 0,
         landmarks=[],
         positions=np.concatenate(positions),
         teams=np.concatenate(teams),

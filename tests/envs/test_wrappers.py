@@ -136,6 +136,30 @@ def test_magent2_render_puts_red_west_of_blue(magent2_env):
         magent2_env.render(2)
 
 
+def test_magent2_render_draws_a_wiped_out_team(magent2_env, monkeypatch):
+    """MAgent2's own state() fails once a team has no agent left (the last frame of an
+    episode won by elimination); the frame is drawn from the agents' positions instead."""
+    magent2_env.reset()
+    raw = magent2_env.base_env._envs[0]._env.unwrapped
+    blue = raw._all_handles[1]
+    get_pos, get_observation = raw.env.get_pos, raw.env.get_observation
+
+    def no_blue_pos(handle):
+        return np.zeros((0, 2), dtype=np.int32) if handle.value == blue.value else get_pos(handle)
+
+    def no_blue_view(handle):
+        view, features = get_observation(handle)
+        return (view[:0], features[:0]) if handle.value == blue.value else (view, features)
+
+    monkeypatch.setattr(raw.env, "get_pos", no_blue_pos)
+    monkeypatch.setattr(raw.env, "get_observation", no_blue_view)
+    with pytest.raises(ValueError):
+        raw.state()
+    frame = magent2_env.render(0)
+    assert (frame == TEAM_COLORS[0]).all(-1).any()
+    assert not (frame == TEAM_COLORS[1]).all(-1).any()
+
+
 def test_magent2_bad_map_size():
     pytest.importorskip("magent2")
     with pytest.raises(ValueError, match="map_size must be >= 12"):
