@@ -61,6 +61,7 @@ IGNORED_KEYS = (
     "device",
     "logger.",
     "train.progress",
+    "train.overwrite",
     "train.checkpoint_every",
     "train.stop_after_iterations",
     "train.final_replay",
@@ -229,18 +230,6 @@ def group_settings(runs: list[RunRecord]) -> dict[str, list[RunRecord]]:
     return settings
 
 
-#: config keys (or key prefixes) that change how a run is logged or saved, not what it learns.
-BOOKKEEPING = (
-    "logger.",
-    "threads",
-    "resume",
-    "train.progress",
-    "train.overwrite",
-    "train.checkpoint_every",
-    "eval.gif",
-)
-
-
 def unequal_settings(runs: list[RunRecord], shown: Sequence[str] = ()) -> list[str]:
     """One sentence per env whose methods (its algorithms) ran with different values of a key
     that is not the algorithm's own (``algo.*``), not swept on purpose (a key counts as swept
@@ -259,12 +248,7 @@ def unequal_settings(runs: list[RunRecord], shown: Sequence[str] = ()) -> list[s
             continue
         swept = {key for algo_runs in by_algo.values() for key in varying_keys(algo_runs)}
         for key in varying_keys(env_runs):
-            if key.startswith(("algo.", *BOOKKEEPING)) or key in (
-                "algo_name",
-                "env_name",
-                *swept,
-                *shown,
-            ):
+            if key.startswith("algo.") or key in ("algo_name", "env_name", *swept, *shown):
                 continue
             values = {
                 algo: repr(algo_runs[0].config[key])
