@@ -648,7 +648,7 @@ def report(root: str | Path) -> Report:
 MANIFEST = "sections.yaml"
 #: what a manifest section may hold (``title`` and ``folders`` are required).
 SECTION_KEYS = ("title", "folders", "text", "fields", "tags", "tag_fields", "against", "algos")
-SECTION_KEYS += ("settings", "yardsticks", "bench")
+SECTION_KEYS += ("settings", "yardsticks", "bench", "tracks")
 #: column headers of the evaluation fields.
 FIELD_LABELS = {
     "coverage": "coverage",
@@ -1141,6 +1141,24 @@ def section_markdown(root: Path, section: dict[str, Any]) -> str:
         bots, note = yardstick_rows(root, section, runs)
         rows += bots
         notes.append(note)
+    tables = track_tables(rows, keys, section.get("tracks"), fields, tag_columns)
+    commands = section_commands(runs, section.get("algos"))
+    parts = [f"## {section['title']}"]
+    if section.get("text"):
+        parts.append(" ".join(str(section["text"]).split()))
+    parts += tables
+    parts += [f"> **Not comparable.** {warning}" for warning in unequal_settings(runs, keys)]
+    parts += [note for note in notes if note]
+    parts.append(f"Runs: {', '.join(folder_notes)}, trained with:")
+    parts.append("```bash\n" + "\n".join(commands) + "\n```")
+    return "\n\n".join(parts)
+
+
+def markdown_rows(
+    rows: list[Row], keys: list[str], fields: list[str], tag_columns: list[tuple[str, str]]
+) -> str:
+    """The markdown table of ``rows``: algo (and env when several), ``keys``, n, the fields,
+    the tagged columns and the train time."""
     envs = sorted({row.env for row in rows if row.env})
     header = ["algo", *(["env"] if len(envs) > 1 else []), *(f"`{key}`" for key in keys), "n"]
     header += [FIELD_LABELS.get(name, name) for name in fields]
@@ -1149,22 +1167,38 @@ def section_markdown(root: Path, section: dict[str, Any]) -> str:
     lines = ["| " + " | ".join(header) + " |", "|" + "---|" * len(header)]
     for row in rows:
         cells = [row.algo, *([row.env or "-"] if len(envs) > 1 else [])]
-        cells += [_format_value(row.keys[key]) if row.keys else "-" for key in keys]
+        cells += [_format_value(row.keys.get(key, "-")) if row.keys else "-" for key in keys]
         cells.append(str(row.n))
         cells += [_format(row.cells.get(name)) for name in fields]
         cells += [_format(row.cells.get(f"{tag}: {name}")) for tag, name in tag_columns]
         cells.append(_format(row.train_time, 0))
         lines.append("| " + " | ".join(cells) + " |")
-    commands = section_commands(runs, section.get("algos"))
-    parts = [f"## {section['title']}"]
-    if section.get("text"):
-        parts.append(" ".join(str(section["text"]).split()))
-    parts.append("\n".join(lines))
-    parts += [f"> **Not comparable.** {warning}" for warning in unequal_settings(runs, keys)]
-    parts += [note for note in notes if note]
-    parts.append(f"Runs: {', '.join(folder_notes)}, trained with:")
-    parts.append("```bash\n" + "\n".join(commands) + "\n```")
-    return "\n\n".join(parts)
+    return "\n".join(lines)
+
+
+def track_tables(
+    rows: list[Row],
+    keys: list[str],
+    track_key: str | None,
+    fields: list[str],
+    tag_columns: list[tuple[str, str]],
+) -> list[str]:
+    """One table, or with a section's ``tracks: <key>`` (e.g. ``assist``) one table per value
+    of that key, each titled with it: ``none`` (the pure-learning track, the headline) first,
+    then the others in order. Rows without the key (bots from a bench file) join every track."""
+    if not track_key or track_key not in keys:
+        return [markdown_rows(rows, keys, fields, tag_columns)]
+    values = {row.keys[track_key] for row in rows if row.keys and track_key in row.keys}
+    order = sorted(values, key=lambda value: (value not in ("none", None), _value_order(value)))
+    others = [key for key in keys if key != track_key]
+    tables = []
+    for value in order:
+        track = [row for row in rows if not row.keys or row.keys.get(track_key, value) == value]
+        title = f"**`{track_key}={_format_value(value)}`**" + (
+            " (headline: no hand-written rule chooses moves)" if value == "none" else ""
+        )
+        tables.append(title + "\n\n" + markdown_rows(track, others, fields, tag_columns))
+    return tables
 
 
 def results_page(root: str | Path) -> str:

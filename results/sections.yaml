@@ -5,7 +5,8 @@
 # are laid out by), algos (row order; default learners by name, then the bots), settings
 # (config keys printed with their values), yardsticks (bench/zero_shot.py output whose bot rows
 # join the table), bench (bench/zero_shot.py output that the learner rows' zero-shot columns
-# are read from, for the folders holding it).
+# are read from, for the folders holding it), tracks (a config key, e.g. assist: one table per
+# value, `none` first).
 title: Results
 intro: >-
   What Phalanx's learners reach at CPU scale on its two environments, pattern formation

@@ -409,3 +409,29 @@ def test_methods_with_unequal_replay_ratios_are_flagged():
     assert unequal_settings([run("a", 9.0, 2.0), run("b", 2.1), bot]) == []  # the last row counts
     (warning,) = unequal_settings([run("a", 2.0), run("b", 4.0), bot])
     assert "train/replay_ratio a: 2; b: 4" in warning
+
+
+def test_a_tracks_section_gives_one_table_per_assist_headline_first(tmp_path: Path) -> None:
+    """Chapter 5's two tracks: every method (the random policy too) with ``assist=none`` and
+    with ``assist=search``; the pure-learning table comes first and no warning flags the
+    assist, which the track titles show."""
+    job = 0
+    for assist in ("search", "none"):
+        for algo, coverage in (("mapf_dqn", 0.6), ("maddpg", 0.5), ("random", 0.3)):
+            for seed in (0, 1):
+                path = tmp_path / "sweep" / str(job)
+                bonus = 0.3 if assist == "search" else 0.0
+                _fake_run(path, algo=algo, seed=seed, view=3, coverage=coverage + bonus)
+                with open(path / "config.yaml", "a") as handle:
+                    handle.write(f"assist: {assist}\n")
+                job += 1
+    (tmp_path / "sections.yaml").write_text(
+        "title: T\nsections:\n  - title: Two tracks\n    folders: sweep\n    tracks: assist\n"
+        "    fields: [coverage]\n    tags: []\n"
+    )
+    page = results_page(tmp_path)
+    pure, search = page.split("**`assist=none`** (headline", 1)[1].split("**`assist=search`**")
+    assert "| algo | n | coverage | train time (s) |" in pure
+    assert "| mapf_dqn | 2 | 0.60 ± 0.00 |" in pure and "| random | 2 | 0.30 ± 0.00 |" in pure
+    assert "| mapf_dqn | 2 | 0.90 ± 0.00 |" in search and "| random | 2 | 0.60 ± 0.00 |" in search
+    assert "0.90" not in pure and "Not comparable" not in page
