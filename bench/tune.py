@@ -1,0 +1,111 @@
+"""Equal tuning: every learner gets the same number of candidate settings (its space in
+``bench/tuning.yaml``), each trained on the same seeds and frame budget, and is scored on
+**validation** episodes, random patterns of its training distribution with evaluation seeds of
+their own (``eval.seed_offset``), never on the zero-shot test shapes (``eval.zero_shot=[]``).
+Prints JSON: per learner, every candidate's mean ± std over seeds and the selected one (the
+best mean; ties: the first in the space's order).
+
+    python bench/tune.py --algos mapf_dqn centralized maddpg ddqn            # the quick preset
+    python bench/tune.py --algos ddqn --seeds 0 --set train.total_frames=20000 --out /tmp/tune
+
+Each run is kept under ``--out`` (``<algo>/<candidate>_s<seed>``), so ``phalanx archive`` can
+keep a tuning for RESULTS.md; a learner whose space holds another number of candidates than
+the others' stops the tuning before it starts (the same budget for every learner).
+"""
+
+from __future__ import annotations
+
+import argparse
+import itertools
+import json
+import statistics
+import sys
+import tempfile
+from pathlib import Path
+
+import torch
+import yaml
+
+from phalanx.config import compose
+from phalanx.train import train
+
+#: the tuning spaces, one per learner: key -> candidate values.
+SPACES = Path(__file__).with_name("tuning.yaml")
+#: evaluation seeds of the validation episodes: ``seed + VALIDATION_OFFSET`` (the training-time
+#: evaluations use ``seed + 10000``; no test shape is ever played).
+VALIDATION_OFFSET = 20000
+
+
+def candidates(space: dict[str, list]) -> list[dict[str, object]]:
+    """Every combination of the space's values, in the space's order."""
+    keys = list(space)
+    return [dict(zip(keys, values, strict=True)) for values in itertools.product(*space.values())]
+
+
+def label(candidate: dict[str, object]) -> str:
+    return ",".join(f"{key.removeprefix('algo.')}={value}" for key, value in candidate.items())
+
+
+def validation_score(algo: str, candidate: dict, seed: int, extra: list[str], root: Path) -> float:
+    """Final validation coverage (or return, for envs without coverage) of one run."""
+    overrides = [
+        f"algo={algo}",
+        f"seed={seed}",
+        "train.progress=false",
+        "eval.zero_shot=[]",
+        "eval.gif=false",
+        f"eval.seed_offset={VALIDATION_OFFSET}",
+        *extra,
+        *(f"{key}={value}" for key, value in candidate.items()),
+    ]
+    summary = train(compose(overrides), root / algo / f"{label(candidate)}_s{seed}")
+    fields = summary["eval"]
+    return float(fields["coverage"] if "coverage" in fields else fields["return"])
+
+
+def summarize(values: list[float]) -> dict[str, float]:
+    std = statistics.stdev(values) if len(values) > 1 else 0.0
+    return {"mean": round(statistics.fmean(values), 4), "std": round(std, 4), "runs": values}
+
+
+def tune(algos: list[str], seeds: list[int], extra: list[str], root: Path, spaces: dict) -> dict:
+    """``{algo: {"candidates": [...], "selected": {...}}}`` (module docstring)."""
+    missing = [algo for algo in algos if algo not in spaces]
+    if missing:
+        raise ValueError(f"no tuning space for {missing} in {SPACES.name}; add one.")
+    sizes = {algo: len(candidates(spaces[algo])) for algo in algos}
+    if len(set(sizes.values())) > 1:
+        raise ValueError(f"the learners' spaces differ in size ({sizes}): tune them alike.")
+    results = {}
+    for algo in algos:
+        table = []
+        for candidate in candidates(spaces[algo]):
+            scores = [validation_score(algo, candidate, seed, extra, root) for seed in seeds]
+            table.append({"values": candidate, "validation": summarize(scores)})
+        best = max(table, key=lambda row: row["validation"]["mean"])  # first of equal means
+        results[algo] = {"candidates": table, "selected": best}
+    return results
+
+
+def main() -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--algos", nargs="+", required=True)
+    parser.add_argument("--seeds", nargs="+", type=int, default=[0, 1, 2])
+    parser.add_argument("--set", nargs="*", default=[], metavar="KEY=VALUE")
+    parser.add_argument("--spaces", type=Path, default=SPACES)
+    parser.add_argument("--out", type=Path, default=None, help="keep the runs here")
+    args = parser.parse_args()
+    torch.set_num_threads(1)
+    spaces = yaml.safe_load(args.spaces.read_text())["spaces"]
+    root = args.out or Path(tempfile.mkdtemp(prefix="phalanx-tune-"))
+    try:
+        results = tune(args.algos, args.seeds, args.set, root, spaces)
+    except ValueError as error:
+        print(f"tune.py: error: {error}", file=sys.stderr)
+        return 2
+    print(json.dumps({"seeds": args.seeds, "set": args.set, "runs": str(root), **results}))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

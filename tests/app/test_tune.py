@@ -1,0 +1,40 @@
+"""``bench/tune.py``: the same number of candidates for every learner, scored on validation
+episodes of the training distribution (never the zero-shot shapes), the best mean selected."""
+
+from __future__ import annotations
+
+import sys
+from pathlib import Path
+
+import pytest
+import yaml
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[2] / "bench"))
+import tune  # noqa: E402  (the bench script under test)
+
+
+def test_every_learner_has_a_space_of_the_same_size() -> None:
+    spaces = yaml.safe_load(tune.SPACES.read_text())["spaces"]
+    sizes = {algo: len(tune.candidates(space)) for algo, space in spaces.items()}
+    assert set(sizes) >= {"mapf_dqn", "centralized", "maddpg", "ddqn"}
+    assert len(set(sizes.values())) == 1
+
+
+def test_tuning_scores_candidates_on_validation_episodes_and_keeps_the_best(
+    tmp_path: Path, tiny
+) -> None:
+    extra = [item for item in tiny["formation"] if not item.startswith("algo=")]
+    spaces = {"ddqn": {"algo.lr": [0.0001, 0.001]}, "mapf_dqn": {"algo.lr": [0.0001, 0.001]}}
+    results = tune.tune(["ddqn", "mapf_dqn"], [0], extra, tmp_path, spaces)
+    for algo in ("ddqn", "mapf_dqn"):
+        table = results[algo]["candidates"]
+        assert [row["values"] for row in table] == [{"algo.lr": 0.0001}, {"algo.lr": 0.001}]
+        best = max(row["validation"]["mean"] for row in table)
+        assert results[algo]["selected"]["validation"]["mean"] == best
+        for row in table:
+            run = tmp_path / algo / f"{tune.label(row['values'])}_s0"
+            config = (run / "config.yaml").read_text()
+            assert f"seed_offset: {tune.VALIDATION_OFFSET}" in config
+            assert not list(run.glob("eval_*.json"))  # no test shape was played
+    with pytest.raises(ValueError, match="differ in size"):
+        tune.tune(["ddqn", "mapf_dqn"], [0], extra, tmp_path, {**spaces, "ddqn": {"algo.lr": [1]}})
