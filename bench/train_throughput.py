@@ -11,6 +11,11 @@ iteration included), which does not.
     python bench/train_throughput.py                       # formation/mapf_dqn, battle/dueling_ddqn
     python bench/train_throughput.py --iterations 6 --presets formation:ddqn
     python bench/train_throughput.py -- collector.num_envs=16   # extra overrides for every preset
+    python bench/train_throughput.py --presets formation:ddqn --workers 1 2   # collector processes
+
+With ``--workers`` each preset runs once per value of ``collector.num_workers``, side by side in
+one invocation; there the wall-clock rates are the measure (``cpu_s`` counts this process only,
+not the workers').
 """
 
 from __future__ import annotations
@@ -74,12 +79,17 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--iterations", type=int, default=4, help="iterations per preset")
     parser.add_argument("--presets", nargs="+", default=list(DEFAULT_PRESETS), help="env:algo")
+    parser.add_argument("--workers", nargs="+", type=int, default=None, help="num_workers values")
     parser.add_argument("overrides", nargs="*", help="Hydra overrides for every preset")
     args = parser.parse_args()
     for preset in args.presets:
         env, algo = preset.split(":")
-        result = measure(env, algo, iterations=args.iterations, overrides=args.overrides)
-        print(json.dumps(result))
+        for workers in args.workers or [None]:
+            extra = [] if workers is None else [f"collector.num_workers={workers}"]
+            result = measure(
+                env, algo, iterations=args.iterations, overrides=[*args.overrides, *extra]
+            )
+            print(json.dumps({**result, **({"workers": workers} if workers else {})}))
 
 
 if __name__ == "__main__":

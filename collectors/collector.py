@@ -2,9 +2,11 @@
 
 from __future__ import annotations
 
+from collections.abc import Callable, Sequence
+
 import torch
 from tensordict.nn import TensorDictModuleBase
-from torchrl.collectors import Collector
+from torchrl.collectors import Collector, MultiSyncCollector
 from torchrl.envs import CatFrames, EnvBase
 from torchrl.modules.utils import get_primers_from_module
 
@@ -17,7 +19,8 @@ def make_collector(
     total_frames: int,
     device: torch.device | str = "cpu",
     reset_at_each_iter: bool = False,
-) -> Collector:
+    workers: Sequence[Callable[[], EnvBase]] = (),
+) -> Collector | MultiSyncCollector:
     """A torchrl :class:`~torchrl.collectors.Collector` stepping ``env`` with ``policy``.
 
     ``frames_per_batch`` counts env batch elements: with ``env.batch_size = [B]`` each batch is
@@ -28,6 +31,13 @@ def make_collector(
     :class:`~phalanx.modules.assist.MemorySearch`) gets the env transforms it needs appended
     by the collector: :class:`~torchrl.envs.InitTracker` (``is_init``) and the module's
     :class:`~torchrl.envs.TensorDictPrimer`; other policies leave the env as it is.
+
+    ``workers`` (env factories, two or more) collect in as many processes instead, each
+    stepping its own env (``env`` then only sizes the batch: the workers' sub-envs add up to
+    it) with a copy of ``policy``: a :class:`~torchrl.collectors.MultiSyncCollector` whose
+    batches are the workers' concatenated along the sub-env dimension, ``[B, T]`` as above.
+    Call ``update_policy_weights_()`` after each optimisation so the copies act with the
+    learner's current networks and exploration rate.
     """
     num_envs = env.batch_size.numel() if env.batch_size else 1
     if frames_per_batch < num_envs or frames_per_batch % num_envs:
@@ -35,16 +45,17 @@ def make_collector(
             f"frames_per_batch must be a positive multiple of the env batch size {num_envs}, got "
             f"{frames_per_batch}."
         )
-    return Collector(
-        env,
-        policy,
-        frames_per_batch=frames_per_batch,
-        total_frames=total_frames,
-        device=device,
-        reset_at_each_iter=reset_at_each_iter,
-        auto_register_policy_transforms=_carries_state(policy),
-        trust_policy=True,
-    )
+    options = {
+        "frames_per_batch": frames_per_batch,
+        "total_frames": total_frames,
+        "device": device,
+        "reset_at_each_iter": reset_at_each_iter,
+        "auto_register_policy_transforms": _carries_state(policy),
+        "trust_policy": True,
+    }
+    if len(workers) > 1:
+        return MultiSyncCollector(list(workers), policy, cat_results=0, **options)
+    return Collector(env, policy, **options)
 
 
 def _carries_state(policy) -> bool:

@@ -44,14 +44,21 @@ CONFIG_DIR = Path(__file__).resolve().parent.parent / "configs"
 @dataclass
 class CollectionConfig:
     """How experience is gathered: one torchrl collector (``phalanx.collectors.make_collector``)
-    over a batched env, reset at each iteration (clean boundaries for exact resume). Replay
-    memories belong to each learner: ``algo.buffer``."""
+    over a batched env, reset at each iteration (clean boundaries for exact resume), or with
+    ``num_workers > 1`` torchrl's ``MultiSyncCollector``. Replay memories belong to each
+    learner: ``algo.buffer``."""
 
     num_envs: int = 8
-    """Sub-environments stepped together (the env's batch size B)."""
+    """Sub-environments stepped together (the env's batch size B), over all workers."""
     frames_per_batch: int | None = None
     """Env steps (counted over the batch: B per step) per iteration; ``None`` = one full episode
     per sub-env (``num_envs * max_steps``)."""
+    num_workers: int = 1
+    """Collector processes: ``1`` steps the env in this process; ``N > 1`` gives each of N
+    worker processes ``num_envs / N`` sub-envs (seeded ``seed + 1000 * i``) and a copy of the
+    policy, synchronised after every optimisation (torchrl ``MultiSyncCollector``). A resumed
+    run then continues from fresh worker envs (not bit-exact), and bots' random streams are
+    per worker."""
 
 
 @dataclass
@@ -524,6 +531,7 @@ def validate(cfg: DictConfig) -> None:
         value = OmegaConf.select(cfg, key)
         if value < 1:
             raise ValueError(f"{key} must be a positive integer, got {value}.")
+    _check_workers(cfg)
     for key in ("collector.frames_per_batch", "eval.num_envs", "threads"):
         value = OmegaConf.select(cfg, key)
         if value is not None and value < 1:
@@ -540,6 +548,23 @@ def validate(cfg: DictConfig) -> None:
     OmegaConf.to_object(cfg.env)
     eval_env_config(cfg)
     OmegaConf.to_object(cfg.algo)
+
+
+def _check_workers(cfg: DictConfig) -> None:
+    """``num_workers`` splits the sub-envs evenly; bots that play some sub-envs only (an
+    opponent mix) are laid out over the whole batch, so they need one collector."""
+    workers, num_envs = cfg.collector.num_workers, cfg.collector.num_envs
+    if workers < 1 or num_envs % workers:
+        raise ValueError(
+            f"collector.num_workers must be a positive divisor of collector.num_envs={num_envs}, "
+            f"got {workers}."
+        )
+    mixes = [cfg.opponent, *(phase.opponent for phase in cfg.opponent_schedule)]
+    if workers > 1 and any(opponent.startswith("self+") for opponent in mixes):
+        raise ValueError(
+            f"collector.num_workers={workers} cannot split an opponent mix over sub-envs "
+            f"({', '.join(m for m in mixes if m.startswith('self+'))}); use one worker."
+        )
 
 
 def _check_opponent_env(cfg: DictConfig) -> None:

@@ -28,6 +28,7 @@ Logged metrics (``metrics.csv``, one row per iteration; also sent to the torchrl
 from __future__ import annotations
 
 import contextlib
+import functools
 import json
 import math
 import re
@@ -44,6 +45,7 @@ from typing import Any
 import torch
 from omegaconf import DictConfig, OmegaConf
 from tensordict import TensorDictBase
+from torchrl.collectors import MultiSyncCollector
 from torchrl.envs import EnvBase
 from tqdm import tqdm
 
@@ -204,6 +206,7 @@ def setup(
         total_frames=max(cfg.train.total_frames - done_frames, frames_per_batch),
         device=device,
         reset_at_each_iter=True,
+        workers=worker_envs(cfg, env_cfg, device, done_frames),
     )
     # after the collector: building it runs the policy once, which must not advance the
     # restored bots' generators (an uninterrupted run ran that step before its first iteration)
@@ -240,6 +243,25 @@ def setup(
     if checkpoint is not None:
         _restore(run, checkpoint, logger)
     return run
+
+
+#: seed stride between collector workers' envs (worker i: ``seed + WORKER_SEEDS * i``).
+WORKER_SEEDS = 1000
+
+
+def worker_envs(cfg: DictConfig, env_cfg: Any, device: torch.device, frames: int) -> list:
+    """With ``collector.num_workers > 1``, one env factory per worker, each with its share of
+    the sub-envs; a resumed run (``frames`` done) seeds them anew from its frame count."""
+    workers = cfg.collector.num_workers
+    if workers == 1:
+        return []
+    share = cfg.collector.num_envs // workers
+    return [
+        functools.partial(
+            env_cfg.build, num_envs=share, device=device, seed=cfg.seed + WORKER_SEEDS * i + frames
+        )
+        for i in range(workers)
+    ]
 
 
 def refuse_overwrite(run_dir: Path, overwrite: bool) -> None:
@@ -406,6 +428,8 @@ def iteration(run: Run, batch: TensorDictBase, *, collect_time: float) -> dict[s
     start = time.perf_counter()
     row: dict[str, float] = {"iteration": run.iteration, "frames": run.frames}
     row.update(optimize(run))
+    if isinstance(run.collector, MultiSyncCollector):
+        run.collector.update_policy_weights_()  # the workers' copies act with the new networks
     if run.cfg.train.clear_memory_each_episode and bool(batch.get(("next", "done")).any()):
         clear_memories(run)
     times["learner"] = time.perf_counter() - start

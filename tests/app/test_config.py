@@ -116,6 +116,8 @@ def test_python_configs_check_values() -> None:
         (["env=formation", "env.history=true", "env.history_frames=1"], "history_frames"),
         (["env.height=12", "env.width=12", "env.n_landmarks=200"], "(env.n_landmarks)"),
         (["env.height=12", "env.width=12", "env.n_agents=200"], "n_agents=200"),
+        (["collector.num_envs=8", "collector.num_workers=3"], "num_workers must be a positive"),
+        (["env=battle", "opponent=self+scripted", "collector.num_workers=2"], "opponent mix"),
     ],
 )
 def test_bad_overrides_stop_with_one_line(overrides, named, capsys) -> None:
