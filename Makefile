@@ -9,6 +9,8 @@ install:
 
 install-test:
 	$(PIP) install -q -e ".[test]"
+	# marl-eval pins old versions of what it does not need to read an export
+	$(PIP) install -q --no-deps id-marl-eval==0.0.4
 
 run: install
 	OMP_NUM_THREADS=2 $(PYTHON) -m phalanx train

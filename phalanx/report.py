@@ -23,11 +23,13 @@ runs recorded them:
   (``phalanx evaluate ... heatmap=true``), one row per setting and evaluation, one column per
   group: the visit density averaged over seeds;
 
-and ``<dir>/marl_eval.json``: the evaluations in the JSON layout of InstaDeep's marl-eval (the one
-BenchMARL exports), ``{env: {task: {algo: {"run_<seed>": {"step_<i>": {"step_count": frames,
-<metric>: [value]}, "absolute_metrics": {<metric>: [value]}}}}}}``, with the task named by the
-setting's varying keys (``default`` when none) and one value per evaluation (its mean over
-episodes).
+and ``<dir>/marl_eval.json`` and ``<dir>/marl_eval_final.json``: the evaluations in the JSON
+layout of InstaDeep's marl-eval (the one BenchMARL exports), ``{env: {task: {algo: {"run_<seed>":
+{"step_<i>": {"step_count": frames, <metric>: [value]}, "absolute_metrics": {<metric>:
+[value]}}}}}}``, with the task named by the setting's varying keys (``default`` when none) and
+one value per evaluation (its mean over episodes): the training-time evaluations, and the final
+ones with one task per tagged evaluation (``default:x``), as marl-eval's own
+``data_process_pipeline`` and ``create_matrices_for_rliable`` read them (:func:`marl_eval_data`).
 
 Above the table, ``report.md`` flags every env whose algorithms ran with different values of a
 key that is neither the algorithm's own (``algo.*``) nor swept on purpose (varying within one
@@ -585,32 +587,102 @@ def _task_name(label: str) -> str:
     return label.split(" (", 1)[1].rstrip(")") if " (" in label else "default"
 
 
-def marl_eval_data(settings: dict[str, list[RunRecord]]) -> dict[str, Any]:
-    """The runs' evaluations in marl-eval's layout (see the module docstring)."""
-    data: dict[str, Any] = {}
+def _numbers(fields: dict[str, Any], prefix: str = "") -> dict[str, float]:
+    """The per-evaluation means of ``fields`` (no ``_std``, no per-step lists)."""
+    return {
+        prefix + name: float(value)
+        for name, value in fields.items()
+        if not name.endswith("_std") and isinstance(value, int | float)
+    }
+
+
+def _eval_rows(run: RunRecord) -> list[dict[str, float]]:
+    """The training-time evaluations of a run: ``{"step_count": frames, field: value}``."""
+    return [
+        {
+            "step_count": int(row["frames"]),
+            **_numbers(
+                {k.removeprefix("eval/"): v for k, v in row.items() if k.startswith("eval/")}
+            ),
+        }
+        for row in run.metrics
+        if any(name.startswith("eval/") for name in row)
+    ]
+
+
+def marl_eval_data(settings: dict[str, list[RunRecord]], *, final: bool = False) -> dict[str, Any]:
+    """The runs' evaluations in marl-eval's layout (see the module docstring), shaped as its
+    ``create_matrices_for_rliable`` assumes: within an env every run has the same steps, and
+    every step and ``absolute_metrics`` the same metrics.
+
+    By default (``marl_eval.json``) the steps are the first K training-time evaluations, K the
+    fewest any learner made; bots, which do not train, report their final evaluation at each
+    of those steps (with no learner: one step at the run's end); ``absolute_metrics`` is the
+    final evaluation. With ``final`` (``marl_eval_final.json``, the headline numbers) each run
+    has one step, its final evaluation, in the task of its setting and in one task per tagged
+    evaluation all of the env's runs have (``<task>:<tag>``: the zero-shot shapes,
+    ``vs_<opponent>``)."""
+    placed: dict[str, list[tuple[str, str, RunRecord]]] = defaultdict(list)
     for label, runs in settings.items():
         for run in runs:
-            env, algo = run.summary["env"], run.summary["algo"]
-            task = data.setdefault(env, {}).setdefault(_task_name(label), {})
-            steps = [row for row in run.metrics if any(k.startswith("eval/") for k in row)]
+            placed[run.summary["env"]].append((_task_name(label), run.summary["algo"], run))
+    data: dict[str, Any] = {}
+    for env, entries in placed.items():
+        tables = _final_steps(entries) if final else _training_steps(entries)
+        names = set.intersection(*(set(step) for *_, steps in tables for step in steps))
+        for task, algo, run, steps in tables:
             entry = {
                 f"step_{index}": {
-                    "step_count": int(row["frames"]),
-                    **{
-                        name.removeprefix("eval/"): [value]
-                        for name, value in row.items()
-                        if name.startswith("eval/") and not name.endswith("_std")
-                    },
+                    name: (int(value) if name == "step_count" else [value])
+                    for name, value in sorted(step.items())
+                    if name in names
                 }
-                for index, row in enumerate(steps)
+                for index, step in enumerate(steps)
             }
-            entry["absolute_metrics"] = {
-                name: [value]
-                for name, value in run.summary["eval"].items()
-                if not name.endswith("_std") and not isinstance(value, list)
-            }
-            task.setdefault(algo, {})[f"run_{run.summary['seed']}"] = entry
+            entry["absolute_metrics"] = (
+                {
+                    name: value
+                    for name, value in entry[f"step_{len(steps) - 1}"].items()
+                    if name != "step_count"
+                }
+                if final
+                else {
+                    name: [value]
+                    for name, value in sorted(_numbers(run.summary["eval"]).items())
+                    if name in names
+                }
+            )
+            tasks = data.setdefault(env, {}).setdefault(task, {})
+            tasks.setdefault(algo, {})[f"run_{run.summary['seed']}"] = entry
     return data
+
+
+def _training_steps(entries: list[tuple[str, str, RunRecord]]) -> list[tuple]:
+    """``(task, algo, run, steps)``: the runs' training-time evaluations on one step grid."""
+    evaluations = [_eval_rows(run) for _, _, run in entries]
+    trained = [rows for rows in evaluations if rows]
+    grid = [row["step_count"] for row in min(trained, key=len)] if trained else [None]
+    tables = []
+    for (task, algo, run), rows in zip(entries, evaluations, strict=True):
+        last = _numbers(run.summary["eval"])
+        steps = [
+            {**(rows[index] if rows else last), "step_count": count or run.summary["frames"]}
+            for index, count in enumerate(grid)
+        ]
+        tables.append((task, algo, run, steps))
+    return tables
+
+
+def _final_steps(entries: list[tuple[str, str, RunRecord]]) -> list[tuple]:
+    """``(task, algo, run, [final])``: each run's final evaluation and its common tags'."""
+    tags = sorted(set.intersection(*(set(run.tagged) for _, _, run in entries)))
+    tables = []
+    for task, algo, run in entries:
+        frames = {"step_count": run.summary["frames"]}
+        tables.append((task, algo, run, [{**_numbers(run.summary["eval"]), **frames}]))
+        for tag in tags:
+            tables.append((f"{task}:{tag}", algo, run, [{**_numbers(run.tagged[tag]), **frames}]))
+    return tables
 
 
 def report(root: str | Path) -> Report:
@@ -628,10 +700,13 @@ def report(root: str | Path) -> Report:
         "table": root / "report.md",
         "plot": root / "report.png",
         "marl_eval": root / "marl_eval.json",
+        "marl_eval_final": root / "marl_eval_final.json",
     }
     files["table"].write_text(table + "\n")
     plot_settings(settings, files["plot"])
     files["marl_eval"].write_text(json.dumps(marl_eval_data(settings), indent=1) + "\n")
+    final = marl_eval_data(settings, final=True)
+    files["marl_eval_final"].write_text(json.dumps(final, indent=1) + "\n")
     panels = step_curves(settings)
     if panels:
         files["steps"] = plot_steps(panels, root / "report_steps.png")

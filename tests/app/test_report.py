@@ -98,7 +98,7 @@ def test_report_means_and_std_over_seeds(tmp_path: Path, capsys) -> None:
     assert "x: coverage" in result.table.splitlines()[0]
     assert (tmp_path / "report.md").read_text().strip() == result.table
     assert (tmp_path / "report.png").stat().st_size > 0
-    assert set(result.files) == {"table", "plot", "marl_eval"}  # no curves, no visit maps
+    assert set(result.files) == {"table", "plot", "marl_eval", "marl_eval_final"}  # no curves
     exported = json.loads((tmp_path / "marl_eval.json").read_text())
     random_runs = exported["formation"]["default"]["random"]
     assert sorted(random_runs) == ["run_0", "run_1", "run_2"]
@@ -435,3 +435,33 @@ def test_a_tracks_section_gives_one_table_per_assist_headline_first(tmp_path: Pa
     assert "| mapf_dqn | 2 | 0.60 ± 0.00 |" in pure and "| random | 2 | 0.30 ± 0.00 |" in pure
     assert "| mapf_dqn | 2 | 0.90 ± 0.00 |" in search and "| random | 2 | 0.60 ± 0.00 |" in search
     assert "0.90" not in pure and "Not comparable" not in page
+
+
+def test_the_marl_eval_export_loads_in_marl_evals_own_pipeline(tmp_path: Path) -> None:
+    """A chapter-5-like sweep: learners with training-time evaluations, bots without any, and
+    a zero-shot tag on every run; marl-eval's data_process_pipeline and
+    create_matrices_for_rliable read the export, the tag among the absolute metrics."""
+    utils = pytest.importorskip("marl_eval.utils.data_processing_utils")
+    for job, (algo, coverage) in enumerate([("mapf_dqn", 0.8), ("maddpg", 0.6), ("random", 0.3)]):
+        for seed in (0, 1):
+            path = tmp_path / f"{job}_{seed}"
+            _fake_run(path, algo=algo, seed=seed, view=3, coverage=coverage + 0.01 * seed)
+            if algo == "random":  # a bot trains nothing: no metrics rows, no frames
+                (path / "metrics.csv").unlink()
+                summary = json.loads((path / "summary.json").read_text())
+                (path / "summary.json").write_text(json.dumps({**summary, "frames": 0}))
+    report(tmp_path)
+    exported = json.loads((tmp_path / "marl_eval.json").read_text())
+    bot = exported["formation"]["default"]["random"]["run_1"]
+    # the learners' step grid and the metrics every step has; the bot's final value at each
+    assert bot["step_2"] == {"step_count": 30, "coverage": [0.31]}
+    processed = utils.data_process_pipeline(exported, metrics_to_normalize=[])
+    final, over_steps = utils.create_matrices_for_rliable(processed, "formation", [])
+    assert final["mean_coverage"]["random"].mean() == pytest.approx(0.305)
+    assert over_steps["mean_coverage"]["mapf_dqn"].shape == (2, 1, 3)  # runs, tasks, steps
+    headline = json.loads((tmp_path / "marl_eval_final.json").read_text())
+    assert sorted(headline["formation"]) == ["default", "default:x"]
+    processed = utils.data_process_pipeline(headline, metrics_to_normalize=[])
+    final, _ = utils.create_matrices_for_rliable(processed, "formation", [])
+    assert final["mean_coverage"]["mapf_dqn"].shape == (2, 2)  # runs, tasks (with the shape)
+    assert final["mean_coverage"]["random"][:, 1].mean() == pytest.approx(0.1525)
