@@ -76,6 +76,10 @@ def _check_positive(**values: int) -> None:
             raise ValueError(f"{name} must be a positive integer, got {value!r}.")
 
 
+#: plane of an agent's own team's hp in MAgent2's view (walls, own presence, own hp, ...).
+MAGENT2_OWN_HP = 2
+
+
 class AliveFlag(Transform):
     """Adds ``(group, "alive")`` ``[*B, n]`` bool to every group.
 
@@ -84,16 +88,26 @@ class AliveFlag(Transform):
         from_terminated: ``True``: alive = not ``(group, "terminated")`` (agents that died or
             left stay flagged out; agents only truncated at the time limit are still alive).
             ``False``: every agent is always alive (envs where agents never drop out).
+        hp_plane: instead, alive = the agent's own hp > 0, read at the centre of plane
+            ``hp_plane`` of its ``[C, S, S]`` view (MAgent2, whose game end terminates every
+            agent, the winners' survivors too; a removed agent's view is all zeros).
     """
 
-    def __init__(self, groups: list[str], *, from_terminated: bool) -> None:
+    def __init__(
+        self, groups: list[str], *, from_terminated: bool, hp_plane: int | None = None
+    ) -> None:
         super().__init__(in_keys=[], out_keys=[(group, "alive") for group in groups])
         self.groups = list(groups)
         self.from_terminated = from_terminated
+        self.hp_plane = hp_plane
 
     def _call(self, next_tensordict: TensorDictBase) -> TensorDictBase:
         for group in self.groups:
-            if self.from_terminated:
+            if self.hp_plane is not None:
+                view = next_tensordict.get((group, "observation"))
+                centre = view.shape[-1] // 2
+                alive = view[..., self.hp_plane, centre, centre] > 0
+            elif self.from_terminated:
                 alive = ~next_tensordict.get((group, "terminated")).squeeze(-1)
             else:
                 shape = next_tensordict.get(group).batch_size
@@ -443,7 +457,8 @@ def make_magent2_battle(
         ``(group, "features")`` float32 ``[B, n, 1]``: agent id ``i / (n - 1)``;
         ``(group, "action")`` int64 ``[B, n]`` in ``0..20``;
         ``(group, "reward")`` ``[B, n, 1]``; ``(group, "done"|"terminated"|"truncated")``
-        ``[B, n, 1]``; ``(group, "alive")`` bool ``[B, n]`` (False once dead);
+        ``[B, n, 1]``; ``(group, "alive")`` bool ``[B, n]`` (own hp > 0: False once dead; the
+        survivors stay True when the game ends, although MAgent2 then terminates every agent);
         ``(group, "mask")`` bool ``[B, n]`` (torchrl's: still in ``env.agents``);
         root ``done``/``terminated``/``truncated`` ``[B, 1]``: True when every agent is done
         (``done_on_any=False``), i.e. at ``max_cycles`` or when MAgent2 ends the game.
@@ -483,7 +498,9 @@ def make_magent2_battle(
         dims=[-1, -3, -2], in_keys=[(group, "observation") for group in groups]
     )
     transforms = Compose(
-        permute, AgentIdFeatures(_group_sizes(env)), AliveFlag(groups, from_terminated=True)
+        permute,
+        AgentIdFeatures(_group_sizes(env)),
+        AliveFlag(groups, from_terminated=True, hp_plane=MAGENT2_OWN_HP),
     )
     return ExternalEnv(env, transforms, group_map=group_map, renderer=_render_magent2_battle)
 

@@ -53,6 +53,21 @@ def test_alive_flag_reads_terminated_not_truncated():
     assert flag._call(next_td).get(("red", "alive")).tolist() == [[False, True, True]]
 
 
+def test_alive_flag_from_own_hp_keeps_the_winners_survivors_alive_at_the_game_end():
+    """MAgent2 terminates every agent when a team is wiped out; the survivors' own hp (the
+    centre of their view's hp plane) still says who won. A removed agent's view is zeros."""
+    flag = AliveFlag(["red"], from_terminated=True, hp_plane=2)
+    view = torch.zeros(1, 3, 5, 3, 3)
+    view[0, 0, 2, 1, 1] = 0.7  # a survivor
+    view[0, 1, 2, 0, 0] = 1.0  # a neighbour's hp off the centre: this agent is dead
+    terminated = torch.ones(1, 3, 1, dtype=torch.bool)  # the game ended: all terminated
+    next_td = TensorDict(
+        {"red": TensorDict({"terminated": terminated, "observation": view}, batch_size=(1, 3))},
+        batch_size=(1,),
+    )
+    assert flag._call(next_td).get(("red", "alive")).tolist() == [[True, False, False]]
+
+
 def test_agent_id_features_tell_agents_apart():
     features = AgentIdFeatures({"red": 3, "solo": 1})
     next_td = TensorDict(
