@@ -77,6 +77,19 @@ sections:
     settings: [env.n_per_team, env.height, env.width, env.view_radius, env.max_steps,
                train.total_frames]
 
+  - title: "MAgent2's battle: against its random team"
+    folders: magent2
+    text: >-
+      MAgent2's own `battle_v4` (map 20: 12 against 12, 21 actions, MAgent2's rewards, 300
+      steps) through torchrl's PettingZoo wrapper, red trained by the quick preset's Double DQN
+      against MAgent2's random team (`opponent=random`) or in self-play (`opponent=self`), and
+      evaluated against the random team; `random` is the random team against itself. A win is
+      more living agents than blue at the episode end (a team wiped out ends it).
+    algos: [ddqn, random]
+    fields: [win_rate, alive_ratio, return, steps]
+    settings: [env.map_size, env.max_cycles, collector.frames_per_batch, algo.updates_per_batch,
+               train.total_frames]
+
   - title: "Pattern formation: coverage against the view radius"
     folders: [k, "teams/*_t1_*"]
     text: >-

@@ -1,0 +1,115 @@
+"""How near the hardware's limit is the learner? Phalanx's optimizer step (sampling, the torchrl
+loss, the gradient step, the target and priority updates) next to a bare torch loop doing the
+same forward and backward pass on the same network and minibatch, in one run, for several team
+sizes and grids (prints one JSON line per setting).
+
+    python bench/learner_limit.py                                   # mapf_dqn, 30..700 agents
+    python bench/learner_limit.py --algo ddqn --agents 30 300 --grids 40 --steps 20
+
+``agent_samples_per_s`` counts agent transitions through optimizer steps per second;
+``us_per_agent_sample`` is its inverse; ``of_limit`` is Phalanx's rate over the bare loop's.
+The networks and minibatch sizes are the quick preset's (``experiment=quick`` with the
+setting's grid and landmark count, one agent per landmark).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import time
+
+import torch
+import torch.nn.functional as F
+from omegaconf import OmegaConf
+
+from phalanx.config import compose
+
+
+def build(algo: str, agents: int, grid: int):
+    """The quick preset's learner for ``agents`` agents on a ``grid`` square, its memory filled
+    by random play."""
+    cfg = compose(
+        [
+            f"algo={algo}",
+            "experiment=quick",
+            f"env.height={grid}",
+            f"env.width={grid}",
+            f"env.n_landmarks={agents}",
+            "eval.zero_shot=[]",
+        ]
+    )
+    env = OmegaConf.to_object(cfg.env).build(num_envs=2, device="cpu", seed=0)
+    learner = OmegaConf.to_object(cfg.algo).build(env=env, group="team0")
+    learner.extend(env.rollout(cfg.env.max_steps, learner.policy(explore=True)))
+    return learner
+
+
+def phalanx_rate(learner, steps: int) -> float:
+    """Agent transitions per second through Phalanx's own optimizer step."""
+    for _ in range(2):
+        learner._optimizer_step()
+    start = time.perf_counter()
+    for _ in range(steps):
+        learner._optimizer_step()
+    return steps * learner.agent_samples_per_update / (time.perf_counter() - start)
+
+
+def bare_rate(learner, steps: int) -> float:
+    """The same network and minibatch in a plain loop: Q of the taken actions against a
+    one-step target, Huber loss, backward, Adam."""
+    sample = learner._sample()
+    net = learner.net
+    optimizer = torch.optim.Adam(net.parameters(), lr=1e-4)
+    view, features = sample.get("observation"), sample.get("features")
+    next_view, next_features = sample.get(("next", "observation")), sample.get(("next", "features"))
+    action = sample.get("action").unsqueeze(-1)
+    reward = sample.get(("next", "reward")).squeeze(-1)
+
+    def step() -> None:
+        with torch.no_grad():
+            target = reward + 0.99 * net(next_view, next_features).amax(-1)
+        taken = net(view, features).gather(-1, action).squeeze(-1)
+        loss = F.smooth_l1_loss(taken, target)
+        optimizer.zero_grad()
+        loss.backward()
+        optimizer.step()
+
+    for _ in range(2):
+        step()
+    start = time.perf_counter()
+    for _ in range(steps):
+        step()
+    return steps * learner.agent_samples_per_update / (time.perf_counter() - start)
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--algo", default="mapf_dqn")
+    parser.add_argument("--agents", nargs="+", type=int, default=[30, 100, 300, 700])
+    parser.add_argument("--grids", nargs="+", type=int, default=[40])
+    parser.add_argument("--steps", type=int, default=20, help="timed optimizer steps")
+    parser.add_argument("--threads", type=int, default=1)
+    args = parser.parse_args()
+    torch.set_num_threads(args.threads)
+    for grid in args.grids:
+        for agents in args.agents:
+            if agents > grid * grid // 4:
+                continue  # a pattern of that many landmarks does not fit the grid
+            learner = build(args.algo, agents, grid)
+            ours, bare = phalanx_rate(learner, args.steps), bare_rate(learner, args.steps)
+            result = {
+                "algo": args.algo,
+                "grid": grid,
+                "agents": agents,
+                "agent_samples_per_update": learner.agent_samples_per_update,
+                "agent_samples_per_s": round(ours),
+                "bare_agent_samples_per_s": round(bare),
+                "of_limit": round(ours / bare, 3),
+                "us_per_agent_sample": round(1e6 / ours, 3),
+                "threads": torch.get_num_threads(),
+            }
+            print(json.dumps(result), flush=True)
+
+
+if __name__ == "__main__":
+    main()
