@@ -10,6 +10,7 @@ the env at each iteration) makes a resumed CPU run reproduce the uninterrupted r
 
 from __future__ import annotations
 
+import inspect
 import pickle
 import random
 from pathlib import Path
@@ -17,7 +18,7 @@ from typing import Any
 
 import numpy as np
 import torch
-from torchrl.envs import EnvBase
+from torchrl.envs import EnvBase, TransformedEnv
 
 from phalanx.algorithms.base import REPLAY_STATE_KEY
 
@@ -38,12 +39,21 @@ def rng_state(envs: dict[str, EnvBase]) -> dict[str, Any]:
         "envs": {
             name: env.generator.get_state()
             for name, env in envs.items()
-            if isinstance(getattr(env, "generator", None), torch.Generator)
+            if isinstance(own_generator(env), torch.Generator)
         },
     }
     if torch.cuda.is_available():
         state["cuda"] = torch.cuda.get_rng_state_all()
     return state
+
+
+def own_generator(env: EnvBase) -> Any:
+    """The ``generator`` of the env below its transforms, looked up without ``__getattr__`` (a
+    torchrl ``ParallelEnv`` forwards unknown attributes to its workers and raises once they
+    stopped)."""
+    while isinstance(env, TransformedEnv):
+        env = env.base_env
+    return inspect.getattr_static(env, "generator", None)
 
 
 def set_rng_state(state: dict[str, Any], envs: dict[str, EnvBase]) -> None:

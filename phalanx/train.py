@@ -28,6 +28,7 @@ Logged metrics (``metrics.csv``, one row per iteration; also sent to the torchrl
 from __future__ import annotations
 
 import contextlib
+import dataclasses
 import functools
 import json
 import math
@@ -286,10 +287,15 @@ def prepare(cfg: DictConfig) -> tuple[str, str, torch.device]:
 
 def build_envs(cfg: DictConfig, device: torch.device) -> tuple[Any, EnvBase, EnvBase]:
     """The env config, the training env (``collector.num_envs`` sub-envs) and the evaluation
-    env (``eval.env`` changes applied), seeded from ``seed``."""
+    env (``eval.env`` changes applied; an external env's copies in this process even with
+    ``env.parallel``, so it renders), seeded from ``seed``."""
     env_cfg = OmegaConf.to_object(cfg.env)
     env = env_cfg.build(num_envs=cfg.collector.num_envs, device=device, seed=cfg.seed)
-    eval_env = eval_env_config(cfg).build(
+    eval_cfg = eval_env_config(cfg)
+    if getattr(eval_cfg, "parallel", False):
+        # worker processes speed up collection; the evaluation renders its GIF from its copies
+        eval_cfg = dataclasses.replace(eval_cfg, parallel=False)
+    eval_env = eval_cfg.build(
         num_envs=eval_num_envs(cfg), device=device, seed=cfg.seed + cfg.eval.seed_offset
     )
     return env_cfg, env, eval_env

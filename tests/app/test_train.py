@@ -16,7 +16,7 @@ from phalanx.checkpoint import load_checkpoint
 from phalanx.cli import main
 from phalanx.config import compose
 from phalanx.outputs import read_metrics
-from phalanx.train import iteration, setup
+from phalanx.train import iteration, setup, train
 
 ROOT = Path(__file__).resolve().parents[2]
 
@@ -171,3 +171,32 @@ def test_eval_opponent_is_a_fixed_yardstick(tmp_path: Path, tiny: dict) -> None:
     run.collector.shutdown()
     assert type(run.eval_learners["blue"].policy(explore=False)).__name__ == "ScriptedBattlePolicy"
     assert run.learners["blue"].trains and run.eval_learners["red"] is run.learners["red"]
+
+
+def test_external_env_copies_in_worker_processes_train_and_checkpoint(tmp_path: Path) -> None:
+    """``env.parallel=true``: MAgent2's copies in a torchrl ParallelEnv train and checkpoint
+    (the RNG states skip the workers); the evaluation env, in this process, draws the GIF."""
+    pytest.importorskip("magent2")
+    overrides = [
+        "env=magent2_battle",
+        "env.map_size=12",
+        "env.max_cycles=30",
+        "env.parallel=true",
+        "algo=ddqn",
+        "algo.learning_starts=10",
+        "algo.hidden_sizes=[16]",
+        "opponent=random",
+        "collector.num_envs=2",
+        "collector.frames_per_batch=20",
+        "train.total_frames=40",
+        "train.progress=false",
+        "eval.every=2",
+        "eval.episodes=2",
+        "eval.final_episodes=2",
+        "threads=1",
+    ]
+    summary = train(compose(overrides), tmp_path / "run")
+    assert summary["frames"] == 40 and 0.0 <= summary["eval"]["win_rate"] <= 1.0
+    assert [row["iteration"] for row in read_metrics(tmp_path / "run" / "metrics.csv")] == [1, 2]
+    assert "rng" in load_checkpoint(tmp_path / "run")
+    assert (tmp_path / "run" / "episode.gif").is_file()
