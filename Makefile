@@ -7,9 +7,9 @@ PIP ?= $(PYTHON) -m pip
 install:
 	$(PIP) install -q -e .
 
+# marl-eval (whose export test reads ours) pins old versions of what that does not need
 install-test:
 	$(PIP) install -q -e ".[test]"
-	# marl-eval pins old versions of what it does not need to read an export
 	$(PIP) install -q --no-deps id-marl-eval==0.0.4
 
 run: install
