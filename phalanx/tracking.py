@@ -31,7 +31,7 @@ from pathlib import Path
 from typing import Any
 
 from omegaconf import DictConfig, OmegaConf
-from torchrl.record.loggers import Logger, get_logger
+from torchrl.record.loggers import Logger, TensorboardLogger, WandbLogger, get_logger
 from torchrl.record.loggers.mlflow import MLFlowLogger
 
 #: torchrl logger name -> the Python package it needs (and the extra that installs it).
@@ -123,9 +123,9 @@ def log_outputs(logger: Logger | None, run_dir: Path, summary: dict[str, Any]) -
     files = {name: path for name, path in files.items() if path.is_file()}
     if isinstance(logger, MLflowRun):
         logger.log_artifacts(list(files.values()))
-    elif type(logger).__name__ == "WandbLogger":
+    elif isinstance(logger, WandbLogger):
         _wandb_media(logger, files)
-    elif type(logger).__name__ == "TensorboardLogger":
+    elif isinstance(logger, TensorboardLogger):
         _tensorboard_media(logger, files, step)
     logger.shutdown()
 
