@@ -10,7 +10,7 @@ install:
 # marl-eval (whose export test reads ours) pins old versions of what that does not need
 install-test:
 	$(PIP) install -q -e ".[test]"
-	$(PIP) install -q --no-deps id-marl-eval==0.0.4
+	$(PIP) install -q --no-deps id-marl-eval==0.0.4 colorama==0.4.6
 
 run: install
 	OMP_NUM_THREADS=2 $(PYTHON) -m phalanx train
