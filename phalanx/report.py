@@ -256,7 +256,10 @@ def unequal_settings(runs: list[RunRecord], shown: Sequence[str] = ()) -> list[s
                 algo: repr(algo_runs[0].config[key])
                 for algo, algo_runs in sorted(by_algo.items())
                 if key in algo_runs[0].config
+                and not (key.startswith(TRAINING_KEYS) and not any(map(_trained, algo_runs)))
             }
+            if len(set(values.values())) < 2:
+                continue  # they differ only for a bot, which does not train
             listed = "; ".join(f"{algo}: {value}" for algo, value in values.items())
             warnings.append(
                 f"{env}: the methods ran with different {key} ({listed}), so their rows are "
@@ -264,6 +267,14 @@ def unequal_settings(runs: list[RunRecord], shown: Sequence[str] = ()) -> list[s
             )
         warnings += unequal_replay(env, by_algo)
     return warnings
+
+
+#: keys of how a learner trains, which a bot (no frames collected) does not use.
+TRAINING_KEYS = ("train.", "collector.")
+
+
+def _trained(run: RunRecord) -> bool:
+    return run.summary.get("frames", 0) > 0
 
 
 #: methods whose replay ratios differ by more than this factor are flagged.

@@ -77,6 +77,20 @@ sections:
     settings: [env.n_per_team, env.height, env.width, env.view_radius, env.max_steps,
                train.total_frames]
 
+  - title: "Battle: the scripted bot in the curriculum from 40,000 frames"
+    folders: battle_early
+    text: >-
+      The first battle table's `dueling_ddqn` with one change to the curriculum: the scripted
+      bot enters the training mix at 40,000 frames instead of 80,000 (the random bot still at
+      120,000 for a quarter of the sub-envs), so the team meets it for three quarters of its
+      budget instead of half. Evaluated like the first table, 50 episodes per opponent.
+    algos: [dueling_ddqn]
+    fields: [win_rate, alive_ratio]
+    tags: [vs_random, vs_scripted]
+    tag_fields: [win_rate]
+    settings: [env.n_per_team, env.height, env.width, env.view_radius, env.max_steps,
+               train.total_frames]
+
   - title: "MAgent2's battle: against its random team"
     folders: magent2
     text: >-

@@ -395,6 +395,13 @@ def test_methods_run_with_unequal_settings_are_flagged():
     assert unequal_settings(swept) == []  # env.k is swept on purpose (it varies within a)
     logged = [run("a", 0, **{"logger.group": "x", "threads": 1}), run("b", 0, threads=2)]
     assert unequal_settings(logged) == []  # how a run is logged or threaded is not a setting
+    learner = run("a", 0, **{"train.total_frames": 800})
+    learner.summary["frames"] = 800
+    bot = run("b", 0, **{"train.total_frames": 200})  # a bot collects no frames
+    assert unequal_settings([learner, bot]) == []
+    other = run("c", 0, **{"train.total_frames": 400})
+    other.summary["frames"] = 400
+    assert len(unequal_settings([learner, bot, other])) == 1  # two learners' budgets differ
 
 
 def test_methods_with_unequal_replay_ratios_are_flagged():

@@ -1,0 +1,9 @@
+- env=magent2_battle
+- env.map_size=20
+- algo=ddqn
+- experiment=quick
+- eval.opponent=random
+- threads=1
+- train.progress=false
+- opponent=self
+- seed=0

@@ -1,0 +1,9 @@
+- env=magent2_battle
+- env.map_size=20
+- algo=random
+- experiment=quick
+- opponent=random
+- eval.opponent=random
+- seed=1
+- threads=1
+- train.progress=false
