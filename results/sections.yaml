@@ -83,7 +83,10 @@ sections:
       The first battle table's `dueling_ddqn` with one change to the curriculum: the scripted
       bot enters the training mix at 40,000 frames instead of 80,000 (the random bot still at
       120,000 for a quarter of the sub-envs), so the team meets it for three quarters of its
-      budget instead of half. Evaluated like the first table, 50 episodes per opponent.
+      budget instead of half. Evaluated like the first table, 50 episodes per opponent. It
+      does not make the seeds agree: compare the vs_scripted column with the first table's.
+      The weak seeds play long episodes against the scripted bot (their `steps` in
+      `bench_battle_table.json`): they do not close in.
     algos: [dueling_ddqn]
     fields: [win_rate, alive_ratio]
     tags: [vs_random, vs_scripted]

@@ -1,0 +1,7 @@
+- env=battle
+- algo=dueling_ddqn
+- experiment=quick
+- seed=2
+- threads=1
+- train.progress=false
+- opponent_schedule=[{from_frames:40000,opponent:self+scripted},{from_frames:120000,opponent:self+scripted+random,opponent_mix:0.75}]
