@@ -18,7 +18,6 @@ from __future__ import annotations
 import argparse
 import itertools
 import json
-import statistics
 import sys
 import tempfile
 from pathlib import Path
@@ -27,6 +26,7 @@ import torch
 import yaml
 
 from phalanx.config import compose
+from phalanx.report import mean_std
 from phalanx.train import train
 
 #: the tuning spaces, one per learner: key -> candidate values.
@@ -63,9 +63,10 @@ def validation_score(algo: str, candidate: dict, seed: int, extra: list[str], ro
     return float(fields["coverage"] if "coverage" in fields else fields["return"])
 
 
-def summarize(values: list[float]) -> dict[str, float]:
-    std = statistics.stdev(values) if len(values) > 1 else 0.0
-    return {"mean": round(statistics.fmean(values), 4), "std": round(std, 4), "runs": values}
+def summarize(values: list[float]) -> dict:
+    """Mean and sample std over seeds (:func:`phalanx.report.mean_std`), and the values."""
+    mean, std = mean_std(values)
+    return {"mean": round(mean, 4), "std": round(std, 4), "runs": values}
 
 
 def tune(algos: list[str], seeds: list[int], extra: list[str], root: Path, spaces: dict) -> dict:

@@ -18,9 +18,9 @@ from typing import Any
 
 import numpy as np
 import torch
-from torchrl.envs import EnvBase, TransformedEnv
+from torchrl.envs import EnvBase
 
-from phalanx.algorithms.base import REPLAY_STATE_KEY
+from phalanx.algorithms.base import REPLAY_STATE_KEY, unwrapped
 
 CHECKPOINT = "checkpoint.pt"
 
@@ -51,9 +51,7 @@ def own_generator(env: EnvBase) -> Any:
     """The ``generator`` of the env below its transforms, looked up without ``__getattr__`` (a
     torchrl ``ParallelEnv`` forwards unknown attributes to its workers and raises once they
     stopped)."""
-    while isinstance(env, TransformedEnv):
-        env = env.base_env
-    return inspect.getattr_static(env, "generator", None)
+    return inspect.getattr_static(unwrapped(env), "generator", None)
 
 
 def set_rng_state(state: dict[str, Any], envs: dict[str, EnvBase]) -> None:

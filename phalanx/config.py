@@ -559,11 +559,12 @@ def _check_workers(cfg: DictConfig) -> None:
             f"collector.num_workers must be a positive divisor of collector.num_envs={num_envs}, "
             f"got {workers}."
         )
-    mixes = [cfg.opponent, *(phase.opponent for phase in cfg.opponent_schedule)]
-    if workers > 1 and any(opponent.startswith("self+") for opponent in mixes):
+    opponents = [cfg.opponent, *(phase.opponent for phase in cfg.opponent_schedule)]
+    mixes = [opponent for opponent in opponents if opponent.startswith("self+")]
+    if workers > 1 and mixes:
         raise ValueError(
             f"collector.num_workers={workers} cannot split an opponent mix over sub-envs "
-            f"({', '.join(m for m in mixes if m.startswith('self+'))}); use one worker."
+            f"({', '.join(mixes)}); use one worker."
         )
 
 

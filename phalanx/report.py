@@ -640,8 +640,8 @@ def marl_eval_data(settings: dict[str, list[RunRecord]], *, final: bool = False)
     data: dict[str, Any] = {}
     for env, entries in placed.items():
         tables = _final_steps(entries) if final else _training_steps(entries)
-        names = set.intersection(*(set(step) for *_, steps in tables for step in steps))
-        for task, algo, run, steps in tables:
+        names = set.intersection(*(set(step) for *_, steps, _ in tables for step in steps))
+        for task, algo, run, steps, last in tables:
             entry = {
                 f"step_{index}": {
                     name: (int(value) if name == "step_count" else [value])
@@ -650,26 +650,17 @@ def marl_eval_data(settings: dict[str, list[RunRecord]], *, final: bool = False)
                 }
                 for index, step in enumerate(steps)
             }
-            entry["absolute_metrics"] = (
-                {
-                    name: value
-                    for name, value in entry[f"step_{len(steps) - 1}"].items()
-                    if name != "step_count"
-                }
-                if final
-                else {
-                    name: [value]
-                    for name, value in sorted(_numbers(run.summary["eval"]).items())
-                    if name in names
-                }
-            )
+            entry["absolute_metrics"] = {
+                name: [value] for name, value in sorted(last.items()) if name in names
+            }
             tasks = data.setdefault(env, {}).setdefault(task, {})
             tasks.setdefault(algo, {})[f"run_{run.summary['seed']}"] = entry
     return data
 
 
 def _training_steps(entries: list[tuple[str, str, RunRecord]]) -> list[tuple]:
-    """``(task, algo, run, steps)``: the runs' training-time evaluations on one step grid."""
+    """``(task, algo, run, steps, final)``: the runs' training-time evaluations on one step
+    grid, and their final evaluations."""
     evaluations = [_eval_rows(run) for _, _, run in entries]
     trained = [rows for rows in evaluations if rows]
     grid = [row["step_count"] for row in min(trained, key=len)] if trained else [None]
@@ -680,19 +671,23 @@ def _training_steps(entries: list[tuple[str, str, RunRecord]]) -> list[tuple]:
             {**(rows[index] if rows else last), "step_count": count or run.summary["frames"]}
             for index, count in enumerate(grid)
         ]
-        tables.append((task, algo, run, steps))
+        tables.append((task, algo, run, steps, last))
     return tables
 
 
 def _final_steps(entries: list[tuple[str, str, RunRecord]]) -> list[tuple]:
-    """``(task, algo, run, [final])``: each run's final evaluation and its common tags'."""
+    """``(task, algo, run, [final], final)``: each run's final evaluation and its common
+    tags' (one step, which is also the absolute metrics)."""
     tags = sorted(set.intersection(*(set(run.tagged) for _, _, run in entries)))
     tables = []
     for task, algo, run in entries:
         frames = {"step_count": run.summary["frames"]}
-        tables.append((task, algo, run, [{**_numbers(run.summary["eval"]), **frames}]))
-        for tag in tags:
-            tables.append((f"{task}:{tag}", algo, run, [{**_numbers(run.tagged[tag]), **frames}]))
+        for name, fields in [
+            (task, run.summary["eval"]),
+            *((f"{task}:{t}", run.tagged[t]) for t in tags),
+        ]:
+            final = _numbers(fields)
+            tables.append((name, algo, run, [{**final, **frames}], final))
     return tables
 
 
@@ -891,7 +886,7 @@ def section_rows(runs: list[RunRecord], section: dict[str, Any]) -> tuple[list[R
             ]
             if values:
                 row.cells[f"{tag}: {name}"] = mean_std(values)
-        if all(run.summary.get("frames", 0) > 0 for run in group):
+        if all(map(_trained, group)):
             times = [run.summary["wall_time_s"] for run in group if "wall_time_s" in run.summary]
             row.train_time = mean_std(times) if times else None
         rows.append(row)
