@@ -72,12 +72,16 @@ sections:
           beta_frames: ${train.total_frames}
         exploration:
           anneal_frames: ${frac:${train.total_frames},0.5}
-  # A team memory of 20,000 team transitions (600,000 agent steps at 30 agents).
+  # A team memory of 20,000 team transitions (600,000 agent steps at 30 agents); 16 steps of
+  # 64 team transitions per batch replay as many agent transitions as mapf_dqn's 32 x 32 per
+  # agent (replay ratio 1.28 at 30 agents).
   - when: {algo: centralized}
     values:
       algo:
+        updates_per_batch: 16
         buffer:
           capacity: 20000
+          batch_size: 64
   # Per-agent nets cost n times a shared one per step: many small minibatches instead.
   - when: {algo: mapf_dqn}
     values:
@@ -87,12 +91,13 @@ sections:
         target_update_interval: 500
         buffer:
           batch_size: 32
-  # As many optimizer steps as the DQN family; soft target updates every step.
+  # The replay ratio of mapf_dqn and centralized (16 x 64 team transitions per batch); soft
+  # target updates every step.
   - when: {algo: maddpg}
     values:
       algo:
         learning_starts: 2000
-        updates_per_batch: 20
+        updates_per_batch: 16
         # one actor learns from every agent's rows (per-agent actors see 1/30 of them each)
         share_actor_params: true
         # each agent's aligned view pooled over the team, not 30 stacked unaligned views
@@ -102,6 +107,7 @@ sections:
         critic_warmup: 500
         buffer:
           capacity: 20000
+          batch_size: 64
         exploration:
           anneal_frames: ${frac:${train.total_frames},0.5}
   # Battle needs a higher replay ratio and rate; epsilon over 160k frames whatever the budget.

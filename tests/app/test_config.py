@@ -63,6 +63,21 @@ def test_quick_is_specialized_per_env_and_algo() -> None:
     assert "lr" not in compose(["experiment=quick", "algo=random"]).algo
 
 
+@pytest.mark.parametrize("algo", ["centralized", "maddpg"])
+def test_quick_formation_learners_replay_alike(algo: str) -> None:
+    """The chapter-5 comparison's learners draw as many agent transitions per collected one
+    (``train/replay_ratio``) as ``mapf_dqn`` under the quick preset, 30 agents."""
+
+    def drawn_per_batch(name: str) -> float:
+        cfg = compose(["experiment=quick", "env=formation", f"algo={name}"])
+        OmegaConf.resolve(cfg)
+        env = OmegaConf.to_object(cfg.env).build(num_envs=1, device="cpu", seed=0)
+        learner = OmegaConf.to_object(cfg.algo).build(env=env, group="team0")
+        return learner.updates_per_batch * learner.agent_samples_per_update
+
+    assert drawn_per_batch(algo) == pytest.approx(drawn_per_batch("mapf_dqn"), rel=0.1)
+
+
 def test_saved_config_round_trips(tmp_path: Path) -> None:
     cfg = compose(["env=battle", "algo=ddqn", "env.view_radius=4"])
     OmegaConf.save(to_saved(cfg, env_name="battle", algo_name="ddqn"), tmp_path / "config.yaml")
