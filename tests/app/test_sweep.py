@@ -98,4 +98,24 @@ def test_cluster_presets_name_their_plugin(name: str, plugin: str) -> None:
     if name == "slurm":
         assert launcher.gpus_per_node == 1 and launcher.cpus_per_task == 8
     else:
-        assert launcher.ray.init.address == "auto" and launcher.ray.remote.num_gpus == 1
+        assert launcher.ray.init.address == "auto" and launcher.ray.init.object_store_memory is None
+        assert (launcher.ray.remote.num_cpus, launcher.ray.remote.num_gpus) == (1, 0)
+
+
+def test_submitit_local_runs_a_sweep_as_a_slurm_job_array_would(tmp_path: Path) -> None:
+    """The Slurm path end to end without a cluster: the same plugin (hydra-submitit-launcher)
+    with its ``submitit_local`` executor runs each job in its own submitted process."""
+    pytest.importorskip("hydra_plugins.hydra_submitit_launcher")
+    sweep_dir = tmp_path / "sweep"
+    argv = ["train", "-m", "hydra/launcher=submitit_local", *SWEEP, f"hydra.sweep.dir={sweep_dir}"]
+    assert main(argv) == 0
+    algos = {}
+    for job in ("0", "1"):
+        job_dir = sweep_dir / job
+        summary = json.loads((job_dir / "summary.json").read_text())
+        algos[job] = summary["algo"]
+        assert summary["frames"] == 32 and (job_dir / "checkpoint.pt").is_file()
+        assert "LocalLauncher" in (job_dir / ".hydra" / "hydra.yaml").read_text()
+    assert algos == {"0": "centralized", "1": "maddpg"}
+    # submitit keeps each job's logs beside the sweep
+    assert any((sweep_dir / ".submitit").iterdir())
