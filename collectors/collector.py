@@ -20,6 +20,8 @@ def make_collector(
     device: torch.device | str = "cpu",
     reset_at_each_iter: bool = False,
     workers: Sequence[Callable[[], EnvBase]] = (),
+    backend: str = "local",
+    ray_address: str | None = None,
 ) -> Collector | MultiSyncCollector:
     """A torchrl :class:`~torchrl.collectors.Collector` stepping ``env`` with ``policy``.
 
@@ -38,6 +40,13 @@ def make_collector(
     batches are the workers' concatenated along the sub-env dimension, ``[B, T]`` as above.
     Call ``update_policy_weights_()`` after each optimisation so the copies act with the
     learner's current networks and exploration rate.
+
+    ``backend="ray"`` puts the workers on a Ray cluster instead (torchrl's
+    :class:`~torchrl.collectors.distributed.RayCollector`, one remote
+    :class:`~torchrl.collectors.Collector` per worker, one CPU each, synchronous: every batch
+    holds one share from each, concatenated along the sub-env dimension as above), on the
+    running cluster at ``ray_address`` (``"auto"``: the local node's) or, when it is ``None``, a
+    Ray instance started on this machine. ``update_policy_weights_()`` then sends the weights.
     """
     num_envs = env.batch_size.numel() if env.batch_size else 1
     if frames_per_batch < num_envs or frames_per_batch % num_envs:
@@ -53,9 +62,48 @@ def make_collector(
         "auto_register_policy_transforms": _carries_state(policy),
         "trust_policy": True,
     }
+    if backend == "ray" and workers:
+        return ray_collector(list(workers), policy, ray_address=ray_address, **options)
     if len(workers) > 1:
         return MultiSyncCollector(list(workers), policy, cat_results=0, **options)
     return Collector(env, policy, **options)
+
+
+def ray_collector(
+    workers: list[Callable[[], EnvBase]],
+    policy: TensorDictModuleBase,
+    *,
+    ray_address: str | None,
+    frames_per_batch: int,
+    total_frames: int,
+    device: torch.device | str,
+    **collector_options,
+):
+    """A synchronous :class:`~torchrl.collectors.distributed.RayCollector` over ``workers``
+    whose batches are ``[B, T]`` like the local collectors' (torchrl stacks the workers' shares
+    into ``[workers, B / workers, T]``)."""
+    from torchrl.collectors.distributed import RayCollector
+
+    class FlatRayCollector(RayCollector):
+        def iterator(self):
+            for batch in super().iterator():
+                yield batch.flatten(0, 1) if batch.ndim == 3 else batch
+
+    init = {"address": ray_address} if ray_address else {"num_cpus": len(workers) + 1}
+    return FlatRayCollector(
+        workers,
+        policy,
+        frames_per_batch=frames_per_batch,
+        total_frames=total_frames,
+        device=device,
+        collector_class=Collector,
+        collector_kwargs=[dict(collector_options) for _ in workers],
+        num_collectors=len(workers),
+        sync=True,
+        ray_init_config={**init, "ignore_reinit_error": True},
+        remote_configs={"num_cpus": 1, "num_gpus": 0},
+        trust_policy=True,
+    )
 
 
 def _carries_state(policy) -> bool:

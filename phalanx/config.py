@@ -30,6 +30,7 @@ Python use::
 
 from __future__ import annotations
 
+import importlib.util
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -59,6 +60,12 @@ class CollectionConfig:
     policy, synchronised after every optimisation (torchrl ``MultiSyncCollector``). A resumed
     run then continues from fresh worker envs (not bit-exact), and bots' random streams are
     per worker."""
+    backend: str = "local"
+    """Where the ``num_workers`` collectors run: ``local`` (processes of this machine) or
+    ``ray`` (Ray tasks, torchrl ``RayCollector``; needs ``pip install -e ".[ray]"``)."""
+    ray_address: str | None = None
+    """With ``backend=ray``: the running cluster to use (``auto``: this node's, or
+    ``ray://<head>:10001``); ``null`` starts a Ray instance on this machine for the run."""
 
 
 @dataclass
@@ -559,11 +566,21 @@ def _check_workers(cfg: DictConfig) -> None:
             f"collector.num_workers must be a positive divisor of collector.num_envs={num_envs}, "
             f"got {workers}."
         )
+    if cfg.collector.backend not in ("local", "ray"):
+        raise ValueError(
+            f"collector.backend must be 'local' or 'ray', got {cfg.collector.backend!r}."
+        )
+    if cfg.collector.backend == "ray" and importlib.util.find_spec("ray") is None:
+        raise ValueError(
+            "collector.backend=ray needs Ray, which is not installed: pip install -e '.[ray]'."
+        )
     opponents = [cfg.opponent, *(phase.opponent for phase in cfg.opponent_schedule)]
     mixes = [opponent for opponent in opponents if opponent.startswith("self+")]
-    if workers > 1 and mixes:
+    distributed = workers > 1 or cfg.collector.backend == "ray"
+    if distributed and mixes:
         raise ValueError(
-            f"collector.num_workers={workers} cannot split an opponent mix over sub-envs "
+            f"collector.num_workers={workers} (backend {cfg.collector.backend}) cannot split an "
+            "opponent mix over sub-envs "
             f"({', '.join(mixes)}); use one worker."
         )
 

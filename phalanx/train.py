@@ -46,7 +46,7 @@ from typing import Any
 import torch
 from omegaconf import DictConfig, OmegaConf
 from tensordict import TensorDictBase
-from torchrl.collectors import MultiSyncCollector
+from torchrl.collectors import Collector
 from torchrl.envs import EnvBase
 from tqdm import tqdm
 
@@ -208,6 +208,8 @@ def setup(
         device=device,
         reset_at_each_iter=True,
         workers=worker_envs(cfg, env_cfg, device, done_frames),
+        backend=cfg.collector.backend,
+        ray_address=cfg.collector.ray_address,
     )
     # after the collector: building it runs the policy once, which must not advance the
     # restored bots' generators (an uninterrupted run ran that step before its first iteration)
@@ -254,7 +256,7 @@ def worker_envs(cfg: DictConfig, env_cfg: Any, device: torch.device, frames: int
     """With ``collector.num_workers > 1``, one env factory per worker, each with its share of
     the sub-envs; a resumed run (``frames`` done) seeds them anew from its frame count."""
     workers = cfg.collector.num_workers
-    if workers == 1:
+    if workers == 1 and cfg.collector.backend == "local":
         return []
     share = cfg.collector.num_envs // workers
     return [
@@ -434,7 +436,7 @@ def iteration(run: Run, batch: TensorDictBase, *, collect_time: float) -> dict[s
     start = time.perf_counter()
     row: dict[str, float] = {"iteration": run.iteration, "frames": run.frames}
     row.update(optimize(run))
-    if isinstance(run.collector, MultiSyncCollector):
+    if not isinstance(run.collector, Collector):
         run.collector.update_policy_weights_()  # the workers' copies act with the new networks
     if run.cfg.train.clear_memory_each_episode and bool(batch.get(("next", "done")).any()):
         clear_memories(run)

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import dataclasses
+import importlib.util
 import os
 import sys
 from pathlib import Path
@@ -133,6 +134,14 @@ def test_python_configs_check_values() -> None:
         (["env.height=12", "env.width=12", "env.n_agents=200"], "n_agents=200"),
         (["collector.num_envs=8", "collector.num_workers=3"], "num_workers must be a positive"),
         (["env=battle", "opponent=self+scripted", "collector.num_workers=2"], "opponent mix"),
+        (["collector.backend=slurm"], "collector.backend must be 'local' or 'ray', got 'slurm'"),
+        pytest.param(
+            ["collector.backend=ray"],
+            "collector.backend=ray needs Ray",
+            marks=pytest.mark.skipif(
+                importlib.util.find_spec("ray") is not None, reason="Ray is installed here"
+            ),
+        ),
     ],
 )
 def test_bad_overrides_stop_with_one_line(overrides, named, capsys) -> None:

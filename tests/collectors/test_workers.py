@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import functools
 
+import pytest
 from phalanx.collectors import make_collector
 from phalanx.envs.configs import FormationConfig
 
@@ -14,7 +15,11 @@ from phalanx.algorithms import ALGOS
 ENV = FormationConfig(height=7, width=7, n_landmarks=3, view_radius=1, max_steps=5)
 
 
-def test_two_workers_collect_one_batch_with_the_learners_exploration_rate() -> None:
+@pytest.mark.parametrize("backend", ["local", "ray"])
+def test_two_workers_collect_one_batch_with_the_learners_exploration_rate(backend: str) -> None:
+    """``ray``: the same on a Ray instance started for the test (skipped without Ray)."""
+    if backend == "ray":
+        ray = pytest.importorskip("ray")
     env = ENV.build(num_envs=4, device="cpu", seed=0)
     algo = ALGOS["ddqn"]()
     algo.hidden_sizes = [8]
@@ -22,7 +27,12 @@ def test_two_workers_collect_one_batch_with_the_learners_exploration_rate() -> N
     explore, greedy = learner.policy(explore=True), learner.policy(explore=False)
     workers = [functools.partial(ENV.build, num_envs=2, device="cpu", seed=s) for s in (1, 2)]
     collector = make_collector(
-        env=env, policy=explore, frames_per_batch=20, total_frames=60, workers=workers
+        env=env,
+        policy=explore,
+        frames_per_batch=20,
+        total_frames=60,
+        workers=workers,
+        backend=backend,
     )
     try:
         batches = iter(collector)
@@ -35,6 +45,8 @@ def test_two_workers_collect_one_batch_with_the_learners_exploration_rate() -> N
         chosen = next(batches)
     finally:
         collector.shutdown()
+        if backend == "ray":
+            ray.shutdown()
 
     def agree(batch):
         replay = greedy(batch.exclude(("team0", "action")).clone())
