@@ -151,6 +151,10 @@ class FormationConfig(EnvConfig):
     history_frames: int = 2
     """Frames in that history (``t, t-1, ...``, newest first) when ``history`` is on; the
     recurrent Q-networks (``algo.recurrent``) unroll over them."""
+    memory: bool = False
+    """Append two planes of the agent's own memory of the episode, egocentric and coarse:
+    blocks of ``(2k+1) x (2k+1)`` cells around it holding a cell it has never seen, and a cell
+    it last saw as a free landmark of its team (learned memory: no rule chooses moves)."""
 
     def __post_init__(self) -> None:
         _positive(self, "height", "width", "n_agents", "n_landmarks", "n_teams", "max_steps")

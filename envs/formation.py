@@ -51,6 +51,15 @@ and is done. Further choices:
   landmark of its team in its view (``2k+1`` when none is in view), and ``phi = 0`` once
   committed. It pays for closing in on a visible landmark and charges for moving away; over an
   episode it adds up to ``c x (phi_end - phi_start)``. ``c = 0`` (default) is the thesis.
+- Memory planes (``memory=True``): each agent keeps its own record of the episode, every cell
+  it has seen (in any view of its so far) and what it last saw there. Two planes of the same
+  ``S x S`` size (``S = 2k+1``) show it egocentrically and coarse: plane cell ``(i, j)`` stands
+  for the block of ``S x S`` grid cells at block offset ``(i - k, j - k)`` from the block
+  centred on the agent (which is its view), so the planes reach ``k * S + k`` cells each way.
+  The first is 1 where the block holds a grid cell the agent has never seen (cells outside
+  the grid count as seen); the second, 1 where it holds a cell the agent last saw as a free
+  landmark of its team. They are what an agent could remember, nothing it could not have
+  seen; no rule acts on them.
 - Landmarks of several teams are split spatially: landmarks sorted in column-major order
   (left to right, then top to bottom), cut into ``n_teams`` runs of near-equal size, so team 0
   gets the left part of the pattern.
@@ -86,6 +95,8 @@ STEP_REWARD = -0.05
 #: default landmark density of random shapes (thesis: up to 700 landmarks on 150x150).
 RANDOM_DENSITY = 700 / (150 * 150)
 MAX_TEAMS = 10
+#: planes appended by ``memory=True``: never-seen cells, remembered free own landmarks.
+MEMORY_PLANES = 2
 N_FEATURES = 9
 LAYOUT_CHARS = "#LA."
 
@@ -156,6 +167,7 @@ class FormationEnv(GridEnvBase):
         success_threshold: coverage needed at the end of an episode for ``success``.
         history: append the previous frames' planes to the observation (thesis: t and t-1).
         history_frames: frames in that history, newest first (2: the thesis's t and t-1).
+        memory: append the two memory planes (see the module docstring).
         device: torch device of every tensor.
         seed: seed of the env's generator (shapes, obstacles, spawns, contested cells).
 
@@ -183,6 +195,7 @@ class FormationEnv(GridEnvBase):
         success_threshold: float = 0.85,
         history: bool = False,
         history_frames: int = 2,
+        memory: bool = False,
         device: torch.device | str = "cpu",
         seed: int | None = None,
     ) -> None:
@@ -200,6 +213,7 @@ class FormationEnv(GridEnvBase):
             _check_int("history_frames", history_frames, minimum=2, when=" with history=True")
         #: frames stacked in each observation, newest first (1 without history).
         self.n_frames = history_frames if self.history else 1
+        self.memory = bool(memory)
         self.obstacle_density = float(obstacle_density)
         self.random_shape = landmarks is None
         cells = self.height * self.width
@@ -229,7 +243,7 @@ class FormationEnv(GridEnvBase):
         super().__init__(
             num_envs=num_envs,
             groups={f"team{team}": n for team, n in enumerate(agent_counts)},
-            n_channels=self.n_obs_channels * self.n_frames,
+            n_channels=self.n_obs_channels * self.n_frames + (MEMORY_PLANES if memory else 0),
             view_radius=view_radius,
             n_features=N_FEATURES,
             n_actions=5,
@@ -389,6 +403,27 @@ class FormationEnv(GridEnvBase):
         self._last_obs = torch.zeros(
             batch, n, channels, side, side, dtype=torch.uint8, device=device
         )
+        if self.memory:
+            self._init_memory()
+
+    def _init_memory(self) -> None:
+        """Per-agent maps of the grid padded by ``R = (S*S - 1) / 2`` cells (the planes' reach):
+        ``_seen`` (padding counts as seen) and ``_marked`` (last seen as a free own landmark),
+        ``[B, n, H + 2R, W + 2R]`` flattened; index tables of the view and of the planes' reach
+        around an agent, relative to its cell."""
+        batch, n, device, side = self.num_envs, self.n_agents, self.device, self._window.shape[-1]
+        reach = (side * side - 1) // 2
+        rows, cols = self.height + 2 * reach, self.width + 2 * reach
+        outside = torch.ones(rows, cols, dtype=torch.bool, device=device)
+        outside[reach : reach + self.height, reach : reach + self.width] = False
+        self._memory_reach, self._memory_width = reach, cols
+        self._outside = outside.view(1, 1, -1)
+        self._seen = outside.view(1, 1, -1).repeat(batch, n, 1)
+        self._marked = torch.zeros_like(self._seen)
+        view = torch.arange(side, device=device) - self.view_radius
+        self._memory_view = (view.view(-1, 1) * cols + view.view(1, -1)).view(-1)  # [S*S]
+        span = torch.arange(side * side, device=device) - reach
+        self._memory_span = (span.view(-1, 1) * cols + span.view(1, -1)).view(-1)  # [(S*S)^2]
 
     # ----------------------------------------------------------------------------- reset
 
@@ -406,6 +441,10 @@ class FormationEnv(GridEnvBase):
         else:
             obs = frame
         self._last_obs = obs
+        if self.memory:
+            self._seen[envs] = self._outside
+            self._marked[envs] = False
+            obs = self._with_memory(obs, frame)
         zeros = torch.zeros(self.num_envs, 1, dtype=torch.bool, device=self.device)
         return self._output(obs, None, zeros, zeros, zeros)
 
@@ -491,6 +530,8 @@ class FormationEnv(GridEnvBase):
             else frame
         )
         self._last_obs = obs
+        if self.memory:
+            obs = self._with_memory(obs, frame)
         return self._output(
             obs, reward, terminated.unsqueeze(1), truncated.unsqueeze(1),
             (terminated | truncated).unsqueeze(1),
@@ -531,6 +572,22 @@ class FormationEnv(GridEnvBase):
             torch.bitwise_right_shift(values, self._channel_shift, out=frame)
             return frame.bitwise_and_(1)
         return ((values >> self._channel_shift) & 1).to(torch.uint8)
+
+    def _with_memory(self, obs: Tensor, frame: Tensor) -> Tensor:
+        """Record what every agent sees in ``frame`` and append its two memory planes to
+        ``obs`` (``[B, n, C, S, S]`` -> ``[B, n, C + 2, S, S]``)."""
+        batch, n, side = self.num_envs, self.n_agents, frame.shape[-1]
+        reach, cols = self._memory_reach, self._memory_width
+        centre = (self._pos[..., 0] + reach) * cols + self._pos[..., 1] + reach  # [B, n]
+        view = (centre.unsqueeze(-1) + self._memory_view).view(batch, n, -1)
+        self._seen.scatter_(2, view, True)
+        self._marked.scatter_(2, view, frame[:, :, 2].reshape(batch, n, -1).bool())
+        span = (centre.unsqueeze(-1) + self._memory_span).view(batch, n, -1)
+        blocks = (batch, n, side, side, side, side)  # block row, row in it, block col, col
+        unseen = ~self._seen.gather(2, span).view(blocks)
+        marked = self._marked.gather(2, span).view(blocks)
+        planes = torch.stack([unseen.any(-1).any(-2), marked.any(-1).any(-2)], 2)
+        return torch.cat([obs, planes.to(torch.uint8)], 2)
 
     def _approach_potential(self, frame: Tensor) -> Tensor:
         """``phi`` of the approach term, ``[B, n]``: minus the view distance to the nearest

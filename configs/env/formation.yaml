@@ -17,3 +17,4 @@ approach_reward: 0.0
 success_threshold: 0.85
 history: false
 history_frames: 2
+memory: false

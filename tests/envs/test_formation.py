@@ -39,6 +39,7 @@ def reward(td) -> list[float]:
         {"history": True},
         {"n_teams": 2, "obstacle_density": 0.1},
         {"approach_reward": 1.0},
+        {"memory": True, "history": True, "n_teams": 2},
     ],
 )
 def test_check_env_specs(kwargs):
@@ -47,6 +48,7 @@ def test_check_env_specs(kwargs):
     )
     check_env_specs(env)
     channels = (3 if env.n_teams == 1 else env.n_teams + 3) * (2 if env.history else 1)
+    channels += 2 if env.memory else 0
     shape = env.observation_spec["team0", "observation"].shape
     assert shape == (2, env.agent_counts[0], channels, 5, 5)
 
@@ -557,3 +559,47 @@ def test_views_match_a_reference_built_from_the_state(n_teams):
             td.set((group, "action"), torch.randint(0, 5, (2, n), generator=generator))
         td = env.step(td)["next"]
     assert td["n_committed"].sum() > 0  # the check covered commits too
+
+
+def memory_planes(td, agent: int = 0) -> tuple[list, list]:
+    """(never-seen blocks, remembered free landmarks) of one agent, the last two planes."""
+    view = td["team0", "observation"][0, agent]
+    return view[-2].tolist(), view[-1].tolist()
+
+
+def test_memory_planes_show_unseen_blocks_and_remembered_landmarks():
+    # k = 1: 3x3 planes of 3x3-cell blocks; the centre block is the view, the right one the
+    # cells 2-4 columns to the right; rows above and below are outside the grid (seen)
+    env = make("A..L.....", memory=True)
+    td = env.reset()
+    assert memory_planes(td) == ([[0, 0, 0], [0, 0, 1], [0, 0, 0]], [[0] * 3] * 3)
+    for _ in range(2):
+        td = act(env, td, [RIGHT])
+    unseen, marked = memory_planes(td)  # at column 2, the landmark (column 3) in view
+    assert unseen == [[0, 0, 0], [0, 0, 1], [0, 0, 0]] and marked == [
+        [0, 0, 0],
+        [0, 1, 0],
+        [0, 0, 0],
+    ]
+    for _ in range(2):
+        td = act(env, td, [LEFT])
+    assert td["team0", "observation"][0, 0, 2].sum() == 0  # out of view now...
+    unseen, marked = memory_planes(td)  # ...but remembered, in the block to the right
+    assert unseen == [[0, 0, 0], [0, 0, 1], [0, 0, 0]] and marked == [
+        [0, 0, 0],
+        [0, 0, 1],
+        [0, 0, 0],
+    ]
+    td = act(env, env.reset(), [STAY])
+    assert memory_planes(td) == ([[0, 0, 0], [0, 0, 1], [0, 0, 0]], [[0] * 3] * 3)  # a new episode
+
+
+def test_memory_forgets_a_landmark_seen_taken():
+    env = make("A..L..A", memory=True)
+    td = env.reset()
+    for agent_0, agent_1 in [(RIGHT, LEFT), (RIGHT, LEFT), (LEFT, LEFT), (LEFT, STAY)]:
+        td = act(env, td, [agent_0, agent_1])  # agent 1 commits on the landmark
+    assert td["team0", "committed"][0].tolist() == [False, True]
+    assert memory_planes(td)[1][1] == [0, 0, 1]  # agent 0 has not seen it taken
+    td = act(env, act(env, td, [RIGHT, STAY]), [RIGHT, STAY])
+    assert memory_planes(td)[1] == [[0] * 3] * 3  # seen taken: forgotten
