@@ -120,6 +120,26 @@ def _flatten(node: Any, prefix: str = "") -> dict[str, Any]:
     return {prefix.rstrip("."): node if not isinstance(node, list) else tuple(node)}
 
 
+def schema_defaults(env_name: str | None, algo_name: str | None) -> dict[str, Any]:
+    """The flattened values (``env.*``, ``algo.*``) of the env's and the algorithm's own YAML
+    configs over their schemas: what a run made before a key existed ran with. Empty for a
+    name that is not registered."""
+    from phalanx.algorithms import ALGOS
+    from phalanx.config import CONFIG_DIR
+    from phalanx.envs.configs import ENVS
+
+    defaults: dict[str, Any] = {}
+    for section, registry, name in (("env", ENVS, env_name), ("algo", ALGOS, algo_name)):
+        path = CONFIG_DIR / section / f"{name}.yaml"
+        if name not in registry or not path.is_file():
+            continue
+        values = OmegaConf.load(path)
+        values.pop("defaults", None)
+        merged = OmegaConf.merge(OmegaConf.structured(registry[name]), values)
+        defaults.update(_flatten({section: OmegaConf.to_container(merged)}))
+    return defaults
+
+
 def run_dirs(root: str | Path) -> list[Path]:
     """Every run folder (one holding ``summary.json``) at or below ``root``, sorted."""
     root = Path(root)
@@ -141,11 +161,15 @@ def find_runs(root: str | Path) -> list[RunRecord]:
             OmegaConf.to_container(OmegaConf.load(config_path)) if config_path.is_file() else {}
         )
         config = assist_from_algo(config) if "algo" in config else config
+        flat = _flatten(config)
+        if flat:  # keys added since the run was made: the value it ran with
+            defaults = schema_defaults(config.get("env_name"), config.get("algo_name"))
+            flat = {**{k: v for k, v in defaults.items() if k not in flat}, **flat}
         runs.append(
             RunRecord(
                 path=run_dir,
                 summary=json.loads(summary_path.read_text()),
-                config=_flatten(config),
+                config=flat,
                 metrics=read_metrics(run_dir / "metrics.csv"),
                 tagged={
                     path.stem.removeprefix("eval_"): json.loads(path.read_text())

@@ -122,11 +122,12 @@ def test_a_key_missing_from_older_runs_does_not_split_a_setting(tmp_path: Path) 
         .read_text()
         .replace("history_frames: 2", "history_frames: 3")
     )
-    assert {row["setting"] for row in report(tmp_path).rows} == {
-        "formation / mapf_dqn (env.history_frames=2)",
-        "formation / mapf_dqn (env.history_frames=3)",
-        "formation / mapf_dqn (env.history_frames=None)",
-        "formation / random",
+    # the run without the key ran with its default (configs/env/formation.yaml: 2)
+    rows = {row["setting"]: row["seeds"] for row in report(tmp_path).rows}
+    assert rows == {
+        "formation / mapf_dqn (env.history_frames=2)": 2,
+        "formation / mapf_dqn (env.history_frames=3)": 1,
+        "formation / random": 1,
     }
 
 
@@ -225,8 +226,8 @@ def test_against_gives_mean_and_std_per_algo_and_value(tmp_path: Path) -> None:
     assert lines["random"][0] == [4] and lines["random"][2][0] == 0.0
     assert against(runs, "env.view_radius", "win_rate") == {}
     assert plot_against(runs, "env.view_radius", ("coverage",), tmp_path / "k.png").is_file()
-    with pytest.raises(ValueError, match="no config key 'env.n_teams'"):
-        against(runs, "env.n_teams", "coverage")
+    with pytest.raises(ValueError, match="no config key 'env.n_teamz'"):
+        against(runs, "env.n_teamz", "coverage")
 
 
 def test_late_values_pool_the_last_half_of_each_run(tmp_path: Path) -> None:
