@@ -14,26 +14,33 @@ intro: >-
   hand-written bots (`greedy`, `scripted`) and a random policy (`random`), none of which
   trains.
 sections:
-  - title: "Pattern formation: MAPF-DQN against the baselines"
-    folders: [ch5, ch5_maddpg]
+  - title: "Pattern formation: MAPF-DQN against the baselines, two tracks"
+    folders: [fair_none, fair_none_pooled, fair_none_memory, fair_search]
+    tracks: assist
     text: >-
-      Every method trained with the formation quick preset on random patterns and evaluated on
-      unseen random patterns of the training size, then zero-shot on five named shapes on a
-      larger grid with one agent per landmark: the shapes as drawn to fill the grid (their
-      names today are `x_full` ... `mandala_full`; `x` ... `mandala` are now drawn at the
-      thesis's size, with its landmark counts on 150x150). `mapf_dqn` gives each agent its own network,
-      with one shared replay memory and an averaged target network; `centralized` is one
-      joint network per team; `maddpg` has Gumbel-softmax actors and a central critic, in two
-      settings: per-agent actors with the joint critic over the stacked views (the first
-      `maddpg` row), and one shared actor with the pooled critic over each agent's aligned
-      view, trained alone for its first 500 steps (the preset's setting now). The methods do
-      not get the same assists (the preset's `assist`: `search` for `mapf_dqn`, `explore` for
-      `centralized`, none for `maddpg` and the bots), so this is not yet a fair comparison.
-      Coverage is the fraction of the landmarks taken by an agent at the episode end;
-      success, the share of episodes whose coverage reaches `env.success_threshold`.
+      The chapter-5 comparison under one protocol (docs/comparisons.md): every method trained
+      with the formation quick preset on random patterns of 30 landmarks at 24x24, the same
+      env, views, reward terms, frame budget and replay ratio (1.28 agent transitions drawn
+      per agent transition collected), evaluated on unseen random patterns of the training
+      size, then zero-shot on the thesis's five shapes (drawn with its landmark counts at
+      150x150, scaled to 40x40) with one agent per landmark. The first table is the headline:
+      the learned policies alone (`assist=none`), next to the greedy bot, a hand-written
+      yardstick. In the second every method, the random policy and the greedy bot included,
+      walks planned paths through its own memory of the episode when it sees no free landmark
+      (`assist=search`). `mapf_dqn` gives each agent its own network, with one shared replay
+      memory and an averaged target network; `env.memory=true` gives its agents two more view
+      planes, their own memory of the episode, which the network reads (learned memory, no
+      rule choosing moves). `centralized` is one network per team over the joint view
+      (`algo.network=joint`, the thesis's stacked views) or over each agent's own view encoded
+      and pooled over the team (`pooled`); `maddpg` has one shared Gumbel-softmax actor and a
+      critic pooled over the agents' views, trained alone for its first 500 steps. The
+      learners were not tuned alike: `mapf_dqn`'s rate and target interval were chosen
+      earlier, partly on zero-shot shapes; the others keep their defaults. Coverage is the
+      fraction of the landmarks taken by an agent at the episode end; success, the share of
+      episodes whose coverage reaches `env.success_threshold`.
     algos: [mapf_dqn, centralized, maddpg, greedy, random]
     fields: [coverage, success_rate, return]
-    tags: [x, o, house, dolphin, mandala]
+    tags: [x, o, house, dolphin, mandala, x150]
     settings: [env.height, env.width, env.n_landmarks, env.view_radius, env.max_steps,
                env.team_reward, env.approach_reward, env.success_threshold, train.total_frames]
 
@@ -148,12 +155,13 @@ sections:
   - title: "MADDPG: what makes it learn"
     folders: [maddpg_diagnosis]
     text: >-
-      One seed (0) of `maddpg` on the formation quick preset, without the zero-shot shapes,
-      changing one thing at a time from the setting of the first `maddpg` row above (per-agent
-      actors, joint critic, every teammate's value in each actor's objective; it covers 0.04
-      at seed 0, below `random`'s 0.34): the pooled critic with each actor maximizing its own
-      value (`algo.actor_objective=own`) and a critic warm-up, then one shared actor, with each
-      objective. A diagnosis on one seed, not a comparison.
+      One seed (0) of `maddpg` on the formation quick preset of the time (20 optimizer steps
+      of 128 team transitions per batch), without the zero-shot shapes, changing one thing at
+      a time from its first setting (per-agent actors, a joint critic over the stacked views,
+      every teammate's value in each actor's objective: it covered 0.04 at seed 0, below
+      `random`'s 0.34; the runs are archived in `results/ch5`): the pooled critic with each
+      actor maximizing its own value (`algo.actor_objective=own`) and a critic warm-up, then
+      one shared actor, with each objective. A diagnosis on one seed, not a comparison.
     algos: [maddpg]
     fields: [coverage, return]
 

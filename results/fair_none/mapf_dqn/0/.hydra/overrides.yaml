@@ -1,0 +1,7 @@
+- env=formation
+- algo=mapf_dqn
+- experiment=quick
+- assist=none
+- seed=0
+- threads=1
+- train.progress=False

@@ -1,0 +1,8 @@
+- env=formation
+- algo=mapf_dqn
+- experiment=quick
+- assist=none
+- env.memory=True
+- seed=2
+- threads=1
+- train.progress=False

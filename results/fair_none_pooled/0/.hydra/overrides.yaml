@@ -1,0 +1,8 @@
+- env=formation
+- algo=centralized
+- algo.network=pooled
+- assist=none
+- seed=0
+- experiment=quick
+- threads=1
+- train.progress=False

@@ -1,0 +1,7 @@
+- env=formation
+- algo=mapf_dqn
+- assist=search
+- seed=2
+- experiment=quick
+- threads=1
+- train.progress=False
