@@ -1,0 +1,8 @@
+- env=formation
+- algo=centralized
+- algo.network=pooled
+- experiment=quick
+- assist=none
+- seed=2
+- threads=1
+- train.progress=False
