@@ -39,6 +39,7 @@ like-for-like comparison (:func:`unequal_settings`).
 
 from __future__ import annotations
 
+import functools
 import json
 import shlex
 import shutil
@@ -123,7 +124,12 @@ def _flatten(node: Any, prefix: str = "") -> dict[str, Any]:
 def schema_defaults(env_name: str | None, algo_name: str | None) -> dict[str, Any]:
     """The flattened values (``env.*``, ``algo.*``) of the env's and the algorithm's own YAML
     configs over their schemas: what a run made before a key existed ran with. Empty for a
-    name that is not registered."""
+    name that is not registered. Read once per pair (a report reads hundreds of runs)."""
+    return dict(_schema_defaults(env_name, algo_name))
+
+
+@functools.cache
+def _schema_defaults(env_name: str | None, algo_name: str | None) -> dict[str, Any]:
     from phalanx.algorithms import ALGOS
     from phalanx.config import CONFIG_DIR
     from phalanx.envs.configs import ENVS
