@@ -580,8 +580,8 @@ def _check_workers(cfg: DictConfig) -> None:
     if distributed and mixes:
         raise ValueError(
             f"collector.num_workers={workers} (backend {cfg.collector.backend}) cannot split an "
-            "opponent mix over sub-envs "
-            f"({', '.join(mixes)}); use one worker."
+            f"opponent mix over sub-envs ({', '.join(mixes)}); use one local collector "
+            "(collector.num_workers=1 collector.backend=local)."
         )
 
 
