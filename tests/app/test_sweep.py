@@ -54,6 +54,20 @@ def launcher_config(name: str):
     return cfg.hydra.launcher
 
 
+def sweep_jobs(sweep_dir: Path, launcher: str) -> list[tuple[Path, dict]]:
+    """``(job dir, summary)`` of the SWEEP's two jobs, checked alike: one per baseline, each a
+    full run of 32 frames with its checkpoint, launched by ``launcher`` (Hydra's record)."""
+    jobs = []
+    for job, algo in (("0", "centralized"), ("1", "maddpg")):
+        job_dir = sweep_dir / job
+        summary = json.loads((job_dir / "summary.json").read_text())
+        assert summary["algo"] == algo and summary["frames"] == 32
+        assert (job_dir / "checkpoint.pt").is_file()
+        assert launcher in (job_dir / ".hydra" / "hydra.yaml").read_text()
+        jobs.append((job_dir, summary))
+    return jobs
+
+
 def test_local_launcher_runs_a_two_job_sweep_in_parallel_workers(tmp_path: Path, capfd) -> None:
     from joblib.externals.loky import get_reusable_executor
 
@@ -65,18 +79,12 @@ def test_local_launcher_runs_a_two_job_sweep_in_parallel_workers(tmp_path: Path,
         get_reusable_executor().shutdown(wait=True)
     output = "".join(capfd.readouterr())
     assert "Joblib.Parallel(n_jobs=2" in output and "is launching 2 jobs" in output
-    algos = {}
-    for job in ("0", "1"):
-        job_dir = sweep_dir / job
-        summary = json.loads((job_dir / "summary.json").read_text())
-        algos[job] = summary["algo"]
-        assert summary["frames"] == 32 and 0.0 <= summary["eval"]["coverage"] <= 1.0
+    for job_dir, summary in sweep_jobs(sweep_dir, "JoblibLauncher"):
+        assert 0.0 <= summary["eval"]["coverage"] <= 1.0
         assert [row["iteration"] for row in read_metrics(job_dir / "metrics.csv")] == [1, 2]
-        assert (job_dir / "checkpoint.pt").is_file() and (job_dir / "config.yaml").is_file()
-        assert "JoblibLauncher" in (job_dir / ".hydra" / "hydra.yaml").read_text()
+        assert (job_dir / "config.yaml").is_file()
         # the tracker groups a sweep's runs by its directory
         assert f"group: {sweep_dir}" in (job_dir / "config.yaml").read_text()
-    assert algos == {"0": "centralized", "1": "maddpg"}
 
 
 def test_local_preset_is_joblib_with_two_jobs() -> None:
@@ -109,13 +117,6 @@ def test_submitit_local_runs_a_sweep_as_a_slurm_job_array_would(tmp_path: Path) 
     sweep_dir = tmp_path / "sweep"
     argv = ["train", "-m", "hydra/launcher=submitit_local", *SWEEP, f"hydra.sweep.dir={sweep_dir}"]
     assert main(argv) == 0
-    algos = {}
-    for job in ("0", "1"):
-        job_dir = sweep_dir / job
-        summary = json.loads((job_dir / "summary.json").read_text())
-        algos[job] = summary["algo"]
-        assert summary["frames"] == 32 and (job_dir / "checkpoint.pt").is_file()
-        assert "LocalLauncher" in (job_dir / ".hydra" / "hydra.yaml").read_text()
-    assert algos == {"0": "centralized", "1": "maddpg"}
+    sweep_jobs(sweep_dir, "LocalLauncher")
     # submitit keeps each job's logs beside the sweep
     assert any((sweep_dir / ".submitit").iterdir())
