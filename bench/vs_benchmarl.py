@@ -18,6 +18,8 @@ agent-transitions per frame). Each framework keeps its own learning values (Benc
 
     python bench/vs_benchmarl.py --frames 60000 --seeds 0 1 2 --out results/vs_benchmarl
     python bench/vs_benchmarl.py --phalanx ddqn random --benchmarl iql --seeds 0
+    python bench/vs_benchmarl.py --phalanx centralized --benchmarl qmix --out results/vs_benchmarl \
+        --update   # rerun some methods into an archived report; the others' entries stay
 """
 
 from __future__ import annotations
@@ -152,6 +154,21 @@ def run_phalanx(algo: str, seed: int, frames: int, root: Path, episodes: int) ->
     return {"return": summary["eval"]["return"], "seconds": seconds, "run_dir": str(run_dir)}
 
 
+def read_previous(args: argparse.Namespace) -> dict:
+    """The report in ``--out`` that ``--update`` amends; it must have the same budget."""
+    path = args.out / "vs_benchmarl.json"
+    try:
+        previous = json.loads(path.read_text())
+    except (OSError, ValueError) as error:
+        fail(f"--update needs a readable report at {path}: {error}")
+    for key, value in (("frames", args.frames), ("seeds", args.seeds), ("episodes", args.episodes)):
+        if previous.get(key) != value:
+            fail(f"--update: {path} has {key}={previous.get(key)!r}, this run {value!r}.")
+    if "command" in previous:
+        previous["commands"] = [previous.pop("command")]
+    return previous
+
+
 def summarize(runs: list[dict], frames: int) -> dict:
     returns = [run["return"] for run in runs]
     std = statistics.stdev(returns) if len(returns) > 1 else 0.0
@@ -172,6 +189,11 @@ def main() -> None:
     parser.add_argument("--benchmarl", nargs="*", default=list(BENCHMARL_ALGOS))
     parser.add_argument("--venv", type=Path, default=Path(".venv-benchmarl"))
     parser.add_argument("--out", type=Path, default=Path("runs/vs_benchmarl"))
+    parser.add_argument(
+        "--update",
+        action="store_true",
+        help="replace only the methods run here in --out's report (same frames, seeds, episodes)",
+    )
     args = parser.parse_args()
     if args.frames < BENCHMARL_BATCH or args.frames % BENCHMARL_BATCH:
         fail(f"--frames must be a positive multiple of {BENCHMARL_BATCH}, got {args.frames}.")
@@ -180,6 +202,7 @@ def main() -> None:
     )
     if unknown:
         fail(f"unknown method {unknown[0]!r}; choose from {PHALANX_ALGOS + BENCHMARL_ALGOS}.")
+    previous = read_previous(args) if args.update else {}
     python = ensure_venv(args.venv) if args.benchmarl else None
     results: dict[str, dict] = {}
     for algo in args.phalanx:
@@ -188,13 +211,16 @@ def main() -> None:
     for algo in args.benchmarl:
         runs = [run_benchmarl(python, algo, s, args.frames, args.out) for s in args.seeds]
         results[f"benchmarl/{algo}"] = summarize(runs, args.frames)
+    command = " ".join(["python bench/vs_benchmarl.py", *sys.argv[1:]])
     report = {
+        **previous,
+        "commands": [*previous.get("commands", []), command],
         "task": {"env": "vmas/navigation", **TASK, "discrete": True},
         "agent_samples_per_frame": BENCHMARL_STEPS * BENCHMARL_SAMPLES * 3 / BENCHMARL_BATCH,
         "frames": args.frames,
         "seeds": args.seeds,
         "episodes": args.episodes,
-        "results": results,
+        "results": {**previous.get("results", {}), **results},
     }
     args.out.mkdir(parents=True, exist_ok=True)
     (args.out / "vs_benchmarl.json").write_text(json.dumps(report, indent=1) + "\n")

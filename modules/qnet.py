@@ -94,7 +94,11 @@ class QNet(nn.Module):
         n_actions: actions per slot.
         n_slots: Q-value groups the head writes (agents, in joint mode).
         trunk: ``"mlp"`` (flattened view, thesis ch. 5) or ``"cnn"`` (3x3 convolutions, stride 1,
-            padding 1, so views as small as 3x3 keep their size).
+            padding 1, so views as small as 3x3 keep their size). A 1x1 view (a vector
+            observation: VMAS, PettingZoo) has no neighbourhood to convolve, so ``"cnn"`` builds
+            the ``"mlp"`` trunk there (two 3x3 convolutions over a 1x1 input are two narrow
+            linear layers that read a ninth of their initial weights; on VMAS navigation they
+            kept the centralized baseline below random).
         hidden_sizes: widths of the fully connected layers after the trunk.
         channels: output channels of each convolution (``cnn`` only).
         dueling: dueling head (eq. 2.14) instead of a linear one.
@@ -133,6 +137,8 @@ class QNet(nn.Module):
             )
         self.view_shape = (in_channels, view_size, view_size)
         self.frames = frames
+        if view_size == 1:
+            trunk = "mlp"
         frame_channels = in_channels // frames if recurrent else in_channels
         if trunk == "cnn":
             layers, last = [], frame_channels

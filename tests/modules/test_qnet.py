@@ -167,6 +167,29 @@ def test_vector_observations_are_one_by_one_planes(share_params, centralized):
     torch.testing.assert_close(q_values, net(vector[..., None, None], features))
 
 
+def test_cnn_trunk_on_a_vector_observation_is_the_mlp_trunk():
+    """A 1x1 view has nothing to convolve: ``trunk=cnn`` builds the flattening trunk there (the
+    joint net's first layer then sees every input at full initial scale), and keeps its
+    convolutions on real views."""
+    vector_net = MultiAgentQNet(
+        n_agents=3,
+        in_channels=6,
+        view_size=1,
+        n_features=1,
+        n_actions=ACTIONS,
+        share_params=True,
+        centralized=True,
+        trunk="cnn",
+        hidden_sizes=(8,),
+    )
+    layers = list(vector_net._empty_net.modules())
+    assert not any(isinstance(layer, torch.nn.Conv2d) for layer in layers)
+    first = vector_net._empty_net.body[0]
+    assert first.in_features == 3 * 6 + 3 * 1
+    view_net = make_net(trunk="cnn")
+    assert any(isinstance(layer, torch.nn.Conv2d) for layer in view_net._empty_net.modules())
+
+
 def test_identical_init_starts_every_agent_from_the_same_weights():
     net = MultiAgentQNet(
         n_agents=3,
