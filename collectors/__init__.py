@@ -3,7 +3,12 @@
 from phalanx.collectors.buffer import BufferConfig, make_buffer
 from phalanx.collectors.collector import history_transform, make_collector
 from phalanx.collectors.schedules import ExplorationConfig, LinearSchedule, PiecewiseLinearSchedule
-from phalanx.collectors.transitions import active_agents, agent_transitions, team_transitions
+from phalanx.collectors.transitions import (
+    active_agents,
+    agent_sequences,
+    agent_transitions,
+    team_transitions,
+)
 
 __all__ = [
     "BufferConfig",
@@ -11,6 +16,7 @@ __all__ = [
     "LinearSchedule",
     "PiecewiseLinearSchedule",
     "active_agents",
+    "agent_sequences",
     "agent_transitions",
     "history_transform",
     "make_buffer",

@@ -79,3 +79,64 @@ def agent_transitions(batch: TensorDictBase, group: str) -> TensorDict:
     per_agent.set("agent_index", agent_index)
     per_agent.set("next", team.get(("next", group)))
     return per_agent[mask]
+
+
+def agent_sequences(
+    batch: TensorDictBase, group: str, *, length: int, state_key: str = "rnn_state"
+) -> TensorDict:
+    """Each agent's steps of a collector batch ``[B, T]`` cut into sequences ``[M, length]``
+    (sequence replay for a recurrent policy whose state ``(group, state_key)`` the batch holds).
+
+    Sub-env ``b``'s agent ``i`` gives the steps ``[k * length, (k + 1) * length)`` of the batch,
+    for every ``k`` (``T`` must be a multiple of ``length``); a sequence may span an episode
+    start, which its ``is_init`` marks. Keys per step: ``observation``, ``features``,
+    ``action``, ``is_init`` (the root ``is_init``; the batch's first step counts as a start
+    where it is missing), ``mask`` (agent active at t, as :func:`agent_transitions` keeps) and
+    ``("next", key)`` for ``observation``, ``features``, ``reward``, ``done``, ``terminated``
+    (per agent, as :func:`team_transitions`); per sequence: ``state_key`` ``[M, H]``, the
+    policy's state before the sequence's first step, and ``agent_index``. Sequences in which the
+    agent is never active are dropped.
+    """
+    if batch.ndim != 2:
+        raise ValueError(f"agent_sequences needs a [B, T] collector batch, got {batch.batch_size}.")
+    steps = batch.shape[1]
+    if length < 1 or steps % length:
+        raise ValueError(
+            f"sequence length must divide the batch's {steps} steps per sub-env, got {length}."
+        )
+    current, following = batch.get(group), batch.get(("next", group))
+    mask, next_active = active_agents(current), active_agents(following)
+    n_agents = mask.shape[-1]
+    is_init = batch.get("is_init", None)
+    if is_init is None:
+        is_init = torch.zeros(batch.shape, dtype=torch.bool, device=batch.device)
+        is_init[:, 0] = True
+    is_init = is_init.reshape(batch.shape).bool().unsqueeze(-1).expand_as(mask)
+    steps_td = TensorDict(
+        {
+            "observation": current.get("observation"),
+            "features": current.get("features"),
+            "action": current.get("action"),
+            "is_init": is_init,
+            "mask": mask,
+            "next": {
+                "observation": following.get("observation"),
+                "features": following.get("features"),
+                "reward": following.get("reward"),
+                "done": _agent_end(following, "done", next_active),
+                "terminated": _agent_end(following, "terminated", next_active),
+            },
+        },
+        batch_size=mask.shape,
+        device=batch.device,
+    )
+    # [B, T, n] -> [B, n, T] -> [B, n, T / length, length] -> [M, length]
+    per_agent = steps_td.transpose(1, 2).contiguous()
+    windows = steps // length
+    sequences = per_agent.reshape(-1, length)
+    sequences.batch_size = sequences.batch_size[:1]
+    state = current.get(state_key).transpose(1, 2)[:, :, ::length]
+    sequences.set(state_key, state.reshape(-1, state.shape[-1]))
+    agent_index = torch.arange(n_agents, device=batch.device).view(1, n_agents, 1)
+    sequences.set("agent_index", agent_index.expand(batch.shape[0], n_agents, windows).reshape(-1))
+    return sequences[sequences.get("mask").any(-1)]

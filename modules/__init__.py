@@ -15,6 +15,7 @@ from phalanx.modules.maddpg import (
 )
 from phalanx.modules.qnet import DuelingHead, GRUCell, MultiAgentQNet, QNet, make_head
 from phalanx.modules.random_policy import RandomGroupPolicy
+from phalanx.modules.recurrent import StatefulMultiAgentQNet, StatefulQModule, StatefulQNet
 
 __all__ = [
     "CentralCritic",
@@ -28,6 +29,9 @@ __all__ = [
     "PooledTeamQNet",
     "QNet",
     "RandomGroupPolicy",
+    "StatefulMultiAgentQNet",
+    "StatefulQModule",
+    "StatefulQNet",
     "TiledJointQNet",
     "decentralize",
     "group_action_spec",

@@ -52,6 +52,7 @@ def make_q_actor(
     epsilon: float | None = None,
     in_keys: tuple[str, ...] = ("observation", "features"),
     always_explore: bool = False,
+    value_module: TensorDictModuleBase | None = None,
 ) -> TensorDictSequential:
     """Greedy (``epsilon=None``) or epsilon-greedy policy of one group.
 
@@ -61,13 +62,17 @@ def make_q_actor(
     uniform random action with probability ``epsilon`` (:class:`~torchrl.modules.EGreedyModule`,
     whose ``eps`` buffer the learner sets from its schedule; it acts only under the RANDOM
     exploration type, the collectors' default; ``always_explore=True``: under every type, for a
-    fixed evaluation epsilon).
+    fixed evaluation epsilon). ``value_module``: a tensordict module writing
+    ``(group, "action_value")`` itself, used instead of ``net`` on ``in_keys`` (a stateful
+    network, :class:`~phalanx.modules.StatefulQModule`).
     """
     spec = group_action_spec(env, group)
-    modules: list[TensorDictModuleBase] = [
-        TensorDictModule(
+    if value_module is None:
+        value_module = TensorDictModule(
             net, in_keys=[(group, key) for key in in_keys], out_keys=[(group, "action_value")]
-        ),
+        )
+    modules: list[TensorDictModuleBase] = [
+        value_module,
         QValueModule(
             action_value_key=(group, "action_value"),
             out_keys=[(group, "action"), (group, "action_value"), (group, "chosen_action_value")],

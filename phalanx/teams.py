@@ -153,6 +153,9 @@ class MixedOpponent:
     def update(self, frames_seen: int) -> dict[str, float]:
         return self.learner.update(frames_seen)
 
+    def check_batch(self, steps: int) -> None:
+        self.learner.check_batch(steps)
+
     def clear_memory(self) -> None:
         self.learner.clear_memory()
 

@@ -191,6 +191,8 @@ def setup(
     frames_per_batch = (
         cfg.collector.frames_per_batch or cfg.collector.num_envs * env_cfg.episode_limit
     )
+    for learner in teams.learners.values():
+        learner.check_batch(frames_per_batch // cfg.collector.num_envs)
     if checkpoint is None and cfg.train.total_frames < frames_per_batch:
         print(
             f"Note: train.total_frames={cfg.train.total_frames} is less than one iteration "

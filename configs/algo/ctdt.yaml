@@ -10,6 +10,8 @@ channels: [32, 32]
 double_dqn: true
 dueling: false
 recurrent: false
+sequence_length: 0
+burn_in: 0
 lr: 0.0001
 gamma: 0.99
 target_update_interval: 10000

@@ -172,6 +172,10 @@ class GroupLearner(abc.ABC):
     def update(self, frames_seen: int) -> dict[str, float]:
         """Train on the memory after ``frames_seen`` env frames; returns ``train/...`` metrics."""
 
+    def check_batch(self, steps: int) -> None:
+        """Raise one clear ``ValueError`` where collector batches of ``steps`` steps per sub-env
+        cannot be stored (a sequence memory needs whole sequences)."""
+
     @abc.abstractmethod
     def clear_memory(self) -> None:
         """Empty the replay memory (Algorithm 1, line 35: at each episode end, as an option)."""

@@ -20,7 +20,9 @@ from typing import Any, ClassVar
 
 import torch
 from tensordict import TensorDictBase
+from tensordict.nn import TensorDictSequential
 from torchrl.envs import EnvBase
+from torchrl.modules import QValueModule
 from torchrl.objectives import DQNLoss, HardUpdate
 
 from phalanx.algorithms.base import (
@@ -33,11 +35,17 @@ from phalanx.algorithms.base import (
 )
 from phalanx.collectors.buffer import BufferConfig
 from phalanx.collectors.schedules import ExplorationConfig
-from phalanx.collectors.transitions import agent_transitions, team_transitions
+from phalanx.collectors.transitions import agent_sequences, agent_transitions, team_transitions
 from phalanx.losses.dqn import agent_value_network, make_dqn_loss
 from phalanx.losses.targets import AgentMeanHardUpdate
 from phalanx.modules.actor import make_q_actor
 from phalanx.modules.qnet import TRUNKS, MultiAgentQNet
+from phalanx.modules.recurrent import (
+    STATE_KEY,
+    StatefulMultiAgentQNet,
+    StatefulQModule,
+    with_context,
+)
 
 #: rows of each minibatch on which ``train/q_mean`` is measured (it costs a forward pass).
 Q_PROBE_ROWS = 16
@@ -183,11 +191,126 @@ class TeamQLearner(QLearner):
         return float(chosen[group.get("mask")].mean())
 
 
-def seeded_net(seed: int, **kwargs) -> MultiAgentQNet:
-    """A :class:`MultiAgentQNet` initialised from ``seed`` (the global RNG left as it was)."""
+class SequenceQLearner(QLearner):
+    """The DQN family with a GRU whose state lasts the episode (``recurrent=true`` and
+    ``sequence_length=L > 0``): sequence replay of agent steps.
+
+    Each agent's steps are stored as sequences of ``L``
+    (:func:`~phalanx.collectors.agent_sequences`) with the GRU state the actor had before the
+    first, in the same central memory; a
+    minibatch is ``batch_size`` sequences (per agent, for per-agent nets). The GRU restarts
+    from the stored state, the first ``burn_in`` steps only warm it, and torchrl's
+    :class:`~torchrl.objectives.DQNLoss` trains on the other steps where the agent was active
+    (a per-step mask); each step's target reads its own next observation through the GRU
+    state after the step (:class:`~phalanx.modules.StatefulQModule`). A sequence's priority is
+    R2D2's mix of its steps' ``|delta|``: ``0.9 max + 0.1 mean``. The replay ratio counts the
+    trained steps (``L - burn_in`` per sequence).
+    """
+
+    #: R2D2's weight of a sequence's largest |delta| in its priority (the rest: the mean).
+    PRIORITY_MAX_WEIGHT = 0.9
+
+    def __init__(self, *, config: DQNConfig, **kwargs) -> None:
+        self.length, self.burn_in = config.sequence_length, config.burn_in
+        super().__init__(config=config, **kwargs)
+
+    def _value_module(self) -> StatefulQModule:
+        if not hasattr(self, "_core"):
+            self._core = StatefulQModule(self.net, group=self.group, burn_in=self.burn_in)
+        return self._core
+
+    def _make_actors(self, env: EnvBase):
+        explore = make_q_actor(
+            net=self.net,
+            env=env,
+            group=self.group,
+            epsilon=self.epsilon(0),
+            value_module=self._value_module(),
+        )
+        greedy = make_q_actor(
+            net=self.net,
+            env=env,
+            group=self.group,
+            epsilon=self.eval_epsilon or None,
+            always_explore=True,
+            value_module=self._value_module(),
+        )
+        return explore, greedy
+
+    def _make_loss(self, env: EnvBase) -> DQNLoss:
+        value_network = TensorDictSequential(
+            self._value_module(),
+            QValueModule(action_value_key="action_value", action_space="categorical"),
+        )
+        loss = make_dqn_loss(
+            value_network,
+            double_dqn=self.config.double_dqn,
+            gamma=self.config.gamma,
+            delay_value=self.delay_value,
+        )
+        loss.loss_mask_key = "mask"
+        return loss
+
+    @property
+    def agent_samples_per_update(self) -> int:
+        return self._samples_per_step() * (self.length - self.burn_in)
+
+    def check_batch(self, steps: int) -> None:
+        if steps % self.length:
+            raise ValueError(
+                f"algo.sequence_length={self.length} must divide the collector's {steps} steps "
+                "per sub-env (collector.frames_per_batch / collector.num_envs, by default the "
+                "episode length)."
+            )
+
+    def extend(self, batch: TensorDictBase) -> None:
+        self._store(agent_sequences(batch, self.group, length=self.length, state_key=STATE_KEY))
+
+    def _sample(self) -> TensorDictBase:
+        """``[batch, L]`` (``[batch, n_agents, L]`` for per-agent nets) steps, each sequence's
+        stored state, index and importance weight spread over its steps."""
+        stored = self.buffer.sample()
+        if self.per_agent:
+            stored = stored.reshape(self.buffer_config.batch_size, self.net.n_agents)
+        stored = stored.to(self.device)
+        per_sequence = [STATE_KEY, "index", "priority_weight", "agent_index"]
+        steps = stored.exclude(*per_sequence)
+        steps.auto_batch_size_(batch_dims=stored.ndim + 1)
+        for key in per_sequence[:3]:
+            if key in stored:
+                value = stored.get(key).unsqueeze(stored.ndim)
+                steps.set(key, value.expand(*steps.shape, *value.shape[stored.ndim + 1 :]))
+        trained = torch.arange(self.length, device=self.device) >= self.burn_in
+        steps.set("mask", steps.get("mask") & trained)
+        return with_context(steps)
+
+    def _abs_td_error(self, sample: TensorDictBase) -> torch.Tensor:
+        """A sequence's priority: ``0.9 max + 0.1 mean`` of its trained steps' ``|delta|``."""
+        error = sample.get("td_error").squeeze(-1).sqrt()
+        mask = sample.get("mask")
+        error = torch.where(mask, error, torch.zeros_like(error))
+        mean = error.sum(-1) / mask.sum(-1).clamp_min(1)
+        return self.PRIORITY_MAX_WEIGHT * error.amax(-1) + (1 - self.PRIORITY_MAX_WEIGHT) * mean
+
+    def _update_priorities(self, sample: TensorDictBase, td_error: torch.Tensor) -> None:
+        if self.prioritized:
+            index = sample.get("index")[..., 0].reshape(-1).cpu()
+            self.buffer.update_priority(index, td_error.detach().reshape(-1).cpu())
+
+    @torch.no_grad()
+    def _q_mean(self, sample: TensorDictBase) -> float:
+        """Mean Q of the taken actions on the trained steps of some sequences."""
+        q_values = self._value_module()(sample.clone(False)).get("action_value")
+        chosen = q_values.gather(-1, sample.get("action").unsqueeze(-1)).squeeze(-1)
+        return float(chosen[sample.get("mask")].mean())
+
+
+def seeded_net(seed: int, net_class: type = MultiAgentQNet, **kwargs) -> MultiAgentQNet:
+    """A ``net_class`` (:class:`MultiAgentQNet`) initialised from ``seed`` (the global RNG left
+    as it was)."""
     with torch.random.fork_rng(devices=[]):
         torch.manual_seed(seed)
-        return MultiAgentQNet(**kwargs)
+        return net_class(**kwargs)
 
 
 @register
@@ -217,6 +340,15 @@ class DQNConfig(AlgorithmConfig):
     (``env.history=true``, ``env.history_frames``), oldest first, from a zero state: DRQN's
     random updates, with the window each transition carries as its sequence. ``shared`` and
     ``per_agent`` modes."""
+    sequence_length: int = 0
+    """With ``recurrent=true``: ``0`` unrolls the GRU over the view history only (above);
+    ``L > 0`` keeps the GRU's state through the whole episode (in the tensordict, reset where
+    ``is_init``) and replays sequences of ``L`` steps of one agent from the state stored at
+    their start (DRQN/R2D2 sequence replay, :class:`SequenceQLearner`); the collector's steps
+    per sub-env must be a multiple of ``L``. ``shared`` and ``per_agent`` modes."""
+    burn_in: int = 0
+    """Steps at the start of each replayed sequence that only warm the GRU's state (no loss,
+    no gradient); below ``sequence_length``."""
     lr: float = 1e-4
     """Adam learning rate."""
     gamma: float = 0.99
@@ -244,6 +376,21 @@ class DQNConfig(AlgorithmConfig):
                 f"{self.name} recurrent=true unrolls each agent's own frames; it needs mode "
                 "shared or per_agent, got mode 'joint'."
             )
+        if self.sequence_length < 0 or (self.sequence_length and not self.recurrent):
+            raise ValueError(
+                f"{self.name} sequence_length must be 0, or positive with recurrent=true; got "
+                f"sequence_length={self.sequence_length}, recurrent={self.recurrent}."
+            )
+        if self.sequence_length and not 0 <= self.burn_in < self.sequence_length:
+            raise ValueError(
+                f"{self.name} burn_in must be in [0, sequence_length={self.sequence_length}), "
+                f"got {self.burn_in}."
+            )
+
+    @property
+    def stateful(self) -> bool:
+        """A GRU whose state lasts the episode (sequence replay)."""
+        return self.recurrent and self.sequence_length > 0
 
     def check_env(self, env: EnvBase) -> None:
         self._check()
@@ -253,10 +400,11 @@ class DQNConfig(AlgorithmConfig):
         frames = getattr(unwrapped(env), "n_frames", 1)
         if not isinstance(frames, int):  # a batched env answers from its workers: no history
             frames = 1
-        if self.recurrent and frames < 2:
+        if self.recurrent and not self.stateful and frames < 2:
             raise ValueError(
                 f"{self.name} recurrent=true unrolls over the view history, but the env emits "
-                f"{frames} frame per view: set env.history=true (env.history_frames >= 2)."
+                f"{frames} frame per view: set env.history=true (env.history_frames >= 2), or "
+                "algo.sequence_length > 0 for a state that lasts the episode."
             )
         return frames
 
@@ -266,6 +414,19 @@ class DQNConfig(AlgorithmConfig):
 
     def make_net(self, env: EnvBase, group: str, device, seed: int) -> MultiAgentQNet:
         """The team's network, initialised from ``seed``."""
+        if self.stateful:
+            options = {k: v for k, v in self._net_options().items() if k != "centralized"}
+            return seeded_net(
+                seed,
+                StatefulMultiAgentQNet,
+                **group_dims(env, group),
+                **options,
+                trunk=self.trunk,
+                hidden_sizes=self.hidden_sizes,
+                channels=self.channels,
+                dueling=self.dueling,
+                device=device,
+            )
         return seeded_net(
             seed,
             **group_dims(env, group),
@@ -286,6 +447,8 @@ class DQNConfig(AlgorithmConfig):
         self._check()
         net = self.make_net(env, group, device, seed)
         learner_class = TeamQLearner if self.mode == "joint" else self.learner_class
+        if self.stateful:
+            learner_class = SequenceQLearner
         return learner_class(config=self, env=env, group=group, net=net, seed=seed, device=device)
 
 
@@ -324,6 +487,7 @@ __all__ = [
     "DuelingDQNConfig",
     "ExplorationConfig",
     "QLearner",
+    "SequenceQLearner",
     "TeamQLearner",
     "seeded_net",
 ]

@@ -8,6 +8,7 @@ import torch
 from phalanx.collectors import make_collector
 from phalanx.envs.battle import BattleEnv
 from phalanx.envs.formation import FormationEnv
+from tensordict.nn import TensorDictSequential
 from torchrl.envs.utils import ExplorationType, set_exploration_type
 
 from phalanx.algorithms import ALGOS, GroupLearner
@@ -37,13 +38,7 @@ def tiny_envs(make_corridor):
 
 
 def run_iterations(learners, env, iterations, frames=8, start=0):
-    policies = [learner.policy(explore=True) for learner in learners.values()]
-
-    def policy(td):
-        for module in policies:
-            td = module(td)
-        return td
-
+    policy = TensorDictSequential(*[learner.policy(explore=True) for learner in learners.values()])
     collector = make_collector(
         env=env, policy=policy, frames_per_batch=frames, total_frames=frames * iterations
     )
@@ -71,12 +66,23 @@ def q_outputs(learners, td):
     return out
 
 
-@pytest.mark.parametrize("env_name", ["corridor", "formation", "battle"])
-@pytest.mark.parametrize("name", sorted(ALGOS))
-def test_algo_trains_and_resumes_exactly(name, env_name, make_corridor):
+STATEFUL = {"recurrent": True, "sequence_length": 2, "burn_in": 1}
+
+
+@pytest.mark.parametrize(
+    "env_name,name,options",
+    [
+        *[(env, name, {}) for env in ("corridor", "formation", "battle") for name in sorted(ALGOS)],
+        # the GRU whose state lasts the episode, sequence replay: shared and per-agent nets
+        ("formation", "ddqn", STATEFUL),
+        ("formation", "mapf_dqn", STATEFUL),
+        ("battle", "dueling_ddqn", STATEFUL),
+    ],
+)
+def test_algo_trains_and_resumes_exactly(name, env_name, options, make_corridor):
     make_env = tiny_envs(make_corridor)[env_name]
     env = make_env()
-    config = tiny_config(name)
+    config = dataclasses.replace(tiny_config(name), **options)
     if not config.supports_env(env):
         pytest.skip(f"{name} does not support the {env_name} env")
     learners = build(config, env, seed=0)
@@ -154,3 +160,42 @@ def test_ddqn_beats_random_on_the_corridor(make_corridor):
     floor = greedy_return(random_learner, random_env, 10)
     # the best return is +10 minus a few step costs; random commits rarely
     assert learned > 9.0 and learned > floor + 3.0
+
+
+def test_stateful_learner_replays_the_state_the_collector_carried(make_corridor):
+    """Through a collector the GRU state travels with the env (primer, ``is_init``): a stored
+    sequence that starts an episode starts from zeros, a later one from the carried state."""
+    env = tiny_envs(make_corridor)["formation"]()
+    config = dataclasses.replace(tiny_config("mapf_dqn"), **STATEFUL)
+    learners = build(config, env, seed=0)
+    run_iterations(learners, env, iterations=1)
+    stored = learners["team0"].buffer[:]
+    starts = stored["is_init"][:, 0]
+    assert bool(starts.any()) and bool((~starts).any())
+    assert not stored["rnn_state"][starts].any()
+    assert stored["rnn_state"][~starts].abs().sum(-1).gt(0).all()
+    assert learners["team0"].agent_samples_per_update == 8 * 3 * (2 - 1)
+
+
+@pytest.mark.parametrize(
+    "options,match",
+    [
+        ({"sequence_length": 2}, "positive with recurrent=true"),
+        ({"recurrent": True, "sequence_length": -1}, "sequence_length must be 0"),
+        ({"recurrent": True, "sequence_length": 2, "burn_in": 2}, r"burn_in must be in \[0, "),
+    ],
+)
+def test_sequence_options_are_checked(options, match, make_corridor):
+    env = tiny_envs(make_corridor)["formation"]()
+    config = dataclasses.replace(tiny_config("ddqn"), **options)
+    with pytest.raises(ValueError, match=match):
+        config.build(env=env, group="team0")
+
+
+def test_a_sequence_memory_needs_whole_sequences_per_batch(make_corridor):
+    env = tiny_envs(make_corridor)["formation"]()
+    config = dataclasses.replace(tiny_config("ddqn"), recurrent=True, sequence_length=4)
+    learner = config.build(env=env, group="team0")
+    learner.check_batch(8)
+    with pytest.raises(ValueError, match="sequence_length=4 must divide the collector's 6 steps"):
+        learner.check_batch(6)

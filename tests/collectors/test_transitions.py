@@ -3,6 +3,7 @@
 import pytest
 import torch
 from phalanx.collectors import (
+    agent_sequences,
     agent_transitions,
     history_transform,
     make_collector,
@@ -54,6 +55,60 @@ def test_agent_transitions_drop_inactive_rows_and_end_on_commit():
     assert rows["next", "terminated"].squeeze(-1).tolist() == [False, True, False, True]
     assert rows["next", "done"].squeeze(-1).tolist() == [False, True, False, True]
     assert rows["next", "reward"].shape == (4, 1)
+
+
+def sequence_batch():
+    """2 sub-envs, 4 steps, 3 agents; agent 2 of sub-env 0 commits during step 1 and agent 2 of
+    sub-env 1 is committed throughout; sub-env 1 starts an episode at step 2; the policy's
+    state is ``100 * b + 10 * t + i``."""
+    batches = []
+    for env in range(2):
+        committed = torch.zeros(4, 3, dtype=torch.bool)
+        next_committed = torch.zeros(4, 3, dtype=torch.bool)
+        if env == 0:
+            committed[2:, 2], next_committed[1:, 2] = True, True
+        else:
+            committed[:, 2], next_committed[:, 2] = True, True
+        current = group_entries("committed", committed)
+        current.set("action", torch.arange(12).reshape(4, 3) + 100 * env)
+        state = 100 * env + 10 * torch.arange(4).view(4, 1) + torch.arange(3).view(1, 3)
+        current.set("rnn_state", state.float().unsqueeze(-1).expand(4, 3, 2).clone())
+        following = group_entries("committed", next_committed, reward=torch.ones(4, 3, 1))
+        is_init = torch.tensor([True, False, env == 1, False]).view(4, 1)
+        batches.append(
+            TensorDict(
+                {"team0": current, "is_init": is_init, "next": {"team0": following}},
+                batch_size=[4],
+            )
+        )
+    return torch.stack(batches)
+
+
+def test_agent_sequences_cut_each_agents_steps_and_keep_the_start_state():
+    sequences = agent_sequences(sequence_batch(), "team0", length=2)
+    # (sub-env, agent, window): 2 x 3 x 2 = 12, less sub-env 0 agent 2's second window (it is
+    # committed there) and sub-env 1 agent 2's two (committed throughout)
+    assert sequences.batch_size == (9,)
+    assert sequences["observation"].shape == (9, 2, 1, 3, 3)
+    assert sequences["action"][:4].tolist() == [[0, 3], [6, 9], [1, 4], [7, 10]]
+    assert sequences["agent_index"].tolist() == [0, 0, 1, 1, 2, 0, 0, 1, 1]
+    # the state the policy had before each sequence's first step
+    assert sequences["rnn_state"][:, 0].tolist() == [0, 20, 1, 21, 2, 100, 120, 101, 121]
+    # sub-env 0 agent 2: active at step 0, commits during step 1 (terminal there)
+    assert sequences["mask"][4].tolist() == [True, True]
+    assert sequences["next", "terminated"][4].squeeze(-1).tolist() == [False, True]
+    # sub-env 1 starts an episode at step 2: its second windows start with is_init
+    assert sequences["is_init"][[0, 1, 5, 6]].tolist() == [
+        [True, False],
+        [False, False],
+        [True, False],
+        [True, False],
+    ]
+
+
+def test_agent_sequences_need_whole_sequences():
+    with pytest.raises(ValueError, match="must divide the batch's 4 steps"):
+        agent_sequences(sequence_batch(), "team0", length=3)
 
 
 def test_team_transitions_keep_steps_with_a_mask():
