@@ -17,12 +17,12 @@ the body to the head. :class:`StatefulMultiAgentQNet` holds a team's networks as
 - training (a replayed sequence ``[*B, L]`` of one agent's steps, see
   :func:`phalanx.collectors.agent_sequences`): reads the steps' ``observation``,
   ``features`` and ``is_init`` and the state stored at the sequence's start,
-  ``rnn_state`` (``[*B, L, H]``, its first step read), and unrolls the GRU over the ``L`` steps; the first ``burn_in``
-  steps only warm the state (no gradient). For the bootstrap target it is called on the
-  ``next`` entries, which :func:`with_context` gives the sequence itself as context: the state
-  after step ``t`` then takes one more GRU step on step ``t``'s next observation, so every
-  step's target, the last one's and a truncated episode's included, reads its true next
-  observation.
+  ``rnn_state`` (``[*B, L, H]``, its first step read), and unrolls the GRU over the ``L``
+  steps; the first ``burn_in`` steps only warm the state (no gradient). For the bootstrap
+  target it is called on the ``next`` entries, which :func:`with_context` gives the sequence
+  itself as context: the state after step ``t`` then takes one more GRU step on step ``t``'s
+  next observation, so every step's target, the last one's and a truncated episode's
+  included, reads its true next observation.
 
 So torchrl's :class:`~torchrl.objectives.DQNLoss` (double target, Huber loss, prioritized
 weights, per-step mask) trains it unchanged, and MAPF-DQN's averaged target

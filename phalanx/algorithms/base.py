@@ -174,7 +174,8 @@ class GroupLearner(abc.ABC):
 
     def check_batch(self, steps: int) -> None:
         """Raise one clear ``ValueError`` where collector batches of ``steps`` steps per sub-env
-        cannot be stored (a sequence memory needs whole sequences)."""
+        cannot be stored (a sequence memory needs whole sequences); any batch, by default."""
+        return None
 
     @abc.abstractmethod
     def clear_memory(self) -> None:
