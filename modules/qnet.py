@@ -69,7 +69,12 @@ class GRUCell(nn.Module):
         self.hidden_gates = nn.Linear(hidden, 3 * hidden)
 
     def forward(self, inputs: torch.Tensor, state: torch.Tensor) -> torch.Tensor:
-        reset_in, update_in, new_in = self.input_gates(inputs).chunk(3, -1)
+        return self.step(self.input_gates(inputs), state)
+
+    def step(self, input_gates: torch.Tensor, state: torch.Tensor) -> torch.Tensor:
+        """:meth:`forward` from the inputs' gate pre-activations ``input_gates(inputs)``
+        (computed for a whole sequence at once)."""
+        reset_in, update_in, new_in = input_gates.chunk(3, -1)
         reset_h, update_h, new_h = self.hidden_gates(state).chunk(3, -1)
         reset = torch.sigmoid(reset_in + reset_h)
         update = torch.sigmoid(update_in + update_h)

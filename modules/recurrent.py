@@ -131,12 +131,12 @@ class StatefulQNet(nn.Module):
         steps = view.shape[-4]
         flat = view.reshape(-1, *view.shape[-3:])
         encoded = self.trunk(flat).reshape(*view.shape[:-3], -1)
-        inputs = torch.cat([encoded, features], -1)
-        keep = (~is_init.bool()).unsqueeze(-1).to(inputs.dtype)
+        gates = self.gru.input_gates(torch.cat([encoded, features], -1))
+        keep = (~is_init.bool()).unsqueeze(-1).to(gates.dtype)
         states = []
         for step in range(steps):
             with torch.set_grad_enabled(torch.is_grad_enabled() and step >= burn_in):
-                state = self.gru(inputs[..., step, :], state * keep[..., step, :])
+                state = self.gru.step(gates[..., step, :], state * keep[..., step, :])
             if step + 1 == burn_in:
                 state = state.detach()
             states.append(state)

@@ -299,7 +299,9 @@ class SequenceQLearner(QLearner):
 
     @torch.no_grad()
     def _q_mean(self, sample: TensorDictBase) -> float:
-        """Mean Q of the taken actions on the trained steps of some sequences."""
+        """Mean Q of the taken actions on the trained steps of the first sequence (of each
+        agent): a sequence costs an unroll."""
+        sample = sample[:1]
         q_values = self._value_module()(sample.clone(False)).get("action_value")
         chosen = q_values.gather(-1, sample.get("action").unsqueeze(-1)).squeeze(-1)
         return float(chosen[sample.get("mask")].mean())
