@@ -212,6 +212,7 @@ class SequenceQLearner(QLearner):
 
     def __init__(self, *, config: DQNConfig, **kwargs) -> None:
         self.length, self.burn_in = config.sequence_length, config.burn_in
+        self.delay_value = config.learner_class.delay_value  # dqn_no_target: no target net
         super().__init__(config=config, **kwargs)
 
     def _value_module(self) -> StatefulQModule:

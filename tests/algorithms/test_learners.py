@@ -76,6 +76,7 @@ STATEFUL = {"recurrent": True, "sequence_length": 2, "burn_in": 1}
         # the GRU whose state lasts the episode, sequence replay: shared and per-agent nets
         ("formation", "ddqn", STATEFUL),
         ("formation", "mapf_dqn", STATEFUL),
+        ("formation", "dqn_no_target", STATEFUL),
         ("battle", "dueling_ddqn", STATEFUL),
     ],
 )
