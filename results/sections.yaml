@@ -44,6 +44,24 @@ sections:
     settings: [env.height, env.width, env.n_landmarks, env.view_radius, env.max_steps,
                env.team_reward, env.approach_reward, env.success_threshold, train.total_frames]
 
+  - title: "Pattern formation: learned memory for MAPF-DQN, no assist"
+    folders: ["fair_none/mapf_dqn", fair_none_memory, fair_none_gru]
+    text: >-
+      The headline `mapf_dqn` of the first table (two-frame views, feed-forward networks) next
+      to two ways of letting the network itself remember the episode, with no rule choosing
+      moves (`assist=none`), at the same frame budget and replay ratio: `env.memory=true` adds
+      two coarse egocentric planes of what the agent has seen; `algo.recurrent=true` with
+      `algo.sequence_length=10` gives each agent's network a GRU of 128 units whose state lasts
+      the episode (single-frame views, `env.history=false`), replayed as sequences of 10 steps
+      from the stored state, the first 2 only warming it, 4 sequences per agent and update (32
+      trained agent transitions, as the feed-forward net's 32). Neither beats the feed-forward
+      net at this budget.
+    algos: [mapf_dqn]
+    fields: [coverage, success_rate, return]
+    tags: [x, o, house, dolphin, mandala]
+    settings: [env.height, env.width, env.n_landmarks, env.view_radius, env.max_steps,
+               env.team_reward, env.approach_reward, train.total_frames]
+
   - title: "Pattern formation: zero-shot coverage of thin and thick shapes"
     folders: [main_job, main_job_explore, main_job_unreachable, main_job_up64, ddqn_search,
               ddqn_reachable, ddqn_reachable_60]
