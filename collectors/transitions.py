@@ -27,6 +27,25 @@ def _agent_end(next_group: TensorDictBase, key: str, next_active: torch.Tensor) 
     return (ended | ~next_active).unsqueeze(-1)
 
 
+def _step_entries(current: TensorDictBase, following: TensorDictBase) -> dict:
+    """A step's stored entries of one group, ``[*, n]``: what the agents saw and did, and
+    ``next``'s observation, reward and per-agent ends; plus ``mask`` (active at t)."""
+    mask, next_active = active_agents(current), active_agents(following)
+    return {
+        "observation": current.get("observation"),
+        "features": current.get("features"),
+        "action": current.get("action"),
+        "mask": mask,
+        "next": {
+            "observation": following.get("observation"),
+            "features": following.get("features"),
+            "reward": following.get("reward"),
+            "done": _agent_end(following, "done", next_active),
+            "terminated": _agent_end(following, "terminated", next_active),
+        },
+    }
+
+
 def team_transitions(batch: TensorDictBase, group: str) -> TensorDict:
     """Team transitions ``[M]`` (joint/CTDT mode) from a collector batch.
 
@@ -38,30 +57,14 @@ def team_transitions(batch: TensorDictBase, group: str) -> TensorDict:
     agent of the group is active are dropped.
     """
     flat = batch.reshape(-1)
-    current, following = flat.get(group), flat.get(("next", group))
-    mask, next_active = active_agents(current), active_agents(following)
+    entries = _step_entries(flat.get(group), flat.get(("next", group)))
+    following = entries.pop("next")
     out = TensorDict(
-        {
-            group: {
-                "observation": current.get("observation"),
-                "features": current.get("features"),
-                "action": current.get("action"),
-                "mask": mask,
-            },
-            "next": {
-                group: {
-                    "observation": following.get("observation"),
-                    "features": following.get("features"),
-                    "reward": following.get("reward"),
-                    "done": _agent_end(following, "done", next_active),
-                    "terminated": _agent_end(following, "terminated", next_active),
-                }
-            },
-        },
+        {group: entries, "next": {group: following}},
         batch_size=flat.batch_size,
         device=flat.device,
     )
-    return out[mask.any(-1)]
+    return out[entries["mask"].any(-1)]
 
 
 def agent_transitions(batch: TensorDictBase, group: str) -> TensorDict:
@@ -104,32 +107,16 @@ def agent_sequences(
         raise ValueError(
             f"sequence length must divide the batch's {steps} steps per sub-env, got {length}."
         )
-    current, following = batch.get(group), batch.get(("next", group))
-    mask, next_active = active_agents(current), active_agents(following)
+    current = batch.get(group)
+    entries = _step_entries(current, batch.get(("next", group)))
+    mask = entries["mask"]
     n_agents = mask.shape[-1]
     is_init = batch.get("is_init", None)
     if is_init is None:
         is_init = torch.zeros(batch.shape, dtype=torch.bool, device=batch.device)
         is_init[:, 0] = True
-    is_init = is_init.reshape(batch.shape).bool().unsqueeze(-1).expand_as(mask)
-    steps_td = TensorDict(
-        {
-            "observation": current.get("observation"),
-            "features": current.get("features"),
-            "action": current.get("action"),
-            "is_init": is_init,
-            "mask": mask,
-            "next": {
-                "observation": following.get("observation"),
-                "features": following.get("features"),
-                "reward": following.get("reward"),
-                "done": _agent_end(following, "done", next_active),
-                "terminated": _agent_end(following, "terminated", next_active),
-            },
-        },
-        batch_size=mask.shape,
-        device=batch.device,
-    )
+    entries["is_init"] = is_init.reshape(batch.shape).bool().unsqueeze(-1).expand_as(mask)
+    steps_td = TensorDict(entries, batch_size=mask.shape, device=batch.device)
     # [B, T, n] -> [B, n, T] -> [B, n, T / length, length] -> [M, length]
     per_agent = steps_td.transpose(1, 2).contiguous()
     windows = steps // length

@@ -89,6 +89,23 @@ def make_head(*, in_features: int, n_actions: int, n_slots: int = 1, dueling: bo
     return nn.Linear(in_features, n_slots * n_actions)
 
 
+def make_trunk(
+    trunk: str, *, in_channels: int, view_size: int, channels: Sequence[int]
+) -> tuple[nn.Module, int]:
+    """The trunk over ``(*, C, S, S)`` views and its output width: ``"mlp"`` flattens the
+    view, ``"cnn"`` runs 3x3 convolutions (stride 1, padding 1) of ``channels`` first. A 1x1
+    view (a vector observation) gets the ``"mlp"`` trunk either way (see :class:`QNet`)."""
+    if trunk not in TRUNKS:
+        raise ValueError(f"trunk must be one of {TRUNKS}, got {trunk!r}.")
+    if trunk == "mlp" or view_size == 1:
+        return nn.Flatten(-3), in_channels * view_size * view_size
+    layers, last = [], in_channels
+    for width in channels:
+        layers += [nn.Conv2d(last, width, 3, stride=1, padding=1), nn.ReLU()]
+        last = width
+    return nn.Sequential(*layers, nn.Flatten(-3)), last * view_size * view_size
+
+
 class QNet(nn.Module):
     """One network: a trunk over the view planes, the features joined, an MLP body, a head.
 
@@ -132,8 +149,6 @@ class QNet(nn.Module):
         device: torch.device | str | None = None,
     ) -> None:
         super().__init__()
-        if trunk not in TRUNKS:
-            raise ValueError(f"trunk must be one of {TRUNKS}, got {trunk!r}.")
         if not hidden_sizes:
             raise ValueError("hidden_sizes must name at least one layer, got an empty list.")
         if frames < 1 or in_channels % frames:
@@ -142,19 +157,10 @@ class QNet(nn.Module):
             )
         self.view_shape = (in_channels, view_size, view_size)
         self.frames = frames
-        if view_size == 1:
-            trunk = "mlp"
         frame_channels = in_channels // frames if recurrent else in_channels
-        if trunk == "cnn":
-            layers, last = [], frame_channels
-            for width in channels:
-                layers += [nn.Conv2d(last, width, 3, stride=1, padding=1), nn.ReLU()]
-                last = width
-            self.trunk = nn.Sequential(*layers, nn.Flatten(-3))
-            trunk_out = last * view_size * view_size
-        else:
-            self.trunk = nn.Flatten(-3)
-            trunk_out = frame_channels * view_size * view_size
+        self.trunk, trunk_out = make_trunk(
+            trunk, in_channels=frame_channels, view_size=view_size, channels=channels
+        )
         self.recurrent = GRUCell(trunk_out, hidden_sizes[0]) if recurrent else None
         if recurrent:
             trunk_out, hidden_sizes = hidden_sizes[0], hidden_sizes[1:]

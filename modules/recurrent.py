@@ -34,7 +34,7 @@ from __future__ import annotations
 from collections.abc import Sequence
 
 import torch
-from phalanx.modules.qnet import TRUNKS, GRUCell, MultiAgentQNet, as_planes, make_head
+from phalanx.modules.qnet import GRUCell, MultiAgentQNet, as_planes, make_head, make_trunk
 from tensordict import TensorDictBase
 from tensordict.nn import TensorDictModuleBase
 from torch import nn
@@ -91,22 +91,13 @@ class StatefulQNet(nn.Module):
         device: torch.device | str | None = None,
     ) -> None:
         super().__init__()
-        if trunk not in TRUNKS:
-            raise ValueError(f"trunk must be one of {TRUNKS}, got {trunk!r}.")
         if not hidden_sizes:
             raise ValueError("hidden_sizes must name at least the GRU's width, got none.")
         if n_slots != 1:
             raise ValueError(f"a stateful network writes one agent's Q-values, got {n_slots}.")
-        if trunk == "cnn" and view_size > 1:
-            layers, last = [], in_channels
-            for width in channels:
-                layers += [nn.Conv2d(last, width, 3, stride=1, padding=1), nn.ReLU()]
-                last = width
-            self.trunk = nn.Sequential(*layers, nn.Flatten(-3))
-            trunk_out = last * view_size * view_size
-        else:
-            self.trunk = nn.Flatten(-3)
-            trunk_out = in_channels * view_size * view_size
+        self.trunk, trunk_out = make_trunk(
+            trunk, in_channels=in_channels, view_size=view_size, channels=channels
+        )
         self.hidden = int(hidden_sizes[0])
         self.gru = GRUCell(trunk_out + n_features, self.hidden)
         body, last = [], self.hidden

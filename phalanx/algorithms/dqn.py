@@ -20,7 +20,7 @@ from typing import Any, ClassVar
 
 import torch
 from tensordict import TensorDictBase
-from tensordict.nn import TensorDictSequential
+from tensordict.nn import TensorDictModuleBase, TensorDictSequential
 from torchrl.envs import EnvBase
 from torchrl.modules import QValueModule
 from torchrl.objectives import DQNLoss, HardUpdate
@@ -76,14 +76,18 @@ class QLearner(Algorithm):
         self.per_agent = not net.share_params
         super().__init__(config=config, env=env, group=group, seed=seed, device=device)
 
+    def _value_module(self) -> TensorDictModuleBase | None:
+        """The module writing the group's Q-values (``None``: the net on the group's views)."""
+        return None
+
     def _make_actors(self, env: EnvBase):
-        explore = make_q_actor(net=self.net, env=env, group=self.group, epsilon=self.epsilon(0))
+        common = {"net": self.net, "env": env, "group": self.group}
+        explore = make_q_actor(**common, epsilon=self.epsilon(0), value_module=self._value_module())
         greedy = make_q_actor(
-            net=self.net,
-            env=env,
-            group=self.group,
+            **common,
             epsilon=self.eval_epsilon or None,
             always_explore=True,
+            value_module=self._value_module(),
         )
         return explore, greedy
 
@@ -219,24 +223,6 @@ class SequenceQLearner(QLearner):
         if not hasattr(self, "_core"):
             self._core = StatefulQModule(self.net, group=self.group, burn_in=self.burn_in)
         return self._core
-
-    def _make_actors(self, env: EnvBase):
-        explore = make_q_actor(
-            net=self.net,
-            env=env,
-            group=self.group,
-            epsilon=self.epsilon(0),
-            value_module=self._value_module(),
-        )
-        greedy = make_q_actor(
-            net=self.net,
-            env=env,
-            group=self.group,
-            epsilon=self.eval_epsilon or None,
-            always_explore=True,
-            value_module=self._value_module(),
-        )
-        return explore, greedy
 
     def _make_loss(self, env: EnvBase) -> DQNLoss:
         value_network = TensorDictSequential(
