@@ -898,7 +898,9 @@ def section_rows(runs: list[RunRecord], section: dict[str, Any]) -> tuple[list[R
         varying = varying_keys(pair_runs)
         keys += [key for key in varying if key not in keys]
         for run in pair_runs:
-            values = tuple((key, run.config.get(key)) for key in varying)
+            # repr: a value may be a list of mappings (an opponent_schedule), which no tuple
+            # of it could hash
+            values = tuple((key, repr(run.config.get(key))) for key in varying)
             groups.setdefault((env, algo, values), []).append(run)
     rows = []
     for (env, algo, _), group in groups.items():

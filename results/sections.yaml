@@ -85,10 +85,29 @@ sections:
     settings: [env.height, env.width, env.n_landmarks, env.view_radius, env.approach_reward,
                algo.lr, algo.target_update_interval, train.total_frames]
 
-  - title: "Battle: the quick preset against the bots and a DQN team"
+  - title: "Battle: the quick preset against the bots"
+    folders: [battle_320k, battle_320k_a]
+    text: >-
+      Red `dueling_ddqn` teams trained with the battle quick preset: 320,000 frames of a
+      curriculum (`opponent_schedule`: self-play, the scripted bot in half the sub-envs from
+      80,000 frames, the scripted and the random bot in three quarters from 200,000), seeds
+      0-4, evaluated by `python bench/battle_table.py <runs> --opponents random scripted
+      --episodes 50`. The second row brings the random bot in at 280,000 frames instead. Win
+      rate is the share of episodes red wins (at the step limit, the side with more living
+      agents wins); alive ratio is red's living agents over blue's at the episode end. The
+      seeds that fall short against the random bot play to the step limit (`steps` in
+      `bench_battle_table.json`): they wait for an opponent that does not come.
+    algos: [dueling_ddqn]
+    fields: [win_rate, alive_ratio]
+    tags: [vs_random, vs_scripted]
+    tag_fields: [win_rate]
+    settings: [env.n_per_team, env.height, env.width, env.view_radius, env.max_steps]
+
+  - title: "Battle: the earlier 160,000-frame preset against the bots and a DQN team"
     folders: battle
     text: >-
-      Red teams trained with the battle quick preset's curriculum (`opponent_schedule`:
+      Red teams trained with the battle quick preset as it was before, 160,000 frames with the
+      random bot from 140,000 (`opponent_schedule`:
       self-play, then the scripted bot in part of the sub-envs, then the scripted and the
       random bot), evaluated by `python bench/battle_table.py <runs> --opponents random
       scripted dqn`: against the random bot, the scripted bot, and the `dqn` run of the same
@@ -105,11 +124,11 @@ sections:
   - title: "Battle: the scripted bot in the curriculum from 40,000 frames"
     folders: battle_early
     text: >-
-      The first battle table's `dueling_ddqn` with one change to the curriculum: the scripted
+      The 160,000-frame table's `dueling_ddqn` with one change to the curriculum: the scripted
       bot enters the training mix at 40,000 frames instead of 80,000 (the random bot still at
       120,000 for a quarter of the sub-envs), so the team meets it for three quarters of its
       budget instead of half. Evaluated like the first table, 50 episodes per opponent. It
-      does not make the seeds agree: compare the vs_scripted column with the first table's.
+      does not make the seeds agree: compare the vs_scripted column with the 160,000-frame table's.
       The weak seeds play long episodes against the scripted bot (their `steps` in
       `bench_battle_table.json`): they do not close in.
     algos: [dueling_ddqn]

@@ -41,7 +41,9 @@ sections:
           n_agents: null
           n_landmarks: null
           max_steps: 200
-  # 12 against 12; self-play, then the scripted bot in some sub-envs, then bots and random.
+  # 12 against 12; self-play, then the scripted bot in half the sub-envs, then both bots in
+  # three quarters. At 160k frames (random from 140k) seeds won 0.16-0.88 against the scripted
+  # bot; at 320k with the random bot from 200k, 0.68-0.90 (results/battle_320k).
   - when: {env: battle}
     values:
       env:
@@ -51,11 +53,11 @@ sections:
         view_radius: 3
         max_steps: 200
       train:
-        total_frames: 160000
+        total_frames: 320000
       opponent_schedule:
         - from_frames: 80000
           opponent: self+scripted
-        - from_frames: 140000
+        - from_frames: 200000
           opponent: self+scripted+random
           opponent_mix: 0.75
       eval:

@@ -19,6 +19,7 @@ from phalanx.report import (
     plot_distributions,
     report,
     results_page,
+    section_rows,
     step_band,
     step_curves,
     visit_maps,
@@ -473,3 +474,17 @@ def test_the_marl_eval_export_loads_in_marl_evals_own_pipeline(tmp_path: Path) -
     final, _ = utils.create_matrices_for_rliable(processed, "formation", [])
     assert final["mean_coverage"]["mapf_dqn"].shape == (2, 2)  # runs, tasks (with the shape)
     assert final["mean_coverage"]["random"][:, 1].mean() == pytest.approx(0.1525)
+
+
+def test_a_setting_whose_value_is_a_list_of_mappings_makes_its_own_row(tmp_path: Path) -> None:
+    """An ``opponent_schedule`` (a list of mappings) varies between two settings: two rows."""
+    _fake_sweep(tmp_path, {("mapf_dqn", 3): [0.5, 0.7, 0.9, 0.3]})
+    for job in range(4):
+        config = tmp_path / str(job) / "config.yaml"
+        start = 200 if job < 2 else 280
+        schedule = f"opponent_schedule:\n- from_frames: {start}\n  opponent: self+scripted\n"
+        config.write_text(config.read_text() + schedule)
+    rows, keys = section_rows(find_runs(tmp_path), {"fields": ["coverage"]})
+    assert keys == ["opponent_schedule"]
+    assert [row.n for row in rows] == [2, 2]
+    assert sorted(row.cells["coverage"][0] for row in rows) == pytest.approx([0.6, 0.6])

@@ -1,0 +1,8 @@
+- env=battle
+- algo=dueling_ddqn
+- experiment=quick
+- seed=4
+- threads=1
+- train.progress=false
+- train.total_frames=320000
+- opponent_schedule=[{from_frames:80000,opponent:self+scripted},{from_frames:200000,opponent:self+scripted+random,opponent_mix:0.75}]
