@@ -2,14 +2,16 @@
 
     OMP_NUM_THREADS=1 python bench/learner_throughput.py --algo mapf_dqn --agents 50
     OMP_NUM_THREADS=1 python bench/learner_throughput.py --agents 30 --batch 32 --history \
-        --variant gru128:recurrent=true,sequence_length=10,burn_in=2,hidden_sizes=[128,256],batch=4
+        --variant gru128:recurrent=true,sequence_length=10,burn_in=2,\
+    hidden_sizes=[128,256],batch=4,history=false     # (one argument, no spaces)
 
 FormationEnv 24x24, view radius 3 (7x7 views), the algo's network (MLP 2x256 by default), 4
 sub-envs, episodes of ``--steps`` steps, one episode per sub-env and collector batch.
 Measures: collection (env + policy, agent steps/s), ``extend`` (agent transitions/s into the
 replay memory) and ``update`` (optimizer steps/s; agent transitions trained per second: what
 an update draws, ``agent_samples_per_update``, per second). Each ``--variant NAME:KEY=VALUE,..``
-(algo config fields, ``batch`` for the minibatch; values read as YAML) is measured in the same
+(algo config fields, ``batch`` for the minibatch, ``history`` for the views; values read as
+YAML) is measured in the same
 run after the base config, one JSON line each, so their ratios share the machine's load.
 """
 
@@ -56,10 +58,10 @@ def measure(args, name: str, options: dict) -> dict:
         max_steps=args.steps,
         seed=0,
     )
-    if args.history:
-        env = TransformedEnv(env, history_transform(groups=["team0"]))
     options = dict(options)
-    batch = options.pop("batch", args.batch)
+    batch, history = options.pop("batch", args.batch), options.pop("history", args.history)
+    if history:
+        env = TransformedEnv(env, history_transform(groups=["team0"]))
     config = dataclasses.replace(ALGOS[args.algo](learning_starts=1), **options)
     config.buffer = dataclasses.replace(config.buffer, capacity=100_000, batch_size=batch)
     learner = config.build(env=env, group="team0", seed=0)
