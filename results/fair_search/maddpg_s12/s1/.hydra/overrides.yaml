@@ -1,0 +1,7 @@
+- env=formation
+- algo=maddpg
+- experiment=quick
+- assist=search
+- seed=1
+- threads=1
+- train.progress=false

@@ -1,0 +1,7 @@
+- env=formation
+- algo=maddpg
+- experiment=quick
+- assist=search
+- seed=2
+- threads=1
+- train.progress=false
