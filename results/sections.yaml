@@ -55,10 +55,10 @@ sections:
       the episode (single-frame views, `env.history=false`), replayed as sequences of 10 steps
       from the stored state, the first 2 only warming it, 4 sequences per agent and update (32
       trained agent transitions, as the feed-forward net's 32). Neither beats the feed-forward
-      net at this budget.
+      net at this budget; the GRU does worse on the 150x150 X.
     algos: [mapf_dqn]
     fields: [coverage, success_rate, return]
-    tags: [x, o, house, dolphin, mandala]
+    tags: [x, o, house, dolphin, mandala, x150]
     settings: [env.height, env.width, env.n_landmarks, env.view_radius, env.max_steps,
                env.team_reward, env.approach_reward, train.total_frames]
 
