@@ -106,6 +106,16 @@ def make_trunk(
     return nn.Sequential(*layers, nn.Flatten(-3)), last * view_size * view_size
 
 
+def make_body(in_features: int, widths: Sequence[int]) -> tuple[nn.Sequential, int]:
+    """Linear + ReLU layers of ``widths`` after ``in_features`` inputs, and their output width
+    (``in_features`` when ``widths`` is empty)."""
+    layers, last = [], in_features
+    for width in widths:
+        layers += [nn.Linear(last, width), nn.ReLU()]
+        last = width
+    return nn.Sequential(*layers), last
+
+
 class QNet(nn.Module):
     """One network: a trunk over the view planes, the features joined, an MLP body, a head.
 
@@ -164,11 +174,7 @@ class QNet(nn.Module):
         self.recurrent = GRUCell(trunk_out, hidden_sizes[0]) if recurrent else None
         if recurrent:
             trunk_out, hidden_sizes = hidden_sizes[0], hidden_sizes[1:]
-        body, last = [], trunk_out + n_features
-        for width in hidden_sizes:
-            body += [nn.Linear(last, width), nn.ReLU()]
-            last = width
-        self.body = nn.Sequential(*body)
+        self.body, last = make_body(trunk_out + n_features, hidden_sizes)
         self.head = make_head(
             in_features=last, n_actions=n_actions, n_slots=n_slots, dueling=dueling
         )

@@ -34,7 +34,14 @@ from __future__ import annotations
 from collections.abc import Sequence
 
 import torch
-from phalanx.modules.qnet import GRUCell, MultiAgentQNet, as_planes, make_head, make_trunk
+from phalanx.modules.qnet import (
+    GRUCell,
+    MultiAgentQNet,
+    as_planes,
+    make_body,
+    make_head,
+    make_trunk,
+)
 from tensordict import TensorDictBase
 from tensordict.nn import TensorDictModuleBase
 from torch import nn
@@ -100,11 +107,7 @@ class StatefulQNet(nn.Module):
         )
         self.hidden = int(hidden_sizes[0])
         self.gru = GRUCell(trunk_out + n_features, self.hidden)
-        body, last = [], self.hidden
-        for width in hidden_sizes[1:]:
-            body += [nn.Linear(last, width), nn.ReLU()]
-            last = width
-        self.body = nn.Sequential(*body)
+        self.body, last = make_body(self.hidden, hidden_sizes[1:])
         self.head = make_head(in_features=last, n_actions=n_actions, dueling=dueling)
         if device is not None:
             self.to(device)

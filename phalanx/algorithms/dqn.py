@@ -214,15 +214,16 @@ class SequenceQLearner(QLearner):
     #: R2D2's weight of a sequence's largest |delta| in its priority (the rest: the mean).
     PRIORITY_MAX_WEIGHT = 0.9
 
-    def __init__(self, *, config: DQNConfig, **kwargs) -> None:
+    def __init__(
+        self, *, config: DQNConfig, net: StatefulMultiAgentQNet, group: str, **kwargs
+    ) -> None:
         self.length, self.burn_in = config.sequence_length, config.burn_in
         self.delay_value = config.learner_class.delay_value  # dqn_no_target: no target net
-        super().__init__(config=config, **kwargs)
+        self.core = StatefulQModule(net, group=group, burn_in=config.burn_in)
+        super().__init__(config=config, net=net, group=group, **kwargs)
 
     def _value_module(self) -> StatefulQModule:
-        if not hasattr(self, "_core"):
-            self._core = StatefulQModule(self.net, group=self.group, burn_in=self.burn_in)
-        return self._core
+        return self.core
 
     def _make_loss(self, env: EnvBase) -> DQNLoss:
         value_network = TensorDictSequential(
