@@ -9,8 +9,11 @@ best mean; ties: the first in the space's order).
     python bench/tune.py --algos ddqn --seeds 0 --set train.total_frames=20000 --out /tmp/tune
 
 Each run is kept under ``--out`` (``<algo>/<candidate>_s<seed>``), so ``phalanx archive`` can
-keep a tuning for RESULTS.md; a learner whose space holds another number of candidates than
-the others' stops the tuning before it starts (the same budget for every learner).
+keep a tuning for RESULTS.md. Run again with the same ``--out``, a tuning that was stopped goes
+on: a finished run is read from its ``summary.json``, an interrupted one resumes from its
+checkpoint, and only the missing ones are trained. A learner whose space holds another number
+of candidates than the others' stops the tuning before it starts (the same budget for every
+learner).
 """
 
 from __future__ import annotations
@@ -25,9 +28,10 @@ from pathlib import Path
 import torch
 import yaml
 
+from phalanx.checkpoint import CHECKPOINT
 from phalanx.config import compose
 from phalanx.report import mean_std
-from phalanx.train import train
+from phalanx.train import resume, train
 
 #: the tuning spaces, one per learner: key -> candidate values.
 SPACES = Path(__file__).with_name("tuning.yaml")
@@ -47,8 +51,22 @@ def label(candidate: dict[str, object]) -> str:
 
 
 def validation_score(algo: str, candidate: dict, seed: int, extra: list[str], root: Path) -> float:
-    """Final validation coverage (or return, for envs without coverage) of one run."""
-    overrides = [
+    """Final validation coverage (or return, for envs without coverage) of one run: read from a
+    finished run in its folder, continued from an interrupted one's checkpoint, or trained."""
+    run_dir = root / algo / f"{label(candidate)}_s{seed}"
+    if (run_dir / "summary.json").exists():
+        summary = json.loads((run_dir / "summary.json").read_text())
+    elif (run_dir / CHECKPOINT).exists():
+        summary = resume(run_dir)
+    else:
+        summary = train(compose(run_overrides(algo, candidate, seed, extra)), run_dir)
+    fields = summary["eval"]
+    return float(fields["coverage"] if "coverage" in fields else fields["return"])
+
+
+def run_overrides(algo: str, candidate: dict, seed: int, extra: list[str]) -> list[str]:
+    """The overrides of one tuning run: validation evaluations only, no test shape."""
+    return [
         f"algo={algo}",
         f"seed={seed}",
         "train.progress=false",
@@ -58,9 +76,6 @@ def validation_score(algo: str, candidate: dict, seed: int, extra: list[str], ro
         *extra,
         *(f"{key}={value}" for key, value in candidate.items()),
     ]
-    summary = train(compose(overrides), root / algo / f"{label(candidate)}_s{seed}")
-    fields = summary["eval"]
-    return float(fields["coverage"] if "coverage" in fields else fields["return"])
 
 
 def summarize(values: list[float]) -> dict:

@@ -38,3 +38,23 @@ def test_tuning_scores_candidates_on_validation_episodes_and_keeps_the_best(
             assert not list(run.glob("eval_*.json"))  # no test shape was played
     with pytest.raises(ValueError, match="differ in size"):
         tune.tune(["ddqn", "mapf_dqn"], [0], extra, tmp_path, {**spaces, "ddqn": {"algo.lr": [1]}})
+
+
+def test_a_stopped_tuning_goes_on_from_the_runs_it_kept(tmp_path: Path, tiny, monkeypatch) -> None:
+    extra = [item for item in tiny["formation"] if not item.startswith("algo=")]
+    spaces = {"ddqn": {"algo.lr": [0.0001, 0.001]}}
+    first = tune.tune(["ddqn"], [0], extra, tmp_path, spaces)
+    # one run lost its summary, as if killed after its last checkpoint: it resumes from the
+    # checkpoint, the other is read back, and nothing is trained from scratch
+    (tmp_path / "ddqn" / "lr=0.001_s0" / "summary.json").unlink()
+    real_resume, resumed = tune.resume, []
+
+    def resume(run_dir):
+        resumed.append(run_dir.name)
+        return real_resume(run_dir)
+
+    monkeypatch.setattr(tune, "train", lambda *args: pytest.fail("trained a kept run again"))
+    monkeypatch.setattr(tune, "resume", resume)
+    again = tune.tune(["ddqn"], [0], extra, tmp_path, spaces)
+    assert resumed == ["lr=0.001_s0"]
+    assert again == first
