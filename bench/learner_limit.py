@@ -8,6 +8,10 @@ sizes and grids (prints one JSON line per setting).
 
 ``agent_samples_per_s`` counts agent transitions through optimizer steps per second;
 ``us_per_agent_sample`` is its inverse; ``of_limit`` is Phalanx's rate over the bare loop's.
+``gflop_per_update`` is the arithmetic of one Phalanx optimizer step (torch's flop counter:
+matrix products and convolutions, forward and backward), ``gflops`` the rate it runs at, and
+``peak_gflops`` what one large square matrix product reaches on the same threads in the same
+run: ``of_peak`` says how much faster the CPU could do the same arithmetic at best.
 The networks and minibatch sizes are the quick preset's (``experiment=quick`` with the
 setting's grid and landmark count, one agent per landmark).
 """
@@ -21,6 +25,8 @@ import time
 import torch
 import torch.nn.functional as F
 from omegaconf import OmegaConf
+from torch.utils._python_dispatch import TorchDispatchMode
+from torch.utils.flop_counter import flop_registry
 
 from phalanx.config import compose
 
@@ -52,6 +58,42 @@ def phalanx_rate(learner, steps: int) -> float:
     for _ in range(steps):
         learner._optimizer_step()
     return steps * learner.agent_samples_per_update / (time.perf_counter() - start)
+
+
+class FlopCount(TorchDispatchMode):
+    """Adds up the operations of every matrix product and convolution dispatched inside it
+    (torch's own per-operator formulas; ``FlopCounterMode`` itself cannot follow the
+    tensordict modules)."""
+
+    def __init__(self) -> None:
+        super().__init__()
+        self.total = 0
+
+    def __torch_dispatch__(self, func, types, args=(), kwargs=None):
+        out = func(*args, **(kwargs or {}))
+        count = flop_registry.get(func._overloadpacket)
+        if count is not None:
+            self.total += count(*args, **(kwargs or {}), out_val=out)
+        return out
+
+
+def flops_per_update(learner) -> int:
+    """Floating-point operations of one Phalanx optimizer step (matrix products and
+    convolutions, forward and backward)."""
+    with FlopCount() as counter:
+        learner._optimizer_step()
+    return counter.total
+
+
+def peak_gflops(size: int = 1024, steps: int = 20) -> float:
+    """What one large square matrix product reaches: the practical arithmetic peak."""
+    a, b = torch.randn(size, size), torch.randn(size, size)
+    for _ in range(3):
+        a @ b
+    start = time.perf_counter()
+    for _ in range(steps):
+        a @ b
+    return steps * 2 * size**3 / (time.perf_counter() - start) / 1e9
 
 
 def bare_rate(learner, steps: int) -> float:
@@ -97,6 +139,8 @@ def main() -> None:
                 continue  # a pattern of that many landmarks does not fit the grid
             learner = build(args.algo, agents, grid)
             ours, bare = phalanx_rate(learner, args.steps), bare_rate(learner, args.steps)
+            flops, peak = flops_per_update(learner), peak_gflops()
+            gflops = flops * ours / learner.agent_samples_per_update / 1e9
             result = {
                 "algo": args.algo,
                 "grid": grid,
@@ -106,6 +150,10 @@ def main() -> None:
                 "bare_agent_samples_per_s": round(bare),
                 "of_limit": round(ours / bare, 3),
                 "us_per_agent_sample": round(1e6 / ours, 3),
+                "gflop_per_update": round(flops / 1e9, 4),
+                "gflops": round(gflops, 2),
+                "peak_gflops": round(peak, 2),
+                "of_peak": round(gflops / peak, 3),
                 "threads": torch.get_num_threads(),
             }
             print(json.dumps(result), flush=True)

@@ -17,6 +17,7 @@ from __future__ import annotations
 from collections.abc import Sequence
 
 import torch
+from phalanx.modules.linear import Linear
 from phalanx.modules.qnet import MultiAgentQNet, QNet, as_planes, make_head
 from torch import nn
 
@@ -103,7 +104,7 @@ class PooledTeamQNet(nn.Module):
             device=device,
         )
         self.head = nn.Sequential(
-            nn.Linear(2 * width, width),
+            Linear(2 * width, width),
             nn.ReLU(),
             make_head(in_features=width, n_actions=n_actions, dueling=dueling),
         )

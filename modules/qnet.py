@@ -23,6 +23,7 @@ from __future__ import annotations
 from collections.abc import Sequence
 
 import torch
+from phalanx.modules.linear import Linear
 from tensordict import TensorDictBase
 from torch import nn
 from torchrl.modules.models.multiagent import MultiAgentNetBase
@@ -47,8 +48,8 @@ class DuelingHead(nn.Module):
         super().__init__()
         self.n_actions = n_actions
         self.n_slots = n_slots
-        self.value = nn.Linear(in_features, n_slots)
-        self.advantage = nn.Linear(in_features, n_slots * n_actions)
+        self.value = Linear(in_features, n_slots)
+        self.advantage = Linear(in_features, n_slots * n_actions)
 
     def forward(self, hidden: torch.Tensor) -> torch.Tensor:
         value = self.value(hidden).unsqueeze(-1)
@@ -65,8 +66,8 @@ class GRUCell(nn.Module):
     def __init__(self, in_features: int, hidden: int) -> None:
         super().__init__()
         self.hidden = hidden
-        self.input_gates = nn.Linear(in_features, 3 * hidden)
-        self.hidden_gates = nn.Linear(hidden, 3 * hidden)
+        self.input_gates = Linear(in_features, 3 * hidden)
+        self.hidden_gates = Linear(hidden, 3 * hidden)
 
     def forward(self, inputs: torch.Tensor, state: torch.Tensor) -> torch.Tensor:
         return self.step(self.input_gates(inputs), state)
@@ -86,7 +87,7 @@ def make_head(*, in_features: int, n_actions: int, n_slots: int = 1, dueling: bo
     """The last layer: a linear layer or a :class:`DuelingHead`, ``n_slots * n_actions`` outputs."""
     if dueling:
         return DuelingHead(in_features=in_features, n_actions=n_actions, n_slots=n_slots)
-    return nn.Linear(in_features, n_slots * n_actions)
+    return Linear(in_features, n_slots * n_actions)
 
 
 def make_trunk(
@@ -111,7 +112,7 @@ def make_body(in_features: int, widths: Sequence[int]) -> tuple[nn.Sequential, i
     (``in_features`` when ``widths`` is empty)."""
     layers, last = [], in_features
     for width in widths:
-        layers += [nn.Linear(last, width), nn.ReLU()]
+        layers += [Linear(last, width), nn.ReLU()]
         last = width
     return nn.Sequential(*layers), last
 

@@ -146,7 +146,7 @@ def test_recurrent_learners_train_and_evaluate(tmp_path: Path, tiny: dict, algo:
     cfg = compose([*overrides, f"algo={algo}", *extra])
     run = setup(cfg, tmp_path / "setup")
     run.collector.shutdown()
-    assert run.learners["team0"].net.params["recurrent", "input_gates", "weight"].shape[-1] == 3 * 9
+    assert run.learners["team0"].net.params["recurrent", "input_gates", "kernel"].shape[-2] == 3 * 9
 
 
 def test_eval_env_changes_only_the_evaluation_env(tmp_path: Path, tiny: dict) -> None:

@@ -92,7 +92,7 @@ def test_averaged_target_is_the_mean_of_agent_params(corridor_env):
         learner._optimizer_step()
     refreshed = mean_of_agents().clone()
     assert (target.data == refreshed).all()
-    weight = target.data.get(("module", "0", "module", "params", "body", "0", "weight"))
+    weight = target.data.get(("module", "0", "module", "params", "body", "0", "kernel"))
     assert torch.equal(weight[0], weight[1])
     learner._optimizer_step()
     assert (target.data == refreshed).all()

@@ -66,7 +66,7 @@ def test_shared_net_is_the_same_function_for_every_agent():
 
 def test_per_agent_params_differ_and_are_vmapped():
     net = make_net(share_params=False)
-    weight = net.params["body", "0", "weight"]
+    weight = net.params["body", "0", "kernel"]
     assert weight.shape[0] == 3
     assert not torch.allclose(weight[0], weight[1])
     observation, features = inputs(2, 3)
@@ -207,7 +207,7 @@ def test_identical_init_starts_every_agent_from_the_same_weights():
     observation, features = inputs(2, 3)
     q_values = net(observation, features).sum()
     q_values.backward()
-    assert net.params["body", "0", "weight"].grad.shape[0] == 3
+    assert net.params["body", "0", "kernel"].grad.shape[0] == 3
 
 
 def test_extra_agents_can_use_the_mean_network():
@@ -239,9 +239,9 @@ def test_extra_agents_can_use_the_mean_network():
 def test_gru_cell_matches_torch_gru_cell():
     cell, reference = GRUCell(6, 4), torch.nn.GRUCell(6, 4)
     with torch.no_grad():
-        reference.weight_ih.copy_(cell.input_gates.weight)
+        reference.weight_ih.copy_(cell.input_gates.kernel.t())
         reference.bias_ih.copy_(cell.input_gates.bias)
-        reference.weight_hh.copy_(cell.hidden_gates.weight)
+        reference.weight_hh.copy_(cell.hidden_gates.kernel.t())
         reference.bias_hh.copy_(cell.hidden_gates.bias)
     inputs, state = torch.randn(5, 6), torch.randn(5, 4)
     torch.testing.assert_close(cell(inputs, state), reference(inputs, state))
@@ -286,7 +286,7 @@ def test_recurrent_net_reads_the_oldest_frame_and_trains_its_gru():
     assert not torch.allclose(net(observation, features), net(changed, features))
     net(observation, features).square().sum().backward()
     for name in ("input_gates", "hidden_gates"):
-        grad = net.params["recurrent", name, "weight"].grad
+        grad = net.params["recurrent", name, "kernel"].grad
         assert grad is not None and grad.abs().sum() > 0
 
 
