@@ -12,6 +12,8 @@ sizes and grids (prints one JSON line per setting).
 matrix products and convolutions, forward and backward), ``gflops`` the rate it runs at, and
 ``peak_gflops`` what one large square matrix product reaches on the same threads in the same
 run: ``of_peak`` says how much faster the CPU could do the same arithmetic at best.
+``replay_bytes_per_transition`` is what one stored agent transition takes in the replay
+memory, and ``replay_gb_at_1m`` the memory the thesis's 1,000,000 transitions would take.
 The networks and minibatch sizes are the quick preset's (``experiment=quick`` with the
 setting's grid and landmark count, one agent per landmark).
 """
@@ -85,6 +87,13 @@ def flops_per_update(learner) -> int:
     return counter.total
 
 
+def replay_bytes_per_transition(learner) -> float:
+    """Bytes one stored transition takes in the learner's replay memory (its storage is
+    allocated for the whole capacity on the first write)."""
+    storage = learner.buffer.storage
+    return storage._storage.bytes() / storage.max_size
+
+
 def peak_gflops(size: int = 1024, steps: int = 20) -> float:
     """What one large square matrix product reaches: the practical arithmetic peak."""
     a, b = torch.randn(size, size), torch.randn(size, size)
@@ -141,6 +150,7 @@ def main() -> None:
             ours, bare = phalanx_rate(learner, args.steps), bare_rate(learner, args.steps)
             flops, peak = flops_per_update(learner), peak_gflops()
             gflops = flops * ours / learner.agent_samples_per_update / 1e9
+            replay = replay_bytes_per_transition(learner)
             result = {
                 "algo": args.algo,
                 "grid": grid,
@@ -154,6 +164,8 @@ def main() -> None:
                 "gflops": round(gflops, 2),
                 "peak_gflops": round(peak, 2),
                 "of_peak": round(gflops / peak, 3),
+                "replay_bytes_per_transition": round(replay, 1),
+                "replay_gb_at_1m": round(replay * 1e6 / 1e9, 3),
                 "threads": torch.get_num_threads(),
             }
             print(json.dumps(result), flush=True)
