@@ -5,6 +5,7 @@ sizes and grids (prints one JSON line per setting).
 
     python bench/learner_limit.py                                   # mapf_dqn, 30..700 agents
     python bench/learner_limit.py --algo ddqn --agents 30 300 --grids 40 --steps 20
+    python bench/learner_limit.py --agents 30 -- algo.buffer.batch_size=64 algo.updates_per_batch=16
 
 ``agent_samples_per_s`` counts agent transitions through optimizer steps per second;
 ``us_per_agent_sample`` is its inverse; ``of_limit`` is Phalanx's rate over the bare loop's.
@@ -33,7 +34,7 @@ from torch.utils.flop_counter import flop_registry
 from phalanx.config import compose
 
 
-def build(algo: str, agents: int, grid: int):
+def build(algo: str, agents: int, grid: int, overrides: list[str] = ()):
     """The quick preset's learner for ``agents`` agents on a ``grid`` square, its memory filled
     by random play."""
     cfg = compose(
@@ -44,6 +45,7 @@ def build(algo: str, agents: int, grid: int):
             f"env.width={grid}",
             f"env.n_landmarks={agents}",
             "eval.zero_shot=[]",
+            *overrides,
         ]
     )
     env = OmegaConf.to_object(cfg.env).build(num_envs=2, device="cpu", seed=0)
@@ -140,13 +142,14 @@ def main() -> None:
     parser.add_argument("--grids", nargs="+", type=int, default=[40])
     parser.add_argument("--steps", type=int, default=20, help="timed optimizer steps")
     parser.add_argument("--threads", type=int, default=1)
+    parser.add_argument("overrides", nargs="*", help="Hydra overrides, e.g. a minibatch size")
     args = parser.parse_args()
     torch.set_num_threads(args.threads)
     for grid in args.grids:
         for agents in args.agents:
             if agents > grid * grid // 4:
                 continue  # a pattern of that many landmarks does not fit the grid
-            learner = build(args.algo, agents, grid)
+            learner = build(args.algo, agents, grid, args.overrides)
             ours, bare = phalanx_rate(learner, args.steps), bare_rate(learner, args.steps)
             flops, peak = flops_per_update(learner), peak_gflops()
             gflops = flops * ours / learner.agent_samples_per_update / 1e9
@@ -167,6 +170,7 @@ def main() -> None:
                 "replay_bytes_per_transition": round(replay, 1),
                 "replay_gb_at_1m": round(replay * 1e6 / 1e9, 3),
                 "threads": torch.get_num_threads(),
+                **({"overrides": args.overrides} if args.overrides else {}),
             }
             print(json.dumps(result), flush=True)
 
