@@ -269,7 +269,8 @@ def load_learner_state(learner, state: dict, *, group: str) -> None:
     except (RuntimeError, KeyError, ValueError, TypeError) as error:
         raise ValueError(
             f"the checkpoint's {group!r} learner does not fit this config "
-            f"({type(error).__name__}: its networks or memory were built with other sizes); "
+            f"({type(error).__name__}: its networks or memory were built with other sizes, or "
+            "by a Phalanx whose networks' parameters had other names or layouts); "
             "keep the run's own env and algo sizes (evaluate accepts other grids, shapes and "
             "team sizes, not other views)"
         ) from None
