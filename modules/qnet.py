@@ -326,12 +326,46 @@ class MultiAgentQNet(MultiAgentNetBase):
             with self.params.to_module(self._empty_net, preserve_module_state=False):
                 return self._empty_net(view, features)
         agent_dim = view.ndim - 4
+        if n_agents <= self.n_agents:
+            return self._per_agent(self._params_for(n_agents), view, features, agent_dim)
+        if self.extra_agents == "modulo":
+            return self._modulo(view, features, agent_dim)
+        first = self._per_agent(
+            self.params,
+            view.narrow(agent_dim, 0, self.n_agents),
+            features.narrow(agent_dim, 0, self.n_agents),
+            agent_dim,
+        )
+        mean = self.params.apply(lambda p: p.mean(0), batch_size=[])
+        with mean.to_module(self._empty_net, preserve_module_state=False):
+            rest = self._empty_net(
+                view.narrow(agent_dim, self.n_agents, n_agents - self.n_agents),
+                features.narrow(agent_dim, self.n_agents, n_agents - self.n_agents),
+            )
+        return torch.cat([first, rest], agent_dim)
+
+    def _per_agent(
+        self, params: TensorDictBase, view: torch.Tensor, features: torch.Tensor, agent_dim: int
+    ) -> torch.Tensor:
+        """Network ``i`` of ``params`` on the agents at index ``i`` of dim ``agent_dim``."""
         return self.vmap_func_module(
             self._empty_net,
             in_dims=(0, agent_dim, agent_dim),
             out_dims=(agent_dim,),
             randomness=self.vmap_randomness,
-        )(self._params_for(n_agents), view, features)
+        )(params, view, features)
+
+    def _modulo(self, view: torch.Tensor, features: torch.Tensor, agent_dim: int) -> torch.Tensor:
+        """More agents ``N`` than networks ``n``, agent ``i`` on network ``i mod n``: the team,
+        wrapped round to a multiple of ``n``, cut into chunks of ``n`` agents, each network
+        runs on its agent of every chunk at once (no per-agent copy of the parameters)."""
+        n_agents, n = view.shape[agent_dim], self.n_agents
+        chunks = -(-n_agents // n)
+        index = torch.arange(chunks * n, device=view.device) % n_agents
+        view = view.index_select(agent_dim, index).unflatten(agent_dim, (chunks, n))
+        features = features.index_select(agent_dim, index).unflatten(agent_dim, (chunks, n))
+        q_values = self._per_agent(self.params, view, features, agent_dim + 1)
+        return q_values.flatten(agent_dim, agent_dim + 1).narrow(agent_dim, 0, n_agents)
 
     def _params_for(self, n_agents: int) -> TensorDictBase:
         """Per-agent parameters ``[n_agents, ...]`` for a team of any size (see class doc)."""

@@ -30,6 +30,7 @@ Python use::
 
 from __future__ import annotations
 
+import copy
 import importlib.util
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -164,6 +165,33 @@ class OpponentPhase:
     (``self+scripted``, ``self+random``, ``self+scripted+random``)."""
 
 
+#: the env keys an ``env_schedule`` phase may set: the grid, the pattern, the team and the
+#: episode length (not what an agent sees: its views keep their shape).
+SCHEDULED_ENV_KEYS = (
+    "height",
+    "width",
+    "shape",
+    "n_agents",
+    "n_landmarks",
+    "max_steps",
+    "obstacle_density",
+)
+
+
+@dataclass
+class EnvPhase:
+    """One step of a curriculum of env sizes (``env_schedule``)."""
+
+    from_frames: int = MISSING
+    """From this many frames on (counted as ``train.total_frames``) the training env is..."""
+    env: dict[str, Any] = field(default_factory=dict)
+    """...``env`` with these keys changed (any of :data:`SCHEDULED_ENV_KEYS`), on top of the
+    earlier phases' changes."""
+    updates_per_batch: int | None = None
+    """``algo.updates_per_batch`` from then on (a larger team collects more agent transitions
+    per batch: more updates keep the replay ratio); ``None`` keeps the previous value."""
+
+
 #: keys of a section's ``when`` (each a name or a list of names; all given must match).
 WHEN_KEYS = ("env", "algo", "family")
 
@@ -213,6 +241,15 @@ class PhalanxConfig:
     self-play, then ``self+scripted``: ``[{from_frames: 80000, opponent: self+scripted}]``).
     At a switch the run checkpoints and continues as ``resume`` does, so one command gives
     the same run as stopping and resuming with the new opponent."""
+    env_schedule: list[EnvPhase] = field(default_factory=list)
+    """Formation envs: a curriculum of env sizes. ``env`` trains until the first phase's
+    ``from_frames``, then each phase's changes apply in turn (e.g. 40x40, then
+    ``[{from_frames: 400000, env: {height: 80, width: 80, n_landmarks: 200}}]``); the
+    networks keep the sizes they were built with for the first env (per-agent networks serve
+    a larger team as ``algo.extra_agents`` says), and the evaluations (and ``phalanx
+    evaluate``) play the last phase's env. At a switch the run checkpoints and continues as
+    ``resume`` does. Learners whose memory holds team transitions (``centralized``,
+    ``ctdt``, joint DQN, ``maddpg``) cannot change the team size."""
     threads: int | None = None
     """torch threads of this process; ``None`` = 1 inside a multirun (jobs may run side by side),
     else torch's default."""
@@ -546,6 +583,7 @@ def validate(cfg: DictConfig) -> None:
     _check_share("opponent_mix", cfg.opponent_mix)
     _check_opponent_env(cfg)
     _validate_schedule(cfg)
+    _validate_env_schedule(cfg)
     if cfg.eval.zero_shot and "shape" not in cfg.env:
         raise ValueError(
             f"eval.zero_shot={list(cfg.eval.zero_shot)} needs an env with shapes (env=formation)."
@@ -614,6 +652,47 @@ def _validate_schedule(cfg: DictConfig) -> None:
         previous = phase.from_frames
 
 
+def _validate_env_schedule(cfg: DictConfig) -> None:
+    from phalanx.envs.configs import ENVS
+
+    if cfg.env_schedule and ENVS[schema_name(cfg.env, ENVS)].task != "formation":
+        raise ValueError("env_schedule is for formation envs; this env has no size curriculum.")
+    previous = 0
+    for index, phase in enumerate(cfg.env_schedule):
+        name = f"env_schedule[{index}]"
+        if phase.from_frames <= previous or phase.from_frames >= cfg.train.total_frames:
+            raise ValueError(
+                f"{name}.from_frames must be above the previous phase's ({previous}) and below "
+                f"train.total_frames={cfg.train.total_frames}, got {phase.from_frames}."
+            )
+        unknown = sorted(set(phase.env) - set(SCHEDULED_ENV_KEYS))
+        if unknown:
+            raise ValueError(
+                f"{name}.env cannot set {', '.join(unknown)}; a phase sets any of "
+                f"{', '.join(SCHEDULED_ENV_KEYS)}."
+            )
+        if phase.updates_per_batch is not None and phase.updates_per_batch < 1:
+            raise ValueError(
+                f"{name}.updates_per_batch must be positive or null, got {phase.updates_per_batch}."
+            )
+        previous = phase.from_frames
+
+
+def phase_config(cfg: DictConfig, frames: int | None) -> DictConfig:
+    """``cfg`` as it trains after ``frames`` frames: the changes of every ``env_schedule``
+    phase reached applied to ``env`` and ``algo.updates_per_batch`` (``None``: every phase,
+    the env the run ends on). ``cfg`` itself when there is no schedule."""
+    reached = [phase for phase in cfg.env_schedule if frames is None or frames >= phase.from_frames]
+    if not reached:
+        return cfg
+    phased = copy.deepcopy(cfg)
+    phased.env = OmegaConf.merge(cfg.env, *(phase.env for phase in reached))
+    for phase in reached:
+        if phase.updates_per_batch is not None:
+            phased.algo.updates_per_batch = phase.updates_per_batch
+    return phased
+
+
 def training_opponent(cfg: DictConfig, frames: int) -> tuple[str, float]:
     """``(opponent, opponent_mix)`` of the training opponent after ``frames`` frames."""
     opponent, mix = cfg.opponent, cfg.opponent_mix
@@ -624,8 +703,10 @@ def training_opponent(cfg: DictConfig, frames: int) -> tuple[str, float]:
 
 
 def next_switch(cfg: DictConfig, frames: int) -> int | None:
-    """Frames of the next ``opponent_schedule`` phase after ``frames``, ``None`` when none."""
-    later = [phase.from_frames for phase in cfg.opponent_schedule if phase.from_frames > frames]
+    """Frames of the next ``opponent_schedule`` or ``env_schedule`` phase after ``frames``,
+    ``None`` when none."""
+    phases = [*cfg.opponent_schedule, *cfg.env_schedule]
+    later = [phase.from_frames for phase in phases if phase.from_frames > frames]
     return min(later) if later else None
 
 

@@ -300,8 +300,10 @@ def build_teams(
     algo_name: str,
     device: torch.device,
     frames: int = 0,
+    source_env: EnvBase | None = None,
 ) -> Teams:
-    """The teams of a run after ``frames`` frames (the opponent of that curriculum phase)."""
+    """The teams of a run after ``frames`` frames (the opponent of that curriculum phase);
+    the learners' networks sized for ``source_env`` (default ``env``)."""
     opponent, opponent_mix = training_opponent(cfg, frames)
     learners = build_learners(
         env,
@@ -310,6 +312,7 @@ def build_teams(
         opponent=opponent,
         device=device,
         seed=cfg.seed,
+        source_env=source_env,
         opponent_mix=opponent_mix,
     )
     frozen = frozen_groups(env, opponent)

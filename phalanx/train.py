@@ -68,6 +68,7 @@ from phalanx.config import (
     eval_num_envs,
     load,
     next_switch,
+    phase_config,
     read_sources,
     schema_name,
     to_saved,
@@ -183,11 +184,20 @@ def setup(
     run_dir = Path(run_dir) if run_dir is not None else default_run_dir(env_name, algo_name)
     if checkpoint is None:
         refuse_overwrite(run_dir, cfg.train.overwrite)
-    env_cfg, env, eval_env = build_envs(cfg, device)
     done_frames = checkpoint["frames"] if checkpoint is not None else 0
+    env_cfg, env, eval_env = build_envs(cfg, device, done_frames)
+    first = first_env(cfg, env, device)
     teams = build_teams(
-        cfg, env=env, eval_env=eval_env, algo_name=algo_name, device=device, frames=done_frames
+        phase_config(cfg, done_frames),
+        env=env,
+        eval_env=eval_env,
+        algo_name=algo_name,
+        device=device,
+        frames=done_frames,
+        source_env=first,
     )
+    if checkpoint is None:
+        check_team_sizes(cfg, teams.learners, first)
     frames_per_batch = (
         cfg.collector.frames_per_batch or cfg.collector.num_envs * env_cfg.episode_limit
     )
@@ -289,13 +299,17 @@ def prepare(cfg: DictConfig) -> tuple[str, str, torch.device]:
     return schema_name(cfg.env, ENVS), schema_name(cfg.algo, ALGOS), device
 
 
-def build_envs(cfg: DictConfig, device: torch.device) -> tuple[Any, EnvBase, EnvBase]:
+def build_envs(
+    cfg: DictConfig, device: torch.device, frames: int = 0
+) -> tuple[Any, EnvBase, EnvBase]:
     """The env config, the training env (``collector.num_envs`` sub-envs) and the evaluation
     env (``eval.env`` changes applied; an external env's copies in this process even with
-    ``env.parallel``, so it renders), seeded from ``seed``."""
-    env_cfg = OmegaConf.to_object(cfg.env)
+    ``env.parallel``, so it renders), seeded from ``seed``. With an ``env_schedule`` the
+    training env is the one of the phase reached after ``frames`` frames and the evaluation
+    env the last phase's."""
+    env_cfg = OmegaConf.to_object(phase_config(cfg, frames).env)
     env = env_cfg.build(num_envs=cfg.collector.num_envs, device=device, seed=cfg.seed)
-    eval_cfg = eval_env_config(cfg)
+    eval_cfg = eval_env_config(phase_config(cfg, None))
     if getattr(eval_cfg, "parallel", False):
         # worker processes speed up collection; the evaluation renders its GIF from its copies
         eval_cfg = dataclasses.replace(eval_cfg, parallel=False)
@@ -303,6 +317,32 @@ def build_envs(cfg: DictConfig, device: torch.device) -> tuple[Any, EnvBase, Env
         num_envs=eval_num_envs(cfg), device=device, seed=cfg.seed + cfg.eval.seed_offset
     )
     return env_cfg, env, eval_env
+
+
+def first_env(cfg: DictConfig, env: EnvBase, device: torch.device) -> EnvBase:
+    """The env the learners are built on: the first ``env_schedule`` phase's (``env`` itself
+    without a schedule), so their networks keep one size through the curriculum."""
+    if not cfg.env_schedule:
+        return env
+    return OmegaConf.to_object(cfg.env).build(num_envs=1, device=device, seed=cfg.seed)
+
+
+def check_team_sizes(cfg: DictConfig, learners: dict, first: EnvBase) -> None:
+    """Refuse, before training starts, an ``env_schedule`` phase that changes the team size
+    of a learner whose memory holds whole-team transitions of one size."""
+    fixed = [group for group, learner in learners.items() if getattr(learner, "team_memory", 0)]
+    sizes = {group: len(first.group_map[group]) for group in fixed}
+    for index, phase in enumerate(cfg.env_schedule if fixed else []):
+        phased = OmegaConf.to_object(phase_config(cfg, phase.from_frames).env)
+        built = phased.build(num_envs=1, device=first.device, seed=cfg.seed)
+        changed = {group: len(built.group_map[group]) for group in fixed}
+        if changed != sizes:
+            raise ValueError(
+                f"env_schedule[{index}] changes the team size ({sizes} -> {changed}), and the "
+                f"memory of algo={schema_name(cfg.algo, ALGOS)} holds whole-team transitions of "
+                "one size; keep the team (env.n_agents) or use a learner of agent transitions "
+                "(the DQN family's shared or per-agent networks, mapf_dqn)."
+            )
 
 
 def _restore(run: Run, checkpoint: dict, logger) -> None:
@@ -538,7 +578,7 @@ def evaluate_policy(
     ``record_frames``).
     """
     cfg = run.cfg
-    limit = eval_env_config(cfg).episode_limit
+    limit = eval_env_config(phase_config(cfg, None)).episode_limit
     seed = cfg.seed + cfg.eval.seed_offset
     run.eval_env.set_seed(seed)
     with seeded_evaluation(run.eval_learners, seed, run.eval_env.device):

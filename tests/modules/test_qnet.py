@@ -210,6 +210,19 @@ def test_identical_init_starts_every_agent_from_the_same_weights():
     assert net.params["body", "0", "kernel"].grad.shape[0] == 3
 
 
+@pytest.mark.parametrize("team", [7, 9])  # not a multiple of the 3 networks, and one
+def test_extra_agents_use_network_i_mod_n(team):
+    net = make_net(n_agents=3, share_params=False)
+    observation, features = inputs(2, team)
+    q_values = net(observation, features)
+    assert q_values.shape == (2, team, ACTIONS)
+    single = net.get_stateful_net()
+    for agent in range(team):
+        with net.params.data[agent % 3].to_module(single):
+            expected = single(observation[:, agent].float(), features[:, agent])
+        torch.testing.assert_close(q_values[:, agent], expected)
+
+
 def test_extra_agents_can_use_the_mean_network():
     net = make_net(n_agents=3, share_params=False)
     net.extra_agents = "mean"
