@@ -13,6 +13,12 @@ env:
   n_landmarks: 2
   view_radius: 2
   max_steps: 20
+  # the quick preset's formation reward: the team term and the approach shaping (with the
+  # thesis's reward alone, +10 per commit and -0.05 per step, and a discount of 0.99, the DQN
+  # variants without Double DQN ended at random's coverage: "stay" off a landmark and a step
+  # off it were within noise of the best action)
+  team_reward: 10.0
+  approach_reward: 2.0
 collector:
   num_envs: 8
   frames_per_batch: null
@@ -25,11 +31,14 @@ eval:
   final_episodes: 64
   gif: false
 sections:
-  # Small memories and frequent targets, epsilon over half the budget, every learner alike.
+  # Small memories and frequent targets, epsilon over half the budget, every learner alike;
+  # the discount of the thesis's chapter 5 (0.9) for every learner, as mapf_dqn, centralized
+  # and maddpg have it by default.
   - when: {family: dqn}
     values:
       algo:
         lr: 0.001
+        gamma: 0.9
         learning_starts: 500
         updates_per_batch: 8
         target_update_interval: 200
@@ -46,6 +55,7 @@ sections:
     values:
       algo:
         actor_lr: 0.001
+        gamma: 0.9
         share_actor_params: true
         critic: pooled
         critic_trunk: mlp

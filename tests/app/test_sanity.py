@@ -28,8 +28,8 @@ SMOKE = [
     "threads=1",
     "device=cpu",
 ]
-#: coverage above random's that every learner reaches here (they reach 0.23-0.55 above it).
-MARGIN = 0.15
+#: coverage above random's that every learner reaches here (they reach 0.34-0.73 above it).
+MARGIN = 0.2
 
 
 def smoke_coverage(algo: str, run_dir) -> float:

@@ -1,0 +1,10 @@
+- env=formation
+- experiment=sanity
+- algo=dqn
+- seed=0
+- threads=1
+- train.progress=false
+- eval.final_episodes=64
+- env.approach_reward=2
+- env.team_reward=10
+- algo.gamma=0.9

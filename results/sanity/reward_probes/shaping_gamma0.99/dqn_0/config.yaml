@@ -1,0 +1,104 @@
+env_name: formation
+algo_name: dqn
+env:
+  height: 6  # experiment/sanity.yaml
+  width: 6  # experiment/sanity.yaml
+  n_agents: null
+  n_landmarks: 2  # experiment/sanity.yaml
+  shape: random
+  n_teams: 1
+  view_radius: 2  # experiment/sanity.yaml
+  max_steps: 20  # experiment/sanity.yaml
+  obstacle_density: 0.0
+  layout: null
+  team_reward: 10.0  # command line
+  approach_reward: 2.0  # command line
+  success_threshold: 0.85
+  history: false
+  history_frames: 2
+  memory: false
+algo:
+  mode: shared
+  trunk: mlp
+  hidden_sizes:
+  - 256
+  - 256
+  channels:
+  - 32
+  - 32
+  double_dqn: false
+  dueling: false
+  recurrent: false
+  sequence_length: 0
+  burn_in: 0
+  lr: 0.001  # experiment/sanity.yaml [family=dqn]
+  gamma: 0.99
+  target_update_interval: 200  # experiment/sanity.yaml [family=dqn]
+  updates_per_batch: 8  # experiment/sanity.yaml [family=dqn]
+  learning_starts: 500  # experiment/sanity.yaml [family=dqn]
+  max_grad_norm: 10.0
+  buffer:
+    kind: uniform
+    capacity: 20000  # experiment/sanity.yaml [family=dqn]
+    batch_size: 64  # experiment/sanity.yaml [family=dqn]
+    alpha: 0.6
+    beta: 0.4
+    beta_frames: 24000  # experiment/sanity.yaml [family=dqn]
+    eps: 1.0e-06
+    storage: auto
+  exploration:
+    kind: linear  # experiment/sanity.yaml [family=dqn]
+    anneal_frames: 12000  # experiment/sanity.yaml [family=dqn]
+    fractions:
+    - 0.0
+    - 0.1
+    - 0.3
+    - 0.6
+    - 1.0
+    values:  # experiment/sanity.yaml [family=dqn]
+    - 1.0
+    - 0.05
+    eval_epsilon: 0.0
+collector:
+  num_envs: 8
+  frames_per_batch: null
+  num_workers: 1
+  backend: local
+  ray_address: null
+train:
+  total_frames: 24000  # experiment/sanity.yaml
+  checkpoint_every: 50  # experiment/sanity.yaml
+  stop_after_iterations: null
+  clear_memory_each_episode: false
+  final_replay: true
+  progress: false  # command line
+  overwrite: false
+eval:
+  every: 25  # experiment/sanity.yaml
+  episodes: 32  # experiment/sanity.yaml
+  final_episodes: 64  # command line
+  num_envs: null
+  gif: false  # experiment/sanity.yaml
+  gif_fps: 8
+  seed_offset: 10000
+  opponent: null
+  env: {}
+  zero_shot: []
+  zero_shot_env: {}
+  zero_shot_episodes: 4
+logger:
+  backend: csv
+  project: phalanx
+  run_name: null
+  group: null
+  uri: null
+seed: 0
+device: auto
+resume: null
+opponent: self
+opponent_mix: 0.5
+opponent_schedule: []
+threads: 1  # command line
+assist: none
+preset: sanity  # experiment/sanity.yaml
+sections: []

@@ -1,0 +1,9 @@
+- env=formation
+- experiment=sanity
+- algo=dqn
+- seed=2
+- threads=1
+- train.progress=false
+- eval.final_episodes=64
+- env.approach_reward=2
+- env.team_reward=10
