@@ -369,17 +369,20 @@ def joint_policy(
     """One module running every group's policy in turn (each writes ``(group, "action")``).
 
     Groups in ``greedy`` act without exploration even when ``explore`` is True (frozen
-    opponents). ``assist`` wraps every group's policy in that hand-written rule for ``env``
-    (the env it acts on: :func:`phalanx.modules.assist.make_assist`).
+    opponents). Without exploration and with ``env`` (evaluations) each learner plays its
+    ``eval_policy`` for ``env`` (CTDT: the decentralized test phase). ``assist`` wraps every
+    group's policy in that hand-written rule for ``env`` (the env it acts on:
+    :func:`phalanx.modules.assist.make_assist`).
     """
+
+    def policy(group: str, learner) -> TensorDictModuleBase:
+        if explore or env is None or not hasattr(learner, "eval_policy"):
+            return learner.policy(explore=explore and group not in greedy)
+        return learner.eval_policy(env)
+
     return TensorDictSequential(
         *[
-            make_assist(
-                learner.policy(explore=explore and group not in greedy),
-                kind=assist,
-                env=env,
-                group=group,
-            )
+            make_assist(policy(group, learner), kind=assist, env=env, group=group)
             for group, learner in learners.items()
         ]
     )

@@ -164,6 +164,11 @@ class GroupLearner(abc.ABC):
     def policy(self, explore: bool) -> TensorDictModuleBase:
         """A module reading the group's observation and writing ``(group, "action")``."""
 
+    def eval_policy(self, env: EnvBase) -> TensorDictModuleBase:
+        """The policy that evaluations play on ``env``: the greedy one (CTDT: its decentralized
+        test phase)."""
+        return self.policy(explore=False)
+
     @abc.abstractmethod
     def extend(self, batch: TensorDictBase) -> None:
         """Store a collector batch (``[B, T]`` with ``next``) in the replay memory."""

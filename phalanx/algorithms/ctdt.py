@@ -13,6 +13,7 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 from typing import ClassVar
 
+import torch
 from tensordict.nn import TensorDictSequential
 from torchrl.envs import EnvBase
 
@@ -53,6 +54,26 @@ def decentralized_actor(
     return make_q_actor(net=student, env=env, group=learner.group)
 
 
+class CTDTLearner(TeamQLearner):
+    """The joint learner of CTDT; every evaluation plays its decentralized test phase
+    (:func:`decentralized_actor`, fine-tuned anew on the memory), not the joint network. The
+    fine-tuning draws its minibatches with the memory's generator, which is restored after, so
+    evaluating does not change the training run."""
+
+    def eval_policy(self, env: EnvBase) -> TensorDictSequential:
+        if len(self.buffer) == 0 and self.config.finetune_steps > 0:
+            raise ValueError(
+                "ctdt's decentralized test phase fine-tunes each agent's head on the team's "
+                "replay memory, and this one is empty (a run saved with "
+                "train.final_replay=false); evaluate a run saved with its memory."
+            )
+        state = self.generator.get_state()
+        try:
+            return self.config.test_phase(self, env=env)
+        finally:
+            self.generator.set_state(state)
+
+
 @register
 @dataclass
 class CTDTConfig(DQNConfig):
@@ -69,6 +90,14 @@ class CTDTConfig(DQNConfig):
     """Adam learning rate of the decentralized head fine-tuning (section 4.4.2)."""
     finetune_steps: int = 200
     """Adam steps of that fine-tuning, on minibatches of the team memory."""
+
+    def build(
+        self, *, env: EnvBase, group: str, device: torch.device | str = "cpu", seed: int = 0
+    ) -> CTDTLearner:
+        """The joint learner of ``group``, evaluated through :meth:`test_phase`."""
+        self._check()
+        net = self.make_net(env, group, device, seed)
+        return CTDTLearner(config=self, env=env, group=group, net=net, seed=seed, device=device)
 
     def test_phase(self, learner: TeamQLearner, *, env: EnvBase) -> TensorDictSequential:
         """The decentralized policy of section 4.4.2 for ``env`` (any team size):
