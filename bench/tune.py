@@ -59,7 +59,9 @@ def validation_score(algo: str, candidate: dict, seed: int, extra: list[str], ro
     elif (run_dir / CHECKPOINT).exists():
         summary = resume(run_dir)
     else:
-        summary = train(compose(run_overrides(algo, candidate, seed, extra)), run_dir)
+        overrides = run_overrides(algo, candidate, seed, extra)
+        summary = train(compose(overrides), run_dir)
+        record_overrides(run_dir, overrides)
     fields = summary["eval"]
     return float(fields["coverage"] if "coverage" in fields else fields["return"])
 
@@ -76,6 +78,13 @@ def run_overrides(algo: str, candidate: dict, seed: int, extra: list[str]) -> li
         *extra,
         *(f"{key}={value}" for key, value in candidate.items()),
     ]
+
+
+def record_overrides(run_dir: Path, overrides: list[str]) -> None:
+    """Write the run's overrides where ``phalanx train`` (Hydra) keeps them,
+    ``.hydra/overrides.yaml``, so ``phalanx report`` prints the commands."""
+    (run_dir / ".hydra").mkdir(exist_ok=True)
+    (run_dir / ".hydra" / "overrides.yaml").write_text(yaml.safe_dump(overrides))
 
 
 def summarize(values: list[float]) -> dict:

@@ -44,6 +44,27 @@ sections:
     settings: [env.height, env.width, env.n_landmarks, env.view_radius, env.max_steps,
                env.team_reward, env.approach_reward, env.success_threshold, train.total_frames]
 
+  - title: "Pattern formation: equal tuning, no assist"
+    folders: [tune_none]
+    text: >-
+      `bench/tune.py` on the headline track (`assist=none`): every learner the same search of
+      2 x 2 candidates (`bench/tuning.yaml`: the learning rate and the target's pace; for
+      `maddpg` the actors' rate and the soft target's step), 3 seeds each, the formation quick
+      preset's budget, scored on validation episodes (unseen random patterns of the training
+      distribution with evaluation seeds of their own, `seed + 20000`), never on the test
+      shapes, which these runs do not play. The coverage column is that validation score; the
+      search selects each learner's best mean (`python bench/tune.py --algos mapf_dqn maddpg
+      --set env=formation experiment=quick assist=none threads=1`; its output per learner in
+      `results/tune_none/bench_tune_<algo>.json`): for `mapf_dqn` the four candidates lie
+      within 0.016 of each other, for `maddpg` the faster actor and target win by 0.08 over
+      the next. The comparison tables above still use the presets' values (`maddpg`: actor
+      rate 0.0001, soft target 0.01, not a candidate); `centralized` has not been searched
+      yet.
+    algos: [mapf_dqn, maddpg]
+    fields: [coverage]
+    settings: [env.height, env.width, env.n_landmarks, env.view_radius, env.max_steps,
+               env.team_reward, env.approach_reward, train.total_frames, eval.seed_offset]
+
   - title: "Pattern formation: learned memory for MAPF-DQN, no assist"
     folders: ["fair_none/mapf_dqn", fair_none_memory, fair_none_gru]
     text: >-

@@ -36,6 +36,8 @@ def test_tuning_scores_candidates_on_validation_episodes_and_keeps_the_best(
             config = (run / "config.yaml").read_text()
             assert f"seed_offset: {tune.VALIDATION_OFFSET}" in config
             assert not list(run.glob("eval_*.json"))  # no test shape was played
+            recorded = (run / ".hydra" / "overrides.yaml").read_text()
+            assert f"eval.seed_offset={tune.VALIDATION_OFFSET}" in recorded
     with pytest.raises(ValueError, match="differ in size"):
         tune.tune(["ddqn", "mapf_dqn"], [0], extra, tmp_path, {**spaces, "ddqn": {"algo.lr": [1]}})
 
