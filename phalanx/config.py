@@ -688,7 +688,8 @@ def phase_config(cfg: DictConfig, frames: int | None) -> DictConfig:
     phased = copy.deepcopy(cfg)
     phased.env = OmegaConf.merge(cfg.env, *(phase.env for phase in reached))
     for phase in reached:
-        if phase.updates_per_batch is not None:
+        # the bots (random, greedy) have no updates to schedule
+        if phase.updates_per_batch is not None and "updates_per_batch" in phased.algo:
             phased.algo.updates_per_batch = phase.updates_per_batch
     return phased
 
@@ -715,6 +716,12 @@ def eval_num_envs(cfg: DictConfig) -> int:
     return cfg.eval.num_envs or min(cfg.eval.episodes, 32)
 
 
+def eval_env_node(cfg: DictConfig) -> DictConfig:
+    """The evaluation env's config node: the env the run ends on (the last ``env_schedule``
+    phase's, else ``env``) with the ``eval.env`` changes applied."""
+    return OmegaConf.merge(phase_config(cfg, None).env, cfg.eval.env)
+
+
 def eval_env_config(cfg: DictConfig):
-    """The env config of the evaluation env: ``env`` with ``eval.env`` changes applied."""
-    return OmegaConf.to_object(OmegaConf.merge(cfg.env, cfg.eval.env))
+    """The env config of the evaluation env (:func:`eval_env_node` as its dataclass)."""
+    return OmegaConf.to_object(eval_env_node(cfg))

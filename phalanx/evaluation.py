@@ -74,7 +74,7 @@ from torchrl.envs.utils import step_mdp
 
 from phalanx.algorithms import group_dims
 from phalanx.checkpoint import checkpoint_path, load_checkpoint
-from phalanx.config import eval_num_envs, load, phase_config, validate
+from phalanx.config import eval_env_node, eval_num_envs, load, validate
 from phalanx.runtime import resolve_device, seed_everything
 from phalanx.teams import (
     SELF_PLAY,
@@ -346,8 +346,9 @@ def evaluation_config(
     The starting env is the run's evaluation env (``env`` with the ``eval.env`` changes);
     ``env.*`` overrides apply on top of it."""
     cfg = load(Path(run_dir) / "config.yaml")
-    cfg.env = OmegaConf.merge(phase_config(cfg, None).env, cfg.eval.env)
+    cfg.env = eval_env_node(cfg)
     cfg.eval.env = {}
+    cfg.env_schedule = []  # the evaluation plays the one env the run ended on
     opponent = cfg.eval.opponent or cfg.opponent
     options: dict[str, Any] = {"episodes": cfg.eval.final_episodes, "opponent": opponent}
     options.update(gif=False, tag=None, heatmap=False)

@@ -186,7 +186,7 @@ def setup(
         refuse_overwrite(run_dir, cfg.train.overwrite)
     done_frames = checkpoint["frames"] if checkpoint is not None else 0
     env_cfg, env, eval_env = build_envs(cfg, device, done_frames)
-    first = first_env(cfg, env, device)
+    first = first_env(cfg, env, device, done_frames)
     teams = build_teams(
         phase_config(cfg, done_frames),
         env=env,
@@ -309,7 +309,7 @@ def build_envs(
     env the last phase's."""
     env_cfg = OmegaConf.to_object(phase_config(cfg, frames).env)
     env = env_cfg.build(num_envs=cfg.collector.num_envs, device=device, seed=cfg.seed)
-    eval_cfg = eval_env_config(phase_config(cfg, None))
+    eval_cfg = eval_env_config(cfg)
     if getattr(eval_cfg, "parallel", False):
         # worker processes speed up collection; the evaluation renders its GIF from its copies
         eval_cfg = dataclasses.replace(eval_cfg, parallel=False)
@@ -319,10 +319,10 @@ def build_envs(
     return env_cfg, env, eval_env
 
 
-def first_env(cfg: DictConfig, env: EnvBase, device: torch.device) -> EnvBase:
-    """The env the learners are built on: the first ``env_schedule`` phase's (``env`` itself
-    without a schedule), so their networks keep one size through the curriculum."""
-    if not cfg.env_schedule:
+def first_env(cfg: DictConfig, env: EnvBase, device: torch.device, frames: int) -> EnvBase:
+    """The env the learners are built on: the one before the first ``env_schedule`` phase
+    (``env`` itself until then), so their networks keep one size through the curriculum."""
+    if not cfg.env_schedule or frames < cfg.env_schedule[0].from_frames:
         return env
     return OmegaConf.to_object(cfg.env).build(num_envs=1, device=device, seed=cfg.seed)
 
@@ -578,7 +578,7 @@ def evaluate_policy(
     ``record_frames``).
     """
     cfg = run.cfg
-    limit = eval_env_config(phase_config(cfg, None)).episode_limit
+    limit = eval_env_config(cfg).episode_limit
     seed = cfg.seed + cfg.eval.seed_offset
     run.eval_env.set_seed(seed)
     with seeded_evaluation(run.eval_learners, seed, run.eval_env.device):

@@ -13,7 +13,6 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 from typing import ClassVar
 
-import torch
 from tensordict.nn import TensorDictSequential
 from torchrl.envs import EnvBase
 
@@ -45,7 +44,11 @@ def decentralized_actor(
             f"{type(learner).__name__}."
         )
     if steps > 0 and len(learner.buffer) == 0:
-        raise ValueError("decentralized_actor fine-tunes on the learner's memory, which is empty.")
+        raise ValueError(
+            "ctdt's decentralized test phase fine-tunes each agent's head on the team's replay "
+            "memory, and this one is empty (a run saved with train.final_replay=false); evaluate "
+            "a run saved with its memory."
+        )
     student = decentralize(learner.net, n_actions=n_actions)
     tuner = HeadFineTuner(student=student, teacher=learner.net, lr=lr)
     for _ in range(steps):
@@ -61,12 +64,6 @@ class CTDTLearner(TeamQLearner):
     evaluating does not change the training run."""
 
     def eval_policy(self, env: EnvBase) -> TensorDictSequential:
-        if len(self.buffer) == 0 and self.config.finetune_steps > 0:
-            raise ValueError(
-                "ctdt's decentralized test phase fine-tunes each agent's head on the team's "
-                "replay memory, and this one is empty (a run saved with "
-                "train.final_replay=false); evaluate a run saved with its memory."
-            )
         state = self.generator.get_state()
         try:
             return self.config.test_phase(self, env=env)
@@ -81,6 +78,7 @@ class CTDTConfig(DQNConfig):
 
     name: ClassVar[str] = "ctdt"
     MODES: ClassVar[tuple[str, ...]] = ("joint",)
+    joint_learner_class: ClassVar[type[TeamQLearner]] = CTDTLearner
 
     mode: str = "joint"
     trunk: str = "cnn"
@@ -90,14 +88,6 @@ class CTDTConfig(DQNConfig):
     """Adam learning rate of the decentralized head fine-tuning (section 4.4.2)."""
     finetune_steps: int = 200
     """Adam steps of that fine-tuning, on minibatches of the team memory."""
-
-    def build(
-        self, *, env: EnvBase, group: str, device: torch.device | str = "cpu", seed: int = 0
-    ) -> CTDTLearner:
-        """The joint learner of ``group``, evaluated through :meth:`test_phase`."""
-        self._check()
-        net = self.make_net(env, group, device, seed)
-        return CTDTLearner(config=self, env=env, group=group, net=net, seed=seed, device=device)
 
     def test_phase(self, learner: TeamQLearner, *, env: EnvBase) -> TensorDictSequential:
         """The decentralized policy of section 4.4.2 for ``env`` (any team size):

@@ -311,6 +311,8 @@ class DQNConfig(AlgorithmConfig):
     name: ClassVar[str] = "dqn"
     MODES: ClassVar[tuple[str, ...]] = ("shared", "joint")
     learner_class: ClassVar[type[QLearner]] = QLearner
+    #: the learner of ``mode=joint`` (team transitions)
+    joint_learner_class: ClassVar[type[QLearner]] = TeamQLearner
 
     mode: str = "shared"
     """``shared``: one net on each agent's own view (parameter sharing); ``joint``: the team's
@@ -436,7 +438,7 @@ class DQNConfig(AlgorithmConfig):
         """The learner of ``group`` (networks initialised from ``seed``)."""
         self._check()
         net = self.make_net(env, group, device, seed)
-        learner_class = TeamQLearner if self.mode == "joint" else self.learner_class
+        learner_class = self.joint_learner_class if self.mode == "joint" else self.learner_class
         if self.stateful:
             learner_class = SequenceQLearner
         return learner_class(config=self, env=env, group=group, net=net, seed=seed, device=device)
