@@ -15,6 +15,7 @@ slot carries the id), and gets its own Q-values. :class:`HeadFineTuner` trains t
 from __future__ import annotations
 
 import copy
+from collections.abc import Iterable
 
 import torch
 from phalanx.modules.qnet import DuelingHead, MultiAgentQNet, QNet, as_planes, make_head
@@ -52,13 +53,17 @@ class DecentralizedQNet(nn.Module):
         self.view_shape = joint.view_shape
 
     def forward(self, observation: torch.Tensor, features: torch.Tensor) -> torch.Tensor:
+        return self.net.head(self.features_of(observation, features))
+
+    def features_of(self, observation: torch.Tensor, features: torch.Tensor) -> torch.Tensor:
+        """The frozen body's output per agent, ``(*B, n, hidden)``: the head's input."""
         observation = as_planes(observation, features, self.view_shape)
         n_agents = observation.shape[-4]
         slot = torch.arange(n_agents, device=observation.device) % self.n_trained
         one_hot = nn.functional.one_hot(slot, self.n_trained).to(features.dtype)
         view = observation.to(features.dtype).unsqueeze(-4) * one_hot[:, :, None, None, None]
         own_features = features.unsqueeze(-2) * one_hot[:, :, None]
-        return self.net(view.flatten(-4, -3), own_features.flatten(-2))
+        return self.net.features_of(view.flatten(-4, -3), own_features.flatten(-2))
 
 
 def _head_in_features(head: nn.Module) -> int:
@@ -75,7 +80,9 @@ class HeadFineTuner:
 
     The thesis does not name the head's training target; we distil the centralized network:
     the head regresses, from the agent's own view, the Q-values the joint network gives that
-    agent from the whole team's views (mean squared error over active agents), with Adam.
+    agent from the whole team's views (mean squared error over active agents). The head is
+    linear in its parameters and the body frozen, so :meth:`solve` finds the least-squares head
+    in closed form; :meth:`step` is one Adam step on the same error.
 
     Args:
         student: the decentralized copy (only its head is trained).
@@ -108,3 +115,40 @@ class HeadFineTuner:
         loss.backward()
         self.optimizer.step()
         return float(loss.detach())
+
+    @torch.no_grad()
+    def solve(self, batches: Iterable[tuple[torch.Tensor, ...]], *, ridge: float = 1e-4) -> float:
+        """Set the head to the least-squares fit over ``batches`` of ``(observation, features,
+        active)`` (as :meth:`step` reads them), a ridge of ``ridge`` times the mean diagonal of
+        the normal equations keeping it well posed. A dueling head gets the same function
+        (``V`` the actions' mean, ``A`` the rest). Returns the fit's mean squared error."""
+        gram = cross = None
+        rows, total = 0, 0.0
+        for observation, features, active in batches:
+            hidden = self.student.features_of(observation, features)[active].double()
+            target = self.teacher(observation, features)[active].double()
+            inputs = torch.cat([hidden, torch.ones_like(hidden[:, :1])], -1)
+            gram = inputs.T @ inputs if gram is None else gram + inputs.T @ inputs
+            cross = inputs.T @ target if cross is None else cross + inputs.T @ target
+            total, rows = total + float(target.pow(2).sum()), rows + target.shape[0]
+        if gram is None or rows == 0:
+            raise ValueError("the head's least-squares fit needs at least one active agent.")
+        eye = torch.eye(gram.shape[0], dtype=gram.dtype, device=gram.device)
+        damped = gram + ridge * gram.diagonal().mean() * eye
+        solution = torch.linalg.solve(damped, cross)  # (hidden + 1, n_actions)
+        _set_head(self.student.net.head, solution[:-1], solution[-1])
+        fitted = float((solution * (gram @ solution)).sum() - 2 * (solution * cross).sum())
+        return (total + fitted) / (rows * solution.shape[1])
+
+
+def _set_head(head: nn.Module, kernel: torch.Tensor, bias: torch.Tensor) -> None:
+    """Give ``head`` (a linear layer or a :class:`DuelingHead`) the function
+    ``hidden @ kernel + bias``."""
+    if isinstance(head, DuelingHead):
+        head.value.kernel.copy_(kernel.mean(-1, keepdim=True))
+        head.value.bias.copy_(bias.mean(-1, keepdim=True))
+        head.advantage.kernel.copy_(kernel - kernel.mean(-1, keepdim=True))
+        head.advantage.bias.copy_(bias - bias.mean(-1, keepdim=True))
+    else:
+        head.kernel.copy_(kernel)
+        head.bias.copy_(bias)

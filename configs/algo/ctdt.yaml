@@ -33,5 +33,8 @@ exploration:
   fractions: [0.0, 0.1, 0.3, 0.6, 1.0]
   values: [1.0, 0.5, 0.2, 0.05, 0.01]
   eval_epsilon: 0.0
+# the decentralized head: the exact least-squares fit over 32 minibatches of the memory
+# (adam: one step at finetune_lr per minibatch)
+finetune: lstsq
 finetune_lr: 0.001
-finetune_steps: 200
+finetune_steps: 32

@@ -50,6 +50,13 @@ sections:
           kind: linear
           anneal_frames: ${frac:${train.total_frames},0.5}
           values: [1.0, 0.05]
+  # The joint networks (the team's views stacked: twice the input) at a tenth of the rate: at
+  # 1e-3 centralized and ctdt covered 0.9 at epsilon 0.1, then fell to 0.5 (ctdt's test
+  # phase to 0.0) as epsilon reached its floor; at 1e-4 centralized ends at 0.84.
+  - when: {algo: [centralized, ctdt]}
+    values:
+      algo:
+        lr: 0.0001
   # The same memory, steps and rate; one actor and the pooled critic, as the quick preset.
   - when: {algo: maddpg}
     values:

@@ -13,6 +13,7 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 from typing import ClassVar
 
+import torch
 from tensordict.nn import TensorDictSequential
 from torchrl.envs import EnvBase
 
@@ -22,21 +23,27 @@ from phalanx.collectors.buffer import BufferConfig
 from phalanx.modules.actor import make_q_actor
 from phalanx.modules.ctdt import HeadFineTuner, decentralize
 
+#: how the decentralized head is fitted (``algo.finetune``).
+FINETUNE = ("lstsq", "adam")
+
 
 def decentralized_actor(
     learner: TeamQLearner,
     *,
     env: EnvBase,
-    steps: int = 200,
+    steps: int = 32,
     lr: float = 1e-3,
+    solver: str = "lstsq",
     n_actions: int | None = None,
 ) -> TensorDictSequential:
     """Each agent's copy of ``learner``'s joint network, head fine-tuned on its own view and id.
 
     Copies the network (:func:`~phalanx.modules.decentralize`: fresh ``n_actions`` head, frozen
-    body), runs ``steps`` :class:`~phalanx.modules.HeadFineTuner` steps on minibatches of the
-    learner's team memory (active agents only), and returns a greedy policy for ``env``'s
-    group, which may hold any number of agents (agent ``i`` takes slot ``i mod n_trained``).
+    body) and fits the head on ``steps`` minibatches of the learner's team memory (active
+    agents only) with :class:`~phalanx.modules.HeadFineTuner`: ``solver="lstsq"`` the exact
+    least-squares head over all of them, ``"adam"`` one Adam step at ``lr`` per minibatch.
+    Returns a greedy policy for ``env``'s group, which may hold any number of agents (agent
+    ``i`` takes slot ``i mod n_trained``).
     """
     if not isinstance(learner, TeamQLearner) or not learner.net.centralized:
         raise ValueError(
@@ -51,10 +58,18 @@ def decentralized_actor(
         )
     student = decentralize(learner.net, n_actions=n_actions)
     tuner = HeadFineTuner(student=student, teacher=learner.net, lr=lr)
-    for _ in range(steps):
-        team = learner.buffer.sample().get(learner.group)
-        tuner.step(team.get("observation"), team.get("features"), team.get("mask"))
+    batches = (_team_batch(learner) for _ in range(steps))
+    if solver == "lstsq" and steps > 0:
+        tuner.solve(batches)
+    else:
+        for batch in batches:
+            tuner.step(*batch)
     return make_q_actor(net=student, env=env, group=learner.group)
+
+
+def _team_batch(learner: TeamQLearner) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor]:
+    team = learner.buffer.sample().get(learner.group)
+    return team.get("observation"), team.get("features"), team.get("mask")
 
 
 class CTDTLearner(TeamQLearner):
@@ -84,12 +99,27 @@ class CTDTConfig(DQNConfig):
     trunk: str = "cnn"
     double_dqn: bool = True
     buffer: BufferConfig = field(default_factory=lambda: BufferConfig(kind="prioritized"))
+    finetune: str = "lstsq"
+    """How the decentralized head is fitted (section 4.4.2) on the team memory: ``lstsq``, the
+    exact least-squares head over ``finetune_steps`` minibatches; ``adam``, one Adam step at
+    ``finetune_lr`` per minibatch."""
     finetune_lr: float = 1e-3
-    """Adam learning rate of the decentralized head fine-tuning (section 4.4.2)."""
-    finetune_steps: int = 200
-    """Adam steps of that fine-tuning, on minibatches of the team memory."""
+    """Adam learning rate of ``finetune=adam``."""
+    finetune_steps: int = 32
+    """Minibatches of the team memory the head is fitted on."""
+
+    def _check(self) -> None:
+        super()._check()
+        if self.finetune not in FINETUNE:
+            raise ValueError(f"ctdt finetune must be one of {FINETUNE}, got {self.finetune!r}.")
 
     def test_phase(self, learner: TeamQLearner, *, env: EnvBase) -> TensorDictSequential:
         """The decentralized policy of section 4.4.2 for ``env`` (any team size):
         :func:`decentralized_actor`."""
-        return decentralized_actor(learner, env=env, steps=self.finetune_steps, lr=self.finetune_lr)
+        return decentralized_actor(
+            learner,
+            env=env,
+            steps=self.finetune_steps,
+            lr=self.finetune_lr,
+            solver=self.finetune,
+        )

@@ -28,12 +28,17 @@ SMOKE = [
     "threads=1",
     "device=cpu",
 ]
+#: the smoke's 6,000 frames are too few for the sanity preset's slower rate of the joint
+#: networks (1e-4: ctdt 0.25 here); at the family's 1e-3 they cover 0.81-0.84 before the
+#: late collapse that rate shows over the bench's 24,000 frames.
+PER_ALGO = {"centralized": ["algo.lr=0.001"], "ctdt": ["algo.lr=0.001"]}
 #: coverage above random's that every learner reaches here (they reach 0.34-0.73 above it).
 MARGIN = 0.2
 
 
 def smoke_coverage(algo: str, run_dir) -> float:
-    return float(train(compose([*SMOKE, f"algo={algo}"]), run_dir)["eval"]["coverage"])
+    overrides = [*SMOKE, f"algo={algo}", *PER_ALGO.get(algo, [])]
+    return float(train(compose(overrides), run_dir)["eval"]["coverage"])
 
 
 @pytest.fixture(scope="module")

@@ -137,6 +137,41 @@ def test_decentralize_freezes_body_and_finetunes_a_fresh_head(dueling):
     assert (TensorDict.from_module(joint) == joint_state).all()
 
 
+@pytest.mark.parametrize("dueling", [False, True])
+def test_least_squares_head_is_the_exact_fit_and_beats_adam(dueling):
+    joint = make_net(centralized=True, trunk="cnn", dueling=dueling)
+    observation, features = inputs(16, 3)
+    active = torch.ones(16, 3, dtype=torch.bool)
+    active[:, 2] = False
+    # a teacher the student's head can match exactly: a linear map of the student's features
+    student = decentralize(joint)
+    hidden = student.features_of(observation, features)
+    kernel = torch.randn(hidden.shape[-1], ACTIONS, generator=torch.Generator().manual_seed(1))
+
+    def linear_teacher(observation, features):
+        return student.features_of(observation, features) @ kernel + 0.5
+
+    exact = HeadFineTuner(student=student, teacher=linear_teacher)
+    error = exact.solve([(observation, features, active)], ridge=1e-9)
+    assert error < 1e-6
+    torch.testing.assert_close(
+        student(observation, features)[active],
+        linear_teacher(observation, features)[active],
+        atol=1e-3,
+        rtol=1e-3,
+    )
+    # against the real joint teacher: no worse than many Adam steps on the same rows
+    fitted, stepped = decentralize(joint), decentralize(joint)
+    lstsq = HeadFineTuner(student=fitted, teacher=joint).solve([(observation, features, active)])
+    adam = HeadFineTuner(student=stepped, teacher=joint, lr=1e-2)
+    for _ in range(200):
+        adam.step(observation, features, active)
+    assert lstsq <= adam.step(observation, features, active) + 1e-6
+    nobody = HeadFineTuner(student=fitted, teacher=joint)
+    with pytest.raises(ValueError, match="at least one active agent"):
+        nobody.solve([(observation, features, torch.zeros_like(active))])
+
+
 def test_decentralized_agent_sees_only_its_own_view():
     joint = make_net(centralized=True)
     student = decentralize(joint)
