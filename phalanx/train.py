@@ -197,7 +197,7 @@ def setup(
         source_env=first,
     )
     if checkpoint is None:
-        check_team_sizes(cfg, teams.learners, first)
+        check_env_schedule(cfg, teams.learners, first)
     frames_per_batch = (
         cfg.collector.frames_per_batch or cfg.collector.num_envs * env_cfg.episode_limit
     )
@@ -327,14 +327,18 @@ def first_env(cfg: DictConfig, env: EnvBase, device: torch.device, frames: int) 
     return OmegaConf.to_object(cfg.env).build(num_envs=1, device=device, seed=cfg.seed)
 
 
-def check_team_sizes(cfg: DictConfig, learners: dict, first: EnvBase) -> None:
-    """Refuse, before training starts, an ``env_schedule`` phase that changes the team size
-    of a learner whose memory holds whole-team transitions of one size."""
+def check_env_schedule(cfg: DictConfig, learners: dict, first: EnvBase) -> None:
+    """Build every ``env_schedule`` phase's env once before training starts, so an impossible
+    phase (sizes, layout) is refused now, not when the run reaches it, and refuse a phase that
+    changes the team size of a learner whose memory holds whole-team transitions of one size."""
     fixed = [group for group, learner in learners.items() if getattr(learner, "team_memory", 0)]
     sizes = {group: len(first.group_map[group]) for group in fixed}
-    for index, phase in enumerate(cfg.env_schedule if fixed else []):
+    for index, phase in enumerate(cfg.env_schedule):
         phased = OmegaConf.to_object(phase_config(cfg, phase.from_frames).env)
-        built = phased.build(num_envs=1, device=first.device, seed=cfg.seed)
+        try:
+            built = phased.build(num_envs=1, device=first.device, seed=cfg.seed)
+        except ValueError as error:
+            raise ValueError(f"env_schedule[{index}]: {error}") from None
         changed = {group: len(built.group_map[group]) for group in fixed}
         if changed != sizes:
             raise ValueError(

@@ -60,6 +60,12 @@ def test_a_stopped_curriculum_resumes_in_its_phase(tmp_path: Path, tiny):
         ("[{from_frames:0,env:{height:10}}]", "from_frames must be above"),
         ("[{from_frames:400,env:{height:10}}]", "below train.total_frames"),
         ("[{from_frames:40,env:{height:10},updates_per_batch:0}]", "must be positive"),
+        # an impossible middle phase is refused before training, not when it is reached
+        (
+            "[{from_frames:40,env:{height:2,width:2,n_landmarks:9}},"
+            "{from_frames:60,env:{height:10,width:10}}]",
+            r"env_schedule\[0\]: ",
+        ),
     ],
 )
 def test_bad_phases_are_one_sentence(tiny, schedule, message):
