@@ -51,6 +51,8 @@ class GumbelSoftmaxActor(nn.Module):
         trunk, hidden_sizes, channels: see :class:`~phalanx.modules.qnet.QNet`.
         extra_agents: per-agent actors on a larger team: ``"modulo"`` or ``"mean"`` (see
             :class:`~phalanx.modules.qnet.MultiAgentQNet`).
+        frames, recurrent: a GRU over the ``frames`` of the view history (see
+            :class:`~phalanx.modules.qnet.QNet`).
         device: where the parameters live.
 
     :meth:`forward` returns the straight-through one-hot action ``(*B, n, A)`` (what the critic
@@ -71,6 +73,8 @@ class GumbelSoftmaxActor(nn.Module):
         hidden_sizes: Sequence[int] = (256, 256),
         channels: Sequence[int] = (32, 32),
         extra_agents: str = "modulo",
+        frames: int = 1,
+        recurrent: bool = False,
         device: torch.device | str | None = None,
     ) -> None:
         super().__init__()
@@ -90,6 +94,8 @@ class GumbelSoftmaxActor(nn.Module):
             hidden_sizes=hidden_sizes,
             channels=channels,
             extra_agents=extra_agents,
+            frames=frames,
+            recurrent=recurrent,
             device=device,
         )
 

@@ -6,6 +6,8 @@ defaults:
 share_actor_params: false
 extra_agents: modulo
 trunk: mlp
+# actors with a GRU over the view history (env.history=true)
+recurrent: false
 critic: joint
 critic_trunk: cnn
 hidden_sizes: [256, 256]

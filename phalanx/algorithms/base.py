@@ -55,6 +55,13 @@ def unwrapped(env: EnvBase) -> EnvBase:
     return env
 
 
+def history_frames(env: EnvBase) -> int:
+    """Frames per view the env emits: ``env.history_frames`` with ``env.history=true``, else 1
+    (a batched env, which answers from its workers, counts as 1)."""
+    frames = getattr(unwrapped(env), "n_frames", 1)
+    return frames if isinstance(frames, int) else 1
+
+
 def group_dims(env: EnvBase, group: str) -> dict[str, int]:
     """``n_agents``, ``in_channels``, ``view_size``, ``n_features``, ``n_actions`` of a group
     (a vector observation ``[B, n, D]`` counts as ``D`` channels of 1x1 views)."""

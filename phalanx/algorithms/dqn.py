@@ -30,8 +30,8 @@ from phalanx.algorithms.base import (
     AlgorithmConfig,
     GroupLearner,
     group_dims,
+    history_frames,
     register,
-    unwrapped,
 )
 from phalanx.collectors.buffer import BufferConfig
 from phalanx.collectors.schedules import ExplorationConfig
@@ -389,9 +389,7 @@ class DQNConfig(AlgorithmConfig):
         self._frames(env)
 
     def _frames(self, env: EnvBase) -> int:
-        frames = getattr(unwrapped(env), "n_frames", 1)
-        if not isinstance(frames, int):  # a batched env answers from its workers: no history
-            frames = 1
+        frames = history_frames(env)
         if self.recurrent and not self.stateful and frames < 2:
             raise ValueError(
                 f"{self.name} recurrent=true unrolls over the view history, but the env emits "

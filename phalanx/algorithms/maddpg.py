@@ -45,7 +45,13 @@ from tensordict import TensorDictBase
 from torchrl.envs import EnvBase
 from torchrl.objectives import DDPGLoss, SoftUpdate
 
-from phalanx.algorithms.base import Algorithm, AlgorithmConfig, group_dims, register
+from phalanx.algorithms.base import (
+    Algorithm,
+    AlgorithmConfig,
+    group_dims,
+    history_frames,
+    register,
+)
 from phalanx.collectors.buffer import BufferConfig
 from phalanx.collectors.schedules import ExplorationConfig
 from phalanx.collectors.transitions import team_transitions
@@ -253,6 +259,10 @@ class MADDPGConfig(AlgorithmConfig):
     (``modulo``) or, beyond the trained agents, the agents' mean actor (``mean``)."""
     trunk: str = "mlp"
     """Actors' trunk: ``mlp`` (flattened view, as ch. 5's nets) or ``cnn``."""
+    recurrent: bool = False
+    """Actors with a GRU (``hidden_sizes[0]`` units) unrolled over the frames of the view
+    history (``env.history=true``, ``env.history_frames``), oldest first, from a zero state, as
+    the DQN family's ``recurrent=true``; the critic reads the stacked frames as before."""
     critic: str = "joint"
     """``joint``: one network over the ``n * C`` stacked planes and every agent's features and
     action (:class:`~phalanx.modules.CentralCritic`, the thesis's joint input; built for the
@@ -311,12 +321,26 @@ class MADDPGConfig(AlgorithmConfig):
                 f"maddpg extra_agents must be one of {EXTRA_AGENTS}, got {self.extra_agents!r}."
             )
 
+    def check_env(self, env: EnvBase) -> None:
+        self._check()
+        self._frames(env)
+
+    def _frames(self, env: EnvBase) -> int:
+        frames = history_frames(env)
+        if self.recurrent and frames < 2:
+            raise ValueError(
+                f"maddpg recurrent=true unrolls the actors over the view history, but the env "
+                f"emits {frames} frame per view: set env.history=true (env.history_frames >= 2)."
+            )
+        return frames
+
     def build(
         self, *, env: EnvBase, group: str, device: torch.device | str = "cpu", seed: int = 0
     ) -> MADDPGLearner:
         """The learner of ``group`` (actors and critic initialised from ``seed``)."""
         self._check()
         dims = group_dims(env, group)
+        frames = self._frames(env)
         with torch.random.fork_rng(devices=[]):
             torch.manual_seed(seed)
             actor = GumbelSoftmaxActor(
@@ -327,6 +351,8 @@ class MADDPGConfig(AlgorithmConfig):
                 hidden_sizes=self.hidden_sizes,
                 channels=self.channels,
                 extra_agents=self.extra_agents,
+                frames=frames,
+                recurrent=self.recurrent,
                 device=device,
             )
             critic_class = CentralCritic if self.critic == "joint" else PooledCritic

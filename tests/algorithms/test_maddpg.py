@@ -9,6 +9,7 @@ import pytest
 import torch
 from phalanx.collectors import make_collector
 from phalanx.envs.formation import FormationEnv
+from phalanx.modules.qnet import GRUCell
 from tensordict import TensorDict
 from torchrl.envs.utils import ExplorationType, set_exploration_type
 
@@ -329,3 +330,18 @@ def test_critic_warmup_holds_the_actors_until_it_ends():
 def test_bad_actor_schedule_values_are_refused(overrides, message):
     with pytest.raises(ValueError, match=message):
         tiny_learner(tiny_env(), **overrides)
+
+
+def test_recurrent_actors_unroll_a_gru_over_the_view_history(tmp_path):
+    summary = train(
+        compose([*FORMATION, "env.history=true", "algo.recurrent=true", "algo.critic=pooled"]),
+        tmp_path,
+    )
+    assert summary["frames"] == 32 and 0.0 <= summary["eval"]["coverage"] <= 1.0
+    env = FormationEnv(
+        num_envs=1, height=6, width=6, n_agents=2, view_radius=1, max_steps=6, history=True
+    )
+    learner = tiny_learner(env, recurrent=True)
+    assert any(isinstance(module, GRUCell) for module in learner.actor.modules())
+    with pytest.raises(ValueError, match="set env.history=true"):
+        tiny_learner(tiny_env(), recurrent=True)
