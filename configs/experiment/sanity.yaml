@@ -33,11 +33,12 @@ eval:
 sections:
   # Small memories and frequent targets, epsilon over half the budget, every learner alike;
   # the discount of the thesis's chapter 5 (0.9) for every learner, as mapf_dqn, centralized
-  # and maddpg have it by default.
+  # and maddpg have it by default. The rates: the best of 1e-3, 3e-4 and 1e-4 on these seeds
+  # (docs/baselines.md); at 1e-3 the DQN family had seeds that learned, then unlearned.
   - when: {family: dqn}
     values:
       algo:
-        lr: 0.001
+        lr: 0.0003
         gamma: 0.9
         learning_starts: 500
         updates_per_batch: 8
@@ -50,9 +51,9 @@ sections:
           kind: linear
           anneal_frames: ${frac:${train.total_frames},0.5}
           values: [1.0, 0.05]
-  # The joint networks (the team's views stacked: twice the input) at a tenth of the rate: at
-  # 1e-3 centralized and ctdt covered 0.9 at epsilon 0.1, then fell to 0.5 (ctdt's test
-  # phase to 0.0) as epsilon reached its floor; at 1e-4 centralized ends at 0.84.
+  # The joint networks (the team's views stacked: twice the input) slower still: at 1e-3
+  # centralized and ctdt covered 0.9 at epsilon 0.1, then fell to 0.5 (ctdt's test phase to
+  # 0.0) as epsilon reached its floor, at 3e-4 one seed of three did.
   - when: {algo: [centralized, ctdt]}
     values:
       algo:
@@ -62,6 +63,8 @@ sections:
     values:
       algo:
         actor_lr: 0.001
+        # the critic at 3e-4 (1e-3: seeds at 0.50-0.84; both rates at 3e-4: 0.70-0.81)
+        critic_lr: 0.0003
         gamma: 0.9
         share_actor_params: true
         critic: pooled

@@ -28,10 +28,14 @@ SMOKE = [
     "threads=1",
     "device=cpu",
 ]
-#: the smoke's 6,000 frames are too few for the sanity preset's slower rate of the joint
-#: networks (1e-4: ctdt 0.25 here); at the family's 1e-3 they cover 0.81-0.84 before the
-#: late collapse that rate shows over the bench's 24,000 frames.
-PER_ALGO = {"centralized": ["algo.lr=0.001"], "ctdt": ["algo.lr=0.001"]}
+#: the smoke's 6,000 frames are too few for the sanity preset's slower rates of the joint
+#: networks (1e-4: ctdt 0.25 here) and of MADDPG's critic (3e-4: 0.09); at 1e-3 they cover
+#: 0.81-0.84 before the late collapse that rate shows over the bench's 24,000 frames.
+PER_ALGO = {
+    "centralized": ["algo.lr=0.001"],
+    "ctdt": ["algo.lr=0.001"],
+    "maddpg": ["algo.critic_lr=0.001"],
+}
 #: coverage above random's that every learner reaches here (they reach 0.34-0.73 above it).
 MARGIN = 0.2
 
