@@ -144,6 +144,16 @@ class MixedOpponent:
             fraction=self.fraction,
         )
 
+    def eval_policy(self, env: EnvBase) -> TensorDictModuleBase:
+        """The mix, greedy: the learner's evaluation policy where it plays, the bots' in
+        their sub-envs."""
+        return MaskedPolicy(
+            group=self.group,
+            learned=self.learner.eval_policy(env),
+            bots=[bot.eval_policy(env) for bot in self.bots],
+            fraction=self.fraction,
+        )
+
     def extend(self, batch: TensorDictBase) -> None:
         """Store the self-play sub-envs of a ``[B, T]`` batch."""
         keep = ~bot_envs(batch.batch_size[0], self.fraction, batch.device)
@@ -376,7 +386,7 @@ def joint_policy(
     """
 
     def policy(group: str, learner) -> TensorDictModuleBase:
-        if explore or env is None or not hasattr(learner, "eval_policy"):
+        if explore or env is None:
             return learner.policy(explore=explore and group not in greedy)
         return learner.eval_policy(env)
 

@@ -13,7 +13,7 @@ from tensordict import TensorDict
 from tensordict.nn import TensorDictModuleBase
 
 from phalanx.config import compose, validate
-from phalanx.teams import MaskedPolicy, MixedOpponent, bot_envs, bot_index
+from phalanx.teams import MaskedPolicy, MixedOpponent, bot_envs, bot_index, joint_policy
 
 
 class _Constant(TensorDictModuleBase):
@@ -133,3 +133,22 @@ def test_a_checkpoint_with_one_mix_bot_state_still_loads() -> None:
     assert learner.loaded == {"n_updates": 3} and bot.loaded == {"seed": 7}
     mixed.load_state_dict({"n_updates": 4, "mix_bots": [{"seed": 8}]})
     assert learner.loaded == {"n_updates": 4} and bot.loaded == {"seed": 8}
+
+
+def test_a_mixed_opponent_evaluates_with_each_members_evaluation_policy() -> None:
+    class Member:
+        group = "blue"
+
+        def __init__(self, value: int) -> None:
+            self.value = value
+
+        def policy(self, explore: bool):
+            return _Constant(-1)
+
+        def eval_policy(self, env):
+            return _Constant(self.value)
+
+    mixed = MixedOpponent(learner=Member(1), bots=[Member(3)], fraction=0.5)
+    joint = joint_policy({"blue": mixed}, explore=False, env=object())
+    action = joint(_batch(4)).get(("blue", "action"))[:, 0]
+    assert action.tolist() == [3, 3, 1, 1]
