@@ -1161,6 +1161,27 @@ def _distinct(values, sep: str = "/") -> str:
     return sep.join(str(value) for value in found)
 
 
+def _evaluation_env(runs: list[RunRecord]) -> str:
+    """Which env the final evaluation played: the training env, or the one that the last
+    ``env_schedule`` phase and the ``eval.env`` changes make of it."""
+    changes = sorted({key for run in runs for key in run.config if key.startswith("eval.env.")})
+    scheduled = any(run.config.get("env_schedule") for run in runs)
+    if not changes and not scheduled:
+        return "the training env"
+    described = ", ".join(
+        f"`{key.removeprefix('eval.')}="
+        + (_distinct(_override_value(run.config.get(key)) for run in runs) or "null")
+        + "`"
+        for key in changes
+    )
+    return (
+        "the evaluation env (the training env"
+        + (" of the last `env_schedule` phase" if scheduled else "")
+        + (f" with {described}" if described else "")
+        + ")"
+    )
+
+
 def _column_notes(
     runs: list[RunRecord], fields: list[str], tag_columns: list[tuple[str, str]]
 ) -> str:
@@ -1171,7 +1192,7 @@ def _column_notes(
         opponent = _distinct(run.config.get("eval.opponent") for run in runs)
         notes.append(
             f"{', '.join(FIELD_LABELS.get(name, name) for name in fields)}: the final "
-            "evaluation at the end of training, on the training env"
+            f"evaluation at the end of training, on {_evaluation_env(runs)}"
             + (f" against `eval.opponent={opponent}`" if opponent else "")
             + (f", {episodes} episodes per run" if episodes else "")
         )

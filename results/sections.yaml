@@ -85,6 +85,30 @@ sections:
     settings: [env.height, env.width, env.n_landmarks, env.view_radius, env.max_steps,
                env.team_reward, env.approach_reward, train.total_frames]
 
+  - title: "Pattern formation: a curriculum up to the thesis's 150x150 scale, no assist"
+    folders: [scale]
+    text: >-
+      `phalanx train experiment=scale` (one seed): MAPF-DQN trained on random patterns with
+      one agent per landmark through three grids, 40x40 with 80 agents to 200,000 frames,
+      80x80 with 200 to 300,000, 150x150 with 532 (the landmark count of the thesis's X) to
+      340,000, the networks built for the first 80 agents (agent i of a larger team acts with
+      network i mod 80), at the quick preset's replay ratio, no assist. 93 minutes on one core
+      of this 2-core CPU beside other jobs. The coverage column is the final evaluation, on the
+      150x150 X with 532 agents and 500 steps (2 episodes), as the x150 column; x, o, house,
+      dolphin and mandala are the 40x40 shapes, 200 steps, 2 episodes each (`phalanx evaluate
+      <run> env.height=40 env.width=40 env.shape=<shape> env.n_agents=null
+      env.n_landmarks=null env.max_steps=200 episodes=2 tag=<shape>`). It does worse than the
+      quick preset's MAPF-DQN trained at 24x24 alone (first table: 0.75 / 0.82 / 0.69 / 0.71 /
+      0.49 and 0.63 on the 150x150 X, where the greedy bot also covers 0.63): the training
+      coverage on random patterns fell with each larger grid (last 20 iterations of each
+      phase, epsilon 0.01: 0.67, 0.48, 0.39), and the last phase had 21 iterations. One seed:
+      a measurement of this preset, not a comparison.
+    algos: [mapf_dqn]
+    fields: [coverage, return]
+    tags: [x, o, house, dolphin, mandala, x150]
+    settings: [env.height, env.width, env.n_landmarks, env.max_steps, env_schedule,
+               train.total_frames]
+
   - title: "Pattern formation: zero-shot coverage of thin and thick shapes"
     folders: [main_job, main_job_explore, main_job_unreachable, main_job_up64, ddqn_search,
               ddqn_reachable, ddqn_reachable_60]

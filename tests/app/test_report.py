@@ -11,6 +11,7 @@ import pytest
 
 from phalanx.cli import main
 from phalanx.report import (
+    _evaluation_env,
     against,
     find_runs,
     group_settings,
@@ -488,3 +489,15 @@ def test_a_setting_whose_value_is_a_list_of_mappings_makes_its_own_row(tmp_path:
     assert keys == ["opponent_schedule"]
     assert [row.n for row in rows] == [2, 2]
     assert sorted(row.cells["coverage"][0] for row in rows) == pytest.approx([0.6, 0.6])
+
+
+def test_the_column_notes_name_the_env_the_final_evaluation_played() -> None:
+    class Run:
+        def __init__(self, config: dict) -> None:
+            self.config = config
+
+    assert _evaluation_env([Run({"env.height": 24})]) == "the training env"
+    scheduled = Run({"env_schedule": [{"from_frames": 10}], "eval.env.shape": "x"})
+    assert _evaluation_env([scheduled]) == (
+        "the evaluation env (the training env of the last `env_schedule` phase with `env.shape=x`)"
+    )

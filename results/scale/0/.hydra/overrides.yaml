@@ -1,0 +1,4 @@
+- experiment=scale
+- threads=1
+- train.progress=false
+- seed=0
