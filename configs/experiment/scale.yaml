@@ -2,9 +2,9 @@
 # The thesis's scale on a CPU, no hand-written help (assist=none): MAPF-DQN trained on random
 # patterns through a curriculum of grids, one agent per landmark, 40x40 (80 agents), then
 # 80x80 (200), then 150x150 (532, the landmark count of the thesis's X); evaluated on the
-# 150x150 X. About 1 to 1.5 hours of one core, estimated from one measured iteration of each
-# phase (40x40: 4 s; 150x150: 10 s of collection, 532 optimizer steps of 0.11 s), not yet timed
-# end to end; peak memory about 6 GB in the 150x150 phase (2M-transition memory included).
+# 150x150 X. 93 minutes end to end on one core of a 2-core CPU beside other jobs (40x40: 40
+# min, 80x80: 28, 150x150: 25), under 6 GB in the 150x150 phase (2M-transition memory
+# included); one seed covered 0.54 of the 150x150 X (results/scale).
 #   phalanx train experiment=scale
 #   phalanx evaluate <run> env.shape=x env.n_landmarks=null episodes=2 tag=x150
 defaults:
