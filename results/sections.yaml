@@ -59,10 +59,13 @@ sections:
       --set env=formation experiment=quick assist=none threads=1`; its output per learner in
       `results/tune_none/bench_tune_<algo>.json`): for `mapf_dqn` the four candidates lie
       within 0.016 of each other, for `maddpg` the faster actor and target win by 0.08 over
-      the next. The comparison tables above still use the presets' values (`maddpg`: actor
-      rate 0.0001, soft target 0.01, not a candidate); `centralized` has not been searched
-      yet.
-    algos: [mapf_dqn, maddpg]
+      the next. `centralized` was searched as the pooled network with the per-agent nets' MLP
+      encoder (`--set ... algo.network=pooled algo.trunk=mlp`: five times faster than its CNN
+      encoder, 1.9 s against 9.3 s per quick iteration; the joint network has not been
+      searched): the faster rate with the frequent target wins, 0.69 ± 0.02, by 0.025 over
+      the next. The comparison tables above still use the presets' values, except the rows
+      that say otherwise in their columns.
+    algos: [mapf_dqn, centralized, maddpg]
     fields: [coverage]
     settings: [env.height, env.width, env.n_landmarks, env.view_radius, env.max_steps,
                env.team_reward, env.approach_reward, train.total_frames, eval.seed_offset]

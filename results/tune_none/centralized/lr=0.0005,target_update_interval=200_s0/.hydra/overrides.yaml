@@ -1,0 +1,14 @@
+- algo=centralized
+- seed=0
+- train.progress=false
+- eval.zero_shot=[]
+- eval.gif=false
+- eval.seed_offset=20000
+- env=formation
+- experiment=quick
+- assist=none
+- algo.network=pooled
+- algo.trunk=mlp
+- threads=1
+- algo.lr=0.0005
+- algo.target_update_interval=200
