@@ -15,7 +15,8 @@ intro: >-
   trains.
 sections:
   - title: "Pattern formation: MAPF-DQN against the baselines, two tracks"
-    folders: [fair_none, fair_none_pooled, fair_none_memory, fair_none_maddpg_tuned, fair_search]
+    folders: [fair_none, fair_none_pooled, fair_none_centralized_tuned, fair_none_memory,
+              fair_none_maddpg_tuned, fair_search]
     tracks: assist
     text: >-
       The chapter-5 comparison under one protocol (docs/comparisons.md): every method trained
@@ -36,8 +37,10 @@ sections:
       critic pooled over the agents' views, trained alone for its first 500 steps. The
       learners were not tuned alike: `mapf_dqn`'s rate and target interval were chosen
       earlier, partly on zero-shot shapes; the others keep their defaults, except the
-      `maddpg` rows with `algo.actor_lr=0.001` and `algo.tau=0.02`, the values the equal
-      search on validation episodes selected (next section; `assist=none` only so far). Coverage is the
+      `maddpg` rows with `algo.actor_lr=0.001` and `algo.tau=0.02` and the `centralized` row
+      with `algo.trunk=mlp`, `algo.lr=0.0005` and `algo.target_update_interval=200`, the
+      values the equal search on validation episodes selected (next section; `assist=none`
+      only so far). Coverage is the
       fraction of the landmarks taken by an agent at the episode end; success, the share of
       episodes whose coverage reaches `env.success_threshold`.
     algos: [mapf_dqn, centralized, maddpg, greedy, random]
