@@ -16,7 +16,7 @@ intro: >-
 sections:
   - title: "Pattern formation: MAPF-DQN against the baselines, two tracks"
     folders: [fair_none, fair_none_pooled, fair_none_centralized_tuned, fair_none_memory,
-              fair_none_maddpg_tuned, fair_search]
+              fair_none_maddpg_tuned, fair_search, fair_search_centralized_tuned]
     tracks: assist
     text: >-
       The chapter-5 comparison under one protocol (docs/comparisons.md): every method trained
@@ -39,8 +39,8 @@ sections:
       earlier, partly on zero-shot shapes; the others keep their defaults, except the
       `maddpg` rows with `algo.actor_lr=0.001` and `algo.tau=0.02` and the `centralized` row
       with `algo.trunk=mlp`, `algo.lr=0.0005` and `algo.target_update_interval=200`, the
-      values the equal search on validation episodes selected (next section; `assist=none`
-      only so far). Coverage is the
+      values the equal search on validation episodes selected on the headline track (next
+      section; the tuned `maddpg` rows on that track only). Coverage is the
       fraction of the landmarks taken by an agent at the episode end; success, the share of
       episodes whose coverage reaches `env.success_threshold`.
     algos: [mapf_dqn, centralized, maddpg, greedy, random]

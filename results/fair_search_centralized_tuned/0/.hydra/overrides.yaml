@@ -1,0 +1,11 @@
+- env=formation
+- algo=centralized
+- experiment=quick
+- assist=search
+- algo.network=pooled
+- algo.trunk=mlp
+- algo.lr=0.0005
+- algo.target_update_interval=200
+- seed=0
+- threads=1
+- train.progress=False
