@@ -1161,19 +1161,25 @@ def _distinct(values, sep: str = "/") -> str:
     return sep.join(str(value) for value in found)
 
 
+def _env_changes(runs: list[RunRecord], prefix: str) -> list[str]:
+    """``env.<key>=<values>`` for every config key under ``prefix`` (``eval.env.``,
+    ``eval.zero_shot_env.``) over ``runs``, in key order (``a/b`` where they differ)."""
+    keys = sorted({key for run in runs for key in run.config if key.startswith(prefix)})
+    return [
+        f"env.{key.removeprefix(prefix)}="
+        + (_distinct(_override_value(run.config.get(key)) for run in runs) or "null")
+        for key in keys
+    ]
+
+
 def _evaluation_env(runs: list[RunRecord]) -> str:
     """Which env the final evaluation played: the training env, or the one that the last
     ``env_schedule`` phase and the ``eval.env`` changes make of it."""
-    changes = sorted({key for run in runs for key in run.config if key.startswith("eval.env.")})
+    changes = _env_changes(runs, "eval.env.")
     scheduled = any(run.config.get("env_schedule") for run in runs)
     if not changes and not scheduled:
         return "the training env"
-    described = ", ".join(
-        f"`{key.removeprefix('eval.')}="
-        + (_distinct(_override_value(run.config.get(key)) for run in runs) or "null")
-        + "`"
-        for key in changes
-    )
+    described = ", ".join(f"`{change}`" for change in changes)
     return (
         "the evaluation env (the training env"
         + (" of the last `env_schedule` phase" if scheduled else "")
@@ -1209,13 +1215,7 @@ def _column_notes(
         if tagged and all(
             tag in {str(shape) for shape in run.config.get("eval.zero_shot", ())} for run in tagged
         ):
-            keys = sorted({key for run in tagged for key in run.config})
-            changes = " ".join(
-                f"env.{key.removeprefix('eval.zero_shot_env.')}="
-                + (_distinct(_override_value(run.config.get(key)) for run in tagged) or "null")
-                for key in keys
-                if key.startswith("eval.zero_shot_env.")
-            )
+            changes = " ".join(_env_changes(tagged, "eval.zero_shot_env."))
             source = (
                 f"{what} zero-shot on the shape named by the column, evaluated at the end of "
                 f"training (`eval.zero_shot`) with `{changes}`"
