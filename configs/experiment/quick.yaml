@@ -84,15 +84,42 @@ sections:
         buffer:
           capacity: 20000
           batch_size: 64
+  # Selected by bench/tune.py on validation patterns, no assist (results/tune_none): each agent's
+  # view encoded by the per-agent nets' MLP and pooled (5x faster than the CNN encoder, 1.9 s
+  # against 9.3 s per iteration), lr 5e-4 with a target every 200 steps (0.69 +- 0.02, next 0.67).
+  - when: {env: formation, algo: centralized}
+    values:
+      algo:
+        network: pooled
+        trunk: mlp
+        lr: 0.0005
+        target_update_interval: 200
   # Per-agent nets cost n times a shared one per step: many small minibatches instead.
   - when: {algo: mapf_dqn}
     values:
       algo:
         lr: 0.0001
         updates_per_batch: 32
-        target_update_interval: 500
+        # bench/tune.py's pick on validation patterns (0.72 +- 0.02; the four candidates within 0.02)
+        target_update_interval: 200
         buffer:
           batch_size: 32
+  # One network shared by the team, otherwise MAPF-DQN's learner (discount, prioritized memory,
+  # epsilon 0.5 -> 0.01, rate and target) at its replay ratio: 240 x 128 = 32 x 32 x 30 agent
+  # transitions per iteration; per-agent nets + the averaged target are all that differ.
+  - when: {env: formation, algo: ddqn}
+    values:
+      algo:
+        lr: 0.0001
+        gamma: 0.9
+        updates_per_batch: 240
+        target_update_interval: 200
+        buffer:
+          kind: prioritized
+          batch_size: 128
+        exploration:
+          kind: linear
+          values: [0.5, 0.01]
   # The replay ratio of mapf_dqn and centralized (16 x 64 team transitions per batch); soft
   # target updates every step.
   - when: {algo: maddpg}
@@ -107,6 +134,9 @@ sections:
         critic_trunk: mlp
         # the critic alone first, so the actors do not follow an untrained critic
         critic_warmup: 500
+        # bench/tune.py's pick on validation patterns (0.64; the next 0.57)
+        actor_lr: 0.001
+        tau: 0.02
         buffer:
           capacity: 20000
           batch_size: 64
@@ -133,11 +163,3 @@ sections:
         lr: 0.0005
       train:
         total_frames: 80000
-  # Hand-written help on formation: agents with nothing in view take the exploring walk...
-  - when: {env: formation, algo: [dqn, ddqn, dueling_dqn, dueling_ddqn, centralized]}
-    values:
-      assist: explore
-  # ...and the main job's agents walk planned paths through their memory of the episode.
-  - when: {env: formation, algo: mapf_dqn}
-    values:
-      assist: search
