@@ -12,10 +12,11 @@ import csv
 import math
 from pathlib import Path
 
-#: x-axis and the curves of ``curves.png`` (the first present name of each tuple is drawn).
+#: x-axis and the curves of ``curves.png`` (the first present name of each tuple is drawn;
+#: a run that evaluates only at its end, ``eval.every=0``, shows its training coverage).
 CURVES = (
     ("train/episode_return", "train/reward"),
-    ("eval/coverage", "eval/win_rate", "eval/return"),
+    ("eval/coverage", "eval/win_rate", "eval/return", "train/coverage", "train/win_rate"),
     ("train/td_loss",),
 )
 

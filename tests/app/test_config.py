@@ -64,7 +64,7 @@ def test_quick_is_specialized_per_env_and_algo() -> None:
     assert "lr" not in compose(["experiment=quick", "algo=random"]).algo
 
 
-@pytest.mark.parametrize("algo", ["centralized", "maddpg"])
+@pytest.mark.parametrize("algo", ["centralized", "maddpg", "ddqn"])
 def test_quick_formation_learners_replay_alike(algo: str) -> None:
     """The chapter-5 comparison's learners draw as many agent transitions per collected one
     (``train/replay_ratio``) as ``mapf_dqn`` under the quick preset, 30 agents."""
@@ -77,6 +77,29 @@ def test_quick_formation_learners_replay_alike(algo: str) -> None:
         return learner.updates_per_batch * learner.agent_samples_per_update
 
     assert drawn_per_batch(algo) == pytest.approx(drawn_per_batch("mapf_dqn"), rel=0.1)
+
+
+def test_quick_formation_gives_every_method_the_same_assist() -> None:
+    """No method of the chapter-5 comparison gets hand-written help the others lack."""
+    algos = ["mapf_dqn", "ddqn", "centralized", "maddpg", "greedy", "random"]
+    assists = {compose(["experiment=quick", "env=formation", f"algo={a}"]).assist for a in algos}
+    assert assists == {"none"}
+
+
+def test_quick_formation_ddqn_is_mapf_dqn_with_one_shared_net() -> None:
+    """``ddqn`` against ``mapf_dqn`` on formation isolates the per-agent nets and the averaged
+    target: the learner's other values are the same."""
+
+    def values(name: str) -> dict:
+        algo = compose(["experiment=quick", "env=formation", f"algo={name}"]).algo
+        keys = ["lr", "gamma", "target_update_interval", "double_dqn", "dueling", "trunk"]
+        return {
+            **{key: algo[key] for key in keys},
+            "buffer": (algo.buffer.kind, algo.buffer.capacity, algo.buffer.alpha),
+            "exploration": (algo.exploration.kind, list(algo.exploration["values"])),
+        }
+
+    assert values("ddqn") == values("mapf_dqn")
 
 
 def test_saved_config_round_trips(tmp_path: Path) -> None:

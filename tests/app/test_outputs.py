@@ -35,3 +35,22 @@ def test_plot_curves_draws_the_groups_losses(tmp_path, monkeypatch):
     path = plot_curves(ROWS, tmp_path / "curves.png", title="t")
     assert path.is_file() and path.stat().st_size > 0
     assert drawn == [None, "team0", "team1"]  # train/reward, then one line per group
+
+
+def test_plot_curves_falls_back_to_training_coverage_without_evaluations(tmp_path, monkeypatch):
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    titles = []
+    original = plt.Axes.set_title
+
+    def spy(self, label, *args, **kwargs):
+        titles.append(label)
+        return original(self, label, *args, **kwargs)
+
+    monkeypatch.setattr(plt.Axes, "set_title", spy)
+    rows = [{"frames": 100.0 * i, "train/coverage": 0.1 * i, "train/td_loss": 1.0} for i in (1, 2)]
+    plot_curves(rows, tmp_path / "curves.png")
+    assert titles == ["train/episode_return (not logged)", "train/coverage", "train/td_loss"]
