@@ -7,6 +7,7 @@ from phalanx.collectors.transitions import (
     active_agents,
     agent_sequences,
     agent_transitions,
+    team_sequences,
     team_transitions,
 )
 
@@ -21,5 +22,6 @@ __all__ = [
     "history_transform",
     "make_buffer",
     "make_collector",
+    "team_sequences",
     "team_transitions",
 ]

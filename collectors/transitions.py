@@ -84,6 +84,23 @@ def agent_transitions(batch: TensorDictBase, group: str) -> TensorDict:
     return per_agent[mask]
 
 
+def _sequence_steps(batch: TensorDictBase, length: int) -> tuple[int, torch.Tensor]:
+    """Windows per sub-env of a ``[B, T]`` batch cut into sequences of ``length`` steps, and the
+    root ``is_init`` ``[B, T]`` (the batch's first step counts as a start where it is missing)."""
+    if batch.ndim != 2:
+        raise ValueError(f"sequence replay needs a [B, T] collector batch, got {batch.batch_size}.")
+    steps = batch.shape[1]
+    if length < 1 or steps % length:
+        raise ValueError(
+            f"sequence length must divide the batch's {steps} steps per sub-env, got {length}."
+        )
+    is_init = batch.get("is_init", None)
+    if is_init is None:
+        is_init = torch.zeros(batch.shape, dtype=torch.bool, device=batch.device)
+        is_init[:, 0] = True
+    return steps // length, is_init.reshape(batch.shape).bool()
+
+
 def agent_sequences(
     batch: TensorDictBase, group: str, *, length: int, state_key: str = "rnn_state"
 ) -> TensorDict:
@@ -100,26 +117,15 @@ def agent_sequences(
     policy's state before the sequence's first step, and ``agent_index``. Sequences in which the
     agent is never active are dropped.
     """
-    if batch.ndim != 2:
-        raise ValueError(f"agent_sequences needs a [B, T] collector batch, got {batch.batch_size}.")
-    steps = batch.shape[1]
-    if length < 1 or steps % length:
-        raise ValueError(
-            f"sequence length must divide the batch's {steps} steps per sub-env, got {length}."
-        )
+    windows, is_init = _sequence_steps(batch, length)
     current = batch.get(group)
     entries = _step_entries(current, batch.get(("next", group)))
     mask = entries["mask"]
     n_agents = mask.shape[-1]
-    is_init = batch.get("is_init", None)
-    if is_init is None:
-        is_init = torch.zeros(batch.shape, dtype=torch.bool, device=batch.device)
-        is_init[:, 0] = True
-    entries["is_init"] = is_init.reshape(batch.shape).bool().unsqueeze(-1).expand_as(mask)
+    entries["is_init"] = is_init.unsqueeze(-1).expand_as(mask)
     steps_td = TensorDict(entries, batch_size=mask.shape, device=batch.device)
     # [B, T, n] -> [B, n, T] -> [B, n, T / length, length] -> [M, length]
     per_agent = steps_td.transpose(1, 2).contiguous()
-    windows = steps // length
     sequences = per_agent.reshape(-1, length)
     sequences.batch_size = sequences.batch_size[:1]
     state = current.get(state_key).transpose(1, 2)[:, :, ::length]
@@ -127,3 +133,32 @@ def agent_sequences(
     agent_index = torch.arange(n_agents, device=batch.device).view(1, n_agents, 1)
     sequences.set("agent_index", agent_index.expand(batch.shape[0], n_agents, windows).reshape(-1))
     return sequences[sequences.get("mask").any(-1)]
+
+
+def team_sequences(
+    batch: TensorDictBase, group: str, *, length: int, state_key: str = "rnn_state"
+) -> TensorDict:
+    """The team's steps of a collector batch ``[B, T]`` cut into sequences ``[M]`` of
+    ``length`` team transitions (sequence replay for a team learner whose agents' recurrent
+    state ``(group, state_key)`` ``[B, T, n, H]`` the batch holds: MADDPG's stateful actors).
+
+    Sub-env ``b`` gives the steps ``[k * length, (k + 1) * length)``, for every ``k``. Per step
+    (``[M, length, ...]``): :func:`team_transitions`'s ``(group, key)`` and
+    ``("next", group, key)`` entries and the root ``is_init`` ``[M, length]`` (as
+    :func:`agent_sequences`); per sequence: ``state_key`` ``[M, n, H]``, the agents' states
+    before its first step. Sequences in which no agent is ever active are dropped.
+    """
+    _, is_init = _sequence_steps(batch, length)
+    current = batch.get(group)
+    entries = _step_entries(current, batch.get(("next", group)))
+    following = entries.pop("next")
+    steps_td = TensorDict(
+        {group: entries, "next": {group: following}, "is_init": is_init},
+        batch_size=batch.shape,
+        device=batch.device,
+    )
+    sequences = steps_td.reshape(-1, length)
+    sequences.batch_size = sequences.batch_size[:1]
+    state = current.get(state_key)[:, ::length]
+    sequences.set(state_key, state.reshape(-1, *state.shape[2:]))
+    return sequences[sequences.get((group, "mask")).flatten(1).any(-1)]

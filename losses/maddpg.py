@@ -3,17 +3,23 @@ actors writing one-hot actions, a centralized critic writing every agent's ``Q_i
 
 from __future__ import annotations
 
-from tensordict.nn import TensorDictModule
+from tensordict.nn import TensorDictModule, TensorDictModuleBase
 from torch import nn
 from torchrl.objectives import DDPGLoss, ValueEstimators
 
 
-def make_maddpg_loss(actor: nn.Module, critic: nn.Module, *, group: str, gamma: float) -> DDPGLoss:
+def make_maddpg_loss(
+    actor: nn.Module | TensorDictModuleBase, critic: nn.Module, *, group: str, gamma: float
+) -> DDPGLoss:
     """MSE critic loss and ``-Q_i(o, mu(o))`` actor loss over ``group``'s nested keys, masked to
-    the agents active at ``t`` (``(group, "mask")``), with target actors and critic."""
+    the agents active at ``t`` (``(group, "mask")``), with target actors and critic. ``actor``:
+    a module ``(observation, features) -> one-hot actions``, or a tensordict module writing
+    ``(group, "action_onehot")`` itself (stateful actors on sequences)."""
     views = [(group, "observation"), (group, "features")]
+    if not isinstance(actor, TensorDictModuleBase):
+        actor = TensorDictModule(actor, in_keys=views, out_keys=[(group, "action_onehot")])
     loss = DDPGLoss(
-        TensorDictModule(actor, in_keys=views, out_keys=[(group, "action_onehot")]),
+        actor,
         TensorDictModule(
             critic,
             in_keys=[*views, (group, "action_onehot")],

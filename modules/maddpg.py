@@ -24,7 +24,13 @@ from collections.abc import Sequence
 import torch
 from phalanx.modules.actor import agent_action_spec
 from phalanx.modules.centralized import PooledTeamQNet
-from phalanx.modules.qnet import MultiAgentQNet
+from phalanx.modules.qnet import MultiAgentQNet, as_planes
+from phalanx.modules.recurrent import (
+    STATE_KEY,
+    StatefulMultiAgentQNet,
+    StatefulQModule,
+    context_key,
+)
 from tensordict import TensorDictBase
 from tensordict.nn import TensorDictModule, TensorDictModuleBase, TensorDictSequential
 from torch import nn
@@ -53,10 +59,14 @@ class GumbelSoftmaxActor(nn.Module):
             :class:`~phalanx.modules.qnet.MultiAgentQNet`).
         frames, recurrent: a GRU over the ``frames`` of the view history (see
             :class:`~phalanx.modules.qnet.QNet`).
+        stateful: a GRU whose state lasts the episode instead
+            (:class:`~phalanx.modules.StatefulMultiAgentQNet`; ``frames`` and ``recurrent``
+            unused): the actors act through :class:`~phalanx.modules.StatefulQModule` and
+            train on replayed team sequences (:meth:`sequence_logits`, :class:`SequenceActor`).
         device: where the parameters live.
 
     :meth:`forward` returns the straight-through one-hot action ``(*B, n, A)`` (what the critic
-    reads in the loss); :meth:`logits` the raw logits.
+    reads in the loss); :meth:`logits` the raw logits (stateless actors).
     """
 
     def __init__(
@@ -75,6 +85,7 @@ class GumbelSoftmaxActor(nn.Module):
         extra_agents: str = "modulo",
         frames: int = 1,
         recurrent: bool = False,
+        stateful: bool = False,
         device: torch.device | str | None = None,
     ) -> None:
         super().__init__()
@@ -82,29 +93,134 @@ class GumbelSoftmaxActor(nn.Module):
             raise ValueError(f"temperature must be positive, got {temperature}.")
         self.temperature = float(temperature)
         self.n_actions = n_actions
-        self.net = MultiAgentQNet(
-            n_agents=n_agents,
-            in_channels=in_channels,
-            view_size=view_size,
-            n_features=n_features,
-            n_actions=n_actions,
-            share_params=share_params,
-            centralized=False,
-            trunk=trunk,
-            hidden_sizes=hidden_sizes,
-            channels=channels,
-            extra_agents=extra_agents,
-            frames=frames,
-            recurrent=recurrent,
-            device=device,
-        )
+        self.stateful = stateful
+        sizes = {
+            "n_agents": n_agents,
+            "in_channels": in_channels,
+            "view_size": view_size,
+            "n_features": n_features,
+            "n_actions": n_actions,
+            "share_params": share_params,
+            "trunk": trunk,
+            "hidden_sizes": hidden_sizes,
+            "channels": channels,
+            "extra_agents": extra_agents,
+            "device": device,
+        }
+        if stateful:
+            self.net = StatefulMultiAgentQNet(**sizes)
+        else:
+            self.net = MultiAgentQNet(
+                **sizes, centralized=False, frames=frames, recurrent=recurrent
+            )
 
     def logits(self, observation: torch.Tensor, features: torch.Tensor) -> torch.Tensor:
-        """Unnormalized log-probabilities ``(*B, n, A)``."""
+        """Unnormalized log-probabilities ``(*B, n, A)`` (stateless actors)."""
         return self.net(observation, features)
+
+    def sequence_logits(
+        self,
+        observation: torch.Tensor,
+        features: torch.Tensor,
+        state: torch.Tensor,
+        is_init: torch.Tensor,
+        burn_in: int = 0,
+    ) -> tuple[torch.Tensor, torch.Tensor]:
+        """Stateful actors over a team sequence: ``observation (*B, L, n, C, S, S)``, ``features
+        (*B, L, n, F)``, the agents' states before its first step ``(*B, n, H)`` and ``is_init
+        (*B, L)`` -> logits ``(*B, L, n, A)`` and the states after every step ``(*B, L, n, H)``;
+        the first ``burn_in`` steps without gradient."""
+        lead = features.ndim - 3
+        view = as_planes(observation, features, self.net.view_shape)
+        fresh = is_init.reshape(features.shape[:-2]).unsqueeze(-1).expand(features.shape[:-1])
+        logits, states = self.net.unroll(
+            view.movedim(lead + 1, lead),
+            features.movedim(lead + 1, lead),
+            state,
+            fresh.movedim(lead + 1, lead),
+            burn_in=burn_in,
+            agent_dim=lead,
+        )
+        return logits.movedim(lead, lead + 1), states.movedim(lead, lead + 1)
 
     def forward(self, observation: torch.Tensor, features: torch.Tensor) -> torch.Tensor:
         return straight_through_gumbel(self.logits(observation, features), self.temperature)
+
+
+class SequenceActor(TensorDictModuleBase):
+    """The stateful actors of ``actor`` in MADDPG's loss, on replayed team sequences ``[*B, L]``
+    (group entries ``[*B, L, n]``, :func:`~phalanx.collectors.team_sequences`): writes the
+    straight-through one-hot actions ``(group, "action_onehot")`` ``[*B, L, n, A]``.
+
+    On a sequence it unrolls the GRU from the agents' stored start states ``rnn_state``
+    (``[*B, L, n, H]``, its first step read), the first ``burn_in`` steps without gradient. On
+    the ``next`` entries of a sequence given its own steps as context (:func:`with_team_context`:
+    what :class:`~torchrl.objectives.DDPGLoss`'s target reads, with the target actors'
+    parameters) it rebuilds the state after each step ``t`` and takes one more GRU step on
+    step ``t``'s next observation, so every step's target action reads its true next view.
+    """
+
+    def __init__(self, actor: GumbelSoftmaxActor, *, group: str, burn_in: int = 0) -> None:
+        super().__init__()
+        if not actor.stateful:
+            raise ValueError("SequenceActor needs a stateful GumbelSoftmaxActor.")
+        self.actor, self.group, self.burn_in = actor, group, int(burn_in)
+        views = [(group, "observation"), (group, "features")]
+        context = [(group, context_key(k)) for k in ("observation", "features")]
+        self.in_keys = [*views, "is_init", STATE_KEY, *context, context_key("is_init")]
+        self.out_keys = [(group, "action_onehot")]
+
+    def forward(self, tensordict: TensorDictBase) -> TensorDictBase:
+        group = tensordict.get(self.group)
+        if context_key("observation") in group:
+            logits = self._bootstrap(tensordict)
+        else:
+            logits = self.logits(tensordict)
+        onehot = straight_through_gumbel(logits, self.actor.temperature)
+        tensordict.set((self.group, "action_onehot"), onehot)
+        return tensordict
+
+    def _unroll(self, tensordict: TensorDictBase, prefix: str = "", burn_in: int = 0):
+        group = tensordict.get(self.group)
+        state = tensordict.get(prefix + STATE_KEY)
+        return self.actor.sequence_logits(
+            group.get(prefix + "observation"),
+            group.get(prefix + "features"),
+            state[..., 0, :, :],
+            tensordict.get(prefix + "is_init"),
+            burn_in=burn_in,
+        )
+
+    def logits(self, tensordict: TensorDictBase) -> torch.Tensor:
+        """The actors' logits ``[*B, L, n, A]`` on a replayed sequence (burn-in applied)."""
+        return self._unroll(tensordict, burn_in=self.burn_in)[0]
+
+    def _bootstrap(self, tensordict: TensorDictBase) -> torch.Tensor:
+        _, states = self._unroll(tensordict, prefix="context_")
+        group = tensordict.get(self.group)
+        features = group.get("features")
+        view = as_planes(group.get("observation"), features, self.actor.net.view_shape)
+        no_reset = torch.zeros(features.shape[:-1], dtype=torch.bool, device=features.device)
+        logits, _ = self.actor.net.unroll(
+            view.unsqueeze(-4),
+            features.unsqueeze(-2),
+            states,
+            no_reset.unsqueeze(-1),
+            agent_dim=features.ndim - 2,
+        )
+        return logits.squeeze(-2)
+
+
+def with_team_context(sequence: TensorDictBase, group: str) -> TensorDictBase:
+    """A replayed team sequence with its own views, features, ``is_init`` and start states
+    copied (by reference) into its ``next`` entries as ``context_<key>``, which
+    :class:`SequenceActor` reads on them."""
+    following = sequence.get("next")
+    for key in ("observation", "features"):
+        following.set((group, context_key(key)), sequence.get((group, key)))
+    for key in ("is_init", STATE_KEY):
+        following.set(context_key(key), sequence.get(key))
+    return sequence
 
 
 class _ActionCritic(nn.Module):
@@ -250,15 +366,17 @@ def make_gumbel_policy(
     Q-learners put their action values: each agent's greedy action is its argmax) and
     ``(group, "action")`` ``(*B, n)``. ``explore``: Gumbel sampling; ``epsilon`` adds
     :class:`~torchrl.modules.EGreedyModule` (uniform random actions with that probability, its
-    ``eps`` buffer set by the learner's schedule)."""
-    modules: list[TensorDictModuleBase] = [
-        TensorDictModule(
+    ``eps`` buffer set by the learner's schedule). Stateful actors act through
+    :class:`~phalanx.modules.StatefulQModule` (their GRU state carried from step to step)."""
+    if actor.stateful:
+        logits: TensorDictModuleBase = StatefulQModule(actor.net, group=group)
+    else:
+        logits = TensorDictModule(
             actor.net,
             in_keys=[(group, "observation"), (group, "features")],
             out_keys=[(group, "action_value")],
-        ),
-        GumbelSample(group=group, explore=explore),
-    ]
+        )
+    modules: list[TensorDictModuleBase] = [logits, GumbelSample(group=group, explore=explore)]
     if epsilon is not None:
         parameter = next(actor.parameters())
         modules.append(

@@ -29,7 +29,7 @@ from phalanx.algorithms.dqn import (
     QLearner,
     TeamQLearner,
 )
-from phalanx.algorithms.maddpg import MADDPGConfig, MADDPGLearner
+from phalanx.algorithms.maddpg import MADDPGConfig, MADDPGLearner, SequenceMADDPGLearner
 from phalanx.algorithms.mapf_dqn import MAPFDQNConfig
 
 __all__ = [
@@ -47,6 +47,7 @@ __all__ = [
     "GroupLearner",
     "MADDPGConfig",
     "MADDPGLearner",
+    "SequenceMADDPGLearner",
     "MAPFDQNConfig",
     "QLearner",
     "RandomConfig",

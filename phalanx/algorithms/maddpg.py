@@ -54,16 +54,19 @@ from phalanx.algorithms.base import (
 )
 from phalanx.collectors.buffer import BufferConfig
 from phalanx.collectors.schedules import ExplorationConfig
-from phalanx.collectors.transitions import team_transitions
+from phalanx.collectors.transitions import team_sequences, team_transitions
 from phalanx.losses.maddpg import make_maddpg_loss
 from phalanx.modules.maddpg import (
     CentralCritic,
     GumbelSoftmaxActor,
     PooledCritic,
+    SequenceActor,
     make_gumbel_policy,
     straight_through_gumbel,
+    with_team_context,
 )
 from phalanx.modules.qnet import EXTRA_AGENTS, TRUNKS
+from phalanx.modules.recurrent import STATE_KEY
 
 #: values of ``algo.actor_objective`` and ``algo.critic``.
 ACTOR_OBJECTIVES = ("own", "team")
@@ -142,16 +145,24 @@ class MADDPGLearner(Algorithm):
         self._store(team_transitions(batch, self.group))
 
     def _minibatch(self) -> TensorDictBase:
-        """A sample with the one-hot stored actions and, if prioritized, the importance weights
-        expanded to ``[batch, n]`` (the loss is per agent)."""
-        sample = self.buffer.sample().to(self.device)
+        return self._with_actions(self.buffer.sample().to(self.device))
+
+    def _with_actions(self, sample: TensorDictBase) -> TensorDictBase:
+        """``sample`` with the one-hot stored actions and, if prioritized, the importance
+        weights expanded to the actions' ``[batch, ..., n]`` (the loss is per agent)."""
         action = sample.get((self.group, "action"))
         one_hot = torch.nn.functional.one_hot(action, self.actor.n_actions)
         sample.set((self.group, "action_onehot"), one_hot.float())
         if "priority_weight" in sample:
-            weight = sample.get("priority_weight")[:, None]
+            weight = sample.get("priority_weight")
+            weight = weight.reshape(*weight.shape, *[1] * (action.ndim - weight.ndim))
             sample.set("group_priority_weight", weight.expand_as(action).contiguous())
         return sample
+
+    def _actor_logits(self, sample: TensorDictBase) -> torch.Tensor:
+        """The actors' logits on the sample's views ``[B, n, A]``."""
+        group = sample.get(self.group)
+        return self.actor.logits(group.get("observation"), group.get("features"))
 
     def _one_agent(self, mask: torch.Tensor) -> torch.Tensor:
         """``[B, n]`` bool: one active agent per row, drawn uniformly (none where none is)."""
@@ -161,7 +172,7 @@ class MADDPGLearner(Algorithm):
 
     def _actor_loss(self, sample: TensorDictBase) -> tuple[torch.Tensor, torch.Tensor]:
         """``(-Q, logits)``: the actors' objective through the critic (its parameters
-        detached) and the actors' logits ``[B, n, A]``.
+        detached) and the actors' logits ``[B, n, A]`` (``[B, L, n, A]`` on sequences).
 
         ``actor_objective=own`` (Lowe et al. 2017): in each row one active agent ``i`` acts by
         its actor's straight-through Gumbel sample, the others keep their stored actions, and
@@ -171,7 +182,7 @@ class MADDPGLearner(Algorithm):
         group = sample.get(self.group)
         observation, features = group.get("observation"), group.get("features")
         mask = group.get("mask")
-        logits = self.actor.logits(observation, features)
+        logits = self._actor_logits(sample)
         acted = straight_through_gumbel(logits, self.actor.temperature)
         if self.config.actor_objective == "own":
             scored = self._one_agent(mask)
@@ -239,6 +250,84 @@ class MADDPGLearner(Algorithm):
         self.n_actor_updates = int(state_dict.get("n_actor_updates", self.n_updates))
 
 
+class SequenceMADDPGLearner(MADDPGLearner):
+    """MADDPG whose actors have a GRU state that lasts the episode (``recurrent=true`` and
+    ``sequence_length=L > 0``): sequence replay of team transitions, DRQN/R2D2-style.
+
+    The collector carries each agent's actor state ``(group, "rnn_state")`` from step to step
+    (:class:`~phalanx.modules.StatefulQModule`, reset where ``is_init``); the memory stores the
+    team's steps as sequences of ``L`` (:func:`~phalanx.collectors.team_sequences`) with every
+    agent's state before the first. A minibatch is ``batch_size`` sequences ``[B, L]``: the
+    actors unroll from the stored states (:class:`~phalanx.modules.maddpg.SequenceActor`), the
+    first ``burn_in`` steps only warm them (no loss, no gradient), and ``DDPGLoss`` trains the
+    critic on the other steps (each step's target actions read its own next view through the
+    target actors' state after the step); the actor loss is MADDPG's on every trained step.
+    The critic reads each step as before (no state). A sequence's priority is R2D2's
+    ``0.9 max + 0.1 mean`` of its steps' mean ``|delta|``. The replay ratio counts the trained
+    steps (``L - burn_in`` per sequence, ``n`` agents each).
+    """
+
+    #: R2D2's weight of a sequence's largest |delta| in its priority (the rest: the mean).
+    PRIORITY_MAX_WEIGHT = 0.9
+
+    def __init__(self, *, config: MADDPGConfig, **kwargs) -> None:
+        self.length, self.burn_in = config.sequence_length, config.burn_in
+        super().__init__(config=config, **kwargs)
+
+    def _make_loss(self, env: EnvBase) -> DDPGLoss:
+        self.sequence_actor = SequenceActor(self.actor, group=self.group, burn_in=self.burn_in)
+        return make_maddpg_loss(
+            self.sequence_actor, self.critic, group=self.group, gamma=self.config.gamma
+        )
+
+    @property
+    def agent_samples_per_update(self) -> int:
+        return self._samples_per_step() * self.group_size * (self.length - self.burn_in)
+
+    def check_batch(self, steps: int) -> None:
+        if steps % self.length:
+            raise ValueError(
+                f"algo.sequence_length={self.length} must divide the collector's {steps} steps "
+                "per sub-env (collector.frames_per_batch / collector.num_envs, by default the "
+                "episode length)."
+            )
+
+    def extend(self, batch: TensorDictBase) -> None:
+        self._store(team_sequences(batch, self.group, length=self.length, state_key=STATE_KEY))
+
+    def _minibatch(self) -> TensorDictBase:
+        """``[batch, L]`` team steps, each sequence's start states, index and importance weight
+        spread over its steps, the burn-in steps masked out, the context for the target."""
+        stored = self.buffer.sample().to(self.device)
+        per_sequence = [STATE_KEY, "index", "priority_weight"]
+        steps = stored.exclude(*per_sequence)
+        steps.batch_size = (*stored.shape, self.length)
+        for key in per_sequence:
+            if key in stored:
+                value = stored.get(key).unsqueeze(1)
+                steps.set(key, value.expand(*steps.shape, *value.shape[2:]))
+        trained = torch.arange(self.length, device=self.device) >= self.burn_in
+        mask = steps.get((self.group, "mask"))
+        steps.set((self.group, "mask"), mask & trained.unsqueeze(-1))
+        return with_team_context(self._with_actions(steps), self.group)
+
+    def _actor_logits(self, sample: TensorDictBase) -> torch.Tensor:
+        return self.sequence_actor.logits(sample)
+
+    def _update_priorities(self, sample: TensorDictBase, td_error: torch.Tensor) -> None:
+        """A sequence's priority from its steps' ``|delta|`` ``[B, L]`` (steps with an active,
+        trained agent)."""
+        if not self.prioritized:
+            return
+        active = sample.get((self.group, "mask")).any(-1)
+        error = torch.where(active, td_error, torch.zeros_like(td_error))
+        mean = error.sum(-1) / active.sum(-1).clamp_min(1)
+        weight = self.PRIORITY_MAX_WEIGHT
+        priority = weight * error.amax(-1) + (1 - weight) * mean
+        index = sample.get("index")[:, 0].cpu()
+        self.buffer.update_priority(index, priority.detach().cpu())
+
+
 @register
 @dataclass
 class MADDPGConfig(AlgorithmConfig):
@@ -262,7 +351,17 @@ class MADDPGConfig(AlgorithmConfig):
     recurrent: bool = False
     """Actors with a GRU (``hidden_sizes[0]`` units) unrolled over the frames of the view
     history (``env.history=true``, ``env.history_frames``), oldest first, from a zero state, as
-    the DQN family's ``recurrent=true``; the critic reads the stacked frames as before."""
+    the DQN family's ``recurrent=true``; the critic reads the stacked frames as before. With
+    ``sequence_length > 0``, a GRU whose state lasts the episode instead."""
+    sequence_length: int = 0
+    """With ``recurrent=true``: ``0`` unrolls the actors' GRU over the view history only
+    (above); ``L > 0`` keeps each actor's GRU state from step to step through the episode
+    (reset at ``is_init``) and replays sequences of ``L`` team steps from the states stored at
+    their start (:class:`SequenceMADDPGLearner`); the collector's steps per sub-env must be a
+    multiple of ``L``."""
+    burn_in: int = 0
+    """Steps at the start of each replayed sequence that only warm the actors' state (no loss,
+    no gradient); below ``sequence_length``."""
     critic: str = "joint"
     """``joint``: one network over the ``n * C`` stacked planes and every agent's features and
     action (:class:`~phalanx.modules.CentralCritic`, the thesis's joint input; built for the
@@ -320,6 +419,21 @@ class MADDPGConfig(AlgorithmConfig):
             raise ValueError(
                 f"maddpg extra_agents must be one of {EXTRA_AGENTS}, got {self.extra_agents!r}."
             )
+        if self.sequence_length < 0 or (self.sequence_length and not self.recurrent):
+            raise ValueError(
+                f"maddpg sequence_length must be 0, or positive with recurrent=true; got "
+                f"sequence_length={self.sequence_length}, recurrent={self.recurrent}."
+            )
+        if self.sequence_length and not 0 <= self.burn_in < self.sequence_length:
+            raise ValueError(
+                f"maddpg burn_in must be in [0, sequence_length={self.sequence_length}), "
+                f"got {self.burn_in}."
+            )
+
+    @property
+    def stateful(self) -> bool:
+        """Actors with a GRU state that lasts the episode (sequence replay)."""
+        return self.recurrent and self.sequence_length > 0
 
     def check_env(self, env: EnvBase) -> None:
         self._check()
@@ -327,10 +441,11 @@ class MADDPGConfig(AlgorithmConfig):
 
     def _frames(self, env: EnvBase) -> int:
         frames = history_frames(env)
-        if self.recurrent and frames < 2:
+        if self.recurrent and not self.stateful and frames < 2:
             raise ValueError(
                 f"maddpg recurrent=true unrolls the actors over the view history, but the env "
-                f"emits {frames} frame per view: set env.history=true (env.history_frames >= 2)."
+                f"emits {frames} frame per view: set env.history=true (env.history_frames >= 2), "
+                "or algo.sequence_length > 0 for a state that lasts the episode."
             )
         return frames
 
@@ -352,7 +467,8 @@ class MADDPGConfig(AlgorithmConfig):
                 channels=self.channels,
                 extra_agents=self.extra_agents,
                 frames=frames,
-                recurrent=self.recurrent,
+                recurrent=self.recurrent and not self.stateful,
+                stateful=self.stateful,
                 device=device,
             )
             critic_class = CentralCritic if self.critic == "joint" else PooledCritic
@@ -368,6 +484,7 @@ class MADDPGConfig(AlgorithmConfig):
                 channels=self.channels,
                 device=device,
             )
-        return MADDPGLearner(
+        learner_class = SequenceMADDPGLearner if self.stateful else MADDPGLearner
+        return learner_class(
             config=self, env=env, group=group, actor=actor, critic=critic, seed=seed, device=device
         )

@@ -124,15 +124,21 @@ def test_soft_targets_move_by_tau():
     torch.testing.assert_close(learner.loss.target_value_network_params.detach(), expected)
 
 
-@pytest.mark.parametrize("share_actor_params,kind", [(True, "prioritized"), (False, "uniform")])
-def test_state_dict_round_trip_gives_identical_outputs(share_actor_params, kind):
+@pytest.mark.parametrize(
+    "share_actor_params,kind,sequences",
+    [(True, "prioritized", False), (False, "uniform", False), (False, "prioritized", True)],
+    ids=["shared-prioritized", "per-agent-uniform", "stateful-sequences"],
+)
+def test_state_dict_round_trip_gives_identical_outputs(share_actor_params, kind, sequences):
+    options = {"recurrent": True, "sequence_length": 2, "burn_in": 1} if sequences else {}
+    options.update(kind=kind, share_actor_params=share_actor_params)
     env = tiny_env()
-    learner = tiny_learner(env, kind=kind, share_actor_params=share_actor_params)
+    learner = tiny_learner(env, **options)
     collect(learner, env, iterations=2)
     blob = io.BytesIO()
     torch.save(learner.state_dict(), blob)
     blob.seek(0)
-    resumed = tiny_learner(tiny_env(), seed=9, kind=kind, share_actor_params=share_actor_params)
+    resumed = tiny_learner(tiny_env(), seed=9, **options)
     resumed.load_state_dict(torch.load(blob, weights_only=False))
     probe = tiny_env(n_agents=5).reset()
     with torch.no_grad(), set_exploration_type(ExplorationType.DETERMINISTIC):
@@ -345,3 +351,122 @@ def test_recurrent_actors_unroll_a_gru_over_the_view_history(tmp_path):
     assert any(isinstance(module, GRUCell) for module in learner.actor.modules())
     with pytest.raises(ValueError, match="set env.history=true"):
         tiny_learner(tiny_env(), recurrent=True)
+
+
+def cue_game(stateful: bool, n_rows: int = 128):
+    """A two-step memory game for two agents with one shared actor: at step 0 both see a cue
+    (+1 or -1 in feature 0); at step 1 only agent 0 still sees it, and each agent gets +1 for
+    action 1 (cue +1) or 2 (cue -1) there. The pooled critic sees agent 0's cue at step 1, so it
+    can value agent 1's action; agent 1's actor must remember the cue. Returns the learner
+    trained on uniform stored actions and each agent's greedy hit rate at step 1."""
+    torch.manual_seed(0)
+    env = tiny_env(num_envs=n_rows, n_agents=2)
+    extra = {"recurrent": True, "sequence_length": 2} if stateful else {}
+    learner = tiny_learner(
+        env,
+        critic="pooled",
+        critic_trunk="mlp",
+        share_actor_params=True,
+        updates_per_batch=200,
+        actor_lr=1e-2,
+        critic_lr=1e-2,
+        tau=0.1,
+        hidden_sizes=[32],
+        **extra,
+    )
+    views = torch.zeros_like(env.reset().get(("team0", "observation")))
+    cue = torch.randint(0, 2, (n_rows,)) * 2 - 1.0
+    seen = torch.zeros(n_rows, 2, 2, env.observation_spec["team0", "features"].shape[-1])
+    seen[:, 0, :, 0], seen[:, 1, 0, 0] = cue[:, None], cue  # [row, step, agent, feature]
+    goal = torch.where(cue > 0, 1, 2)
+    action = torch.randint(0, 5, (n_rows, 2, 2))
+    reward = torch.zeros(n_rows, 2, 2, 1)
+    reward[:, 1] = (action[:, 1] == goal[:, None]).float()[..., None]
+    end = torch.zeros(n_rows, 2, 2, 1, dtype=torch.bool)
+    end[:, 1] = True
+    observation = views.unsqueeze(1).expand(n_rows, 2, *views.shape[1:])
+    following = seen[:, [1, 1]]
+    steps = TensorDict(
+        {
+            "team0": {
+                "observation": observation,
+                "features": seen,
+                "action": action,
+                "mask": torch.ones(n_rows, 2, 2, dtype=torch.bool),
+            },
+            "next": {
+                "team0": {
+                    "observation": observation,
+                    "features": following,
+                    "reward": reward,
+                    "done": end,
+                    "terminated": end,
+                }
+            },
+        },
+        batch_size=[n_rows, 2],
+    )
+    if stateful:
+        steps.batch_size = [n_rows]
+        steps.set("is_init", torch.tensor([True, False]).expand(n_rows, 2))
+        steps.set("rnn_state", torch.zeros(n_rows, 2, learner.actor.net.hidden))
+    learner.buffer.extend(steps if stateful else steps.reshape(-1))
+    learner.update(10**6)
+    policy, state = learner.policy(explore=False), {}
+    for step, starts in ((0, True), (1, False)):
+        td = TensorDict(
+            {"team0": {"observation": views, "features": seen[:, step], **state}},
+            batch_size=[n_rows],
+        )
+        td.set("is_init", torch.full((n_rows, 1), starts))
+        policy(td)
+        if stateful:
+            state = {"rnn_state": td.get(("next", "team0", "rnn_state"))}
+    hits = td.get(("team0", "action")) == goal[:, None]
+    return learner, hits.float().mean(0).tolist()
+
+
+def test_stateful_actors_remember_a_cue_that_a_feed_forward_actor_cannot():
+    _, feed_forward = cue_game(stateful=False)
+    assert feed_forward[0] > 0.95 and feed_forward[1] < 0.7  # agent 1 no longer sees the cue
+    learner, stateful = cue_game(stateful=True)
+    assert type(learner).__name__ == "SequenceMADDPGLearner"
+    assert stateful[0] > 0.95 and stateful[1] > 0.95
+
+
+def test_stateful_actors_train_on_sequences_and_evaluate_on_more_agents(tmp_path):
+    extra = ["algo.recurrent=true", "algo.sequence_length=4", "algo.burn_in=1"]
+    summary = train(compose([*FORMATION, *extra, "algo.buffer.kind=prioritized"]), tmp_path)
+    rows = read_metrics(tmp_path / "metrics.csv")
+    assert summary["frames"] == 32 and rows[-1]["train/updates"] == 4
+    # 8 sequences of 3 agents, 3 trained steps each, per update; 16 frames of 3 agents a batch
+    assert rows[-1]["train/replay_ratio"] == pytest.approx(4 * 8 * 3 * 3 / (32 * 3))
+    fields = evaluate_run(tmp_path, ["env.n_landmarks=9", "env.height=10", "env.width=10"])
+    assert 0.0 <= fields["coverage"] <= 1.0
+    env = tiny_env()
+    learner = tiny_learner(env, recurrent=True, sequence_length=4, burn_in=3)
+    collect(learner, env, iterations=1)  # 4 steps per sub-env
+    sample = learner._minibatch()
+    assert sample.batch_size == (8, 4) and not sample["team0", "mask"][:, :3].any()
+
+
+@pytest.mark.parametrize(
+    "overrides, message",
+    [
+        ({"sequence_length": 2}, "positive with recurrent=true"),
+        ({"recurrent": True, "sequence_length": -1}, "sequence_length must be 0"),
+        (
+            {"recurrent": True, "sequence_length": 2, "burn_in": 2},
+            r"burn_in must be in \[0, sequence_length=2\)",
+        ),
+    ],
+)
+def test_bad_sequence_values_are_refused(overrides, message):
+    with pytest.raises(ValueError, match=message):
+        tiny_learner(tiny_env(), **overrides)
+
+
+def test_a_sequence_length_must_divide_the_collectors_steps():
+    learner = tiny_learner(tiny_env(), recurrent=True, sequence_length=4)
+    with pytest.raises(ValueError, match="sequence_length=4 must divide the collector's 6 steps"):
+        learner.check_batch(6)

@@ -7,6 +7,7 @@ from phalanx.collectors import (
     agent_transitions,
     history_transform,
     make_collector,
+    team_sequences,
     team_transitions,
 )
 from phalanx.envs.battle import BattleEnv
@@ -109,6 +110,37 @@ def test_agent_sequences_cut_each_agents_steps_and_keep_the_start_state():
 def test_agent_sequences_need_whole_sequences():
     with pytest.raises(ValueError, match="must divide the batch's 4 steps"):
         agent_sequences(sequence_batch(), "team0", length=3)
+
+
+def test_team_sequences_cut_the_teams_steps_and_keep_every_agents_start_state():
+    sequences = team_sequences(sequence_batch(), "team0", length=2)
+    # (sub-env, window): 2 x 2, every window with an active agent
+    assert sequences.batch_size == (4,)
+    assert sequences["team0", "observation"].shape == (4, 2, 3, 1, 3, 3)
+    first_actions = [[0, 1, 2], [6, 7, 8], [100, 101, 102], [106, 107, 108]]
+    assert sequences["team0", "action"][:, 0].tolist() == first_actions
+    # every agent's state before the sequence's first step
+    assert sequences["rnn_state"][..., 0].tolist() == [
+        [0, 1, 2],
+        [20, 21, 22],
+        [100, 101, 102],
+        [120, 121, 122],
+    ]
+    assert sequences["team0", "mask"][:, :, 2].tolist() == [
+        [True, True],
+        [False, False],
+        [False, False],
+        [False, False],
+    ]
+    assert sequences["next", "team0", "terminated"][0, :, 2, 0].tolist() == [False, True]
+    assert sequences["is_init"].tolist() == [
+        [True, False],
+        [False, False],
+        [True, False],
+        [True, False],
+    ]
+    with pytest.raises(ValueError, match="must divide the batch's 4 steps"):
+        team_sequences(sequence_batch(), "team0", length=3)
 
 
 def test_team_transitions_keep_steps_with_a_mask():

@@ -160,3 +160,92 @@ def test_pooled_critic_serves_any_team_size_and_reads_the_teammates():
     changed[:, -1] = torch.roll(action[:, -1], 1, -1)
     # agent 0's value moves when only the last teammate's action changes: it is centralized
     assert not torch.allclose(value[:, 0], critic(observation, features, changed)[:, 0])
+
+
+@pytest.mark.parametrize("share_params", [False, True])
+def test_stateful_actors_replay_a_team_sequence_as_they_acted_and_bootstrap_on_next_views(
+    share_params,
+):
+    from phalanx.modules.maddpg import SequenceActor, with_team_context
+    from phalanx.modules.recurrent import STATE_KEY, StatefulQModule
+    from torchrl.envs.utils import step_mdp
+
+    torch.manual_seed(0)
+    batch, length, n_agents = 2, 4, 3
+    actor = make_actor(n_agents, share_params, stateful=True)
+    acting = StatefulQModule(actor.net, group="team0")
+    views = [inputs(batch, n_agents) for _ in range(length + 1)]
+    is_init = torch.zeros(batch, length, dtype=torch.bool)
+    is_init[1, 2] = True  # sub-env 1 starts an episode at step 2: its state restarts there
+    start = torch.randn(batch, n_agents, actor.net.hidden)
+    # acting, step by step, from the stored start state
+    state, acted, after = start, [], []
+    for step in range(length + 1):
+        observation, features = views[step]
+        td = TensorDict(
+            {"team0": {"observation": observation, "features": features, STATE_KEY: state}},
+            batch_size=[batch],
+        )
+        if step < length:
+            td.set("is_init", is_init[:, step : step + 1])
+        acting(td)
+        acted.append(td["team0", "action_value"])
+        state = td["next", "team0", STATE_KEY]
+        after.append(state)
+    sequence = TensorDict(
+        {
+            "team0": {
+                "observation": torch.stack([v[0] for v in views[:length]], 1),
+                "features": torch.stack([v[1] for v in views[:length]], 1),
+            },
+            "is_init": is_init,
+            STATE_KEY: start.unsqueeze(1).expand(batch, length, n_agents, -1),
+            "next": {
+                "team0": {
+                    "observation": torch.stack([v[0] for v in views[1:]], 1),
+                    "features": torch.stack([v[1] for v in views[1:]], 1),
+                }
+            },
+        },
+        batch_size=[batch, length],
+    )
+    module = SequenceActor(actor, group="team0", burn_in=1)
+    torch.testing.assert_close(module.logits(sequence), torch.stack(acted[:length], 1))
+    # the target reads step t's next view from the state after step t (no reset: an episode
+    # that starts at t + 1 is a separate transition, whose own step resets)
+    following = step_mdp(with_team_context(sequence, "team0"), keep_other=False)
+    torch.manual_seed(1)
+    module(following)
+    torch.manual_seed(1)
+    expected = []
+    for step in range(length):
+        observation, features = views[step + 1]
+        td = TensorDict(
+            {"team0": {"observation": observation, "features": features, STATE_KEY: after[step]}},
+            batch_size=[batch],
+        )
+        expected.append(acting(td)["team0", "action_value"])
+    expected = straight_through_gumbel(torch.stack(expected, 1), actor.temperature)
+    torch.testing.assert_close(following["team0", "action_onehot"], expected)
+
+
+def test_sequence_actor_needs_a_stateful_actor_and_its_burn_in_has_no_gradient():
+    from phalanx.modules.maddpg import SequenceActor
+
+    with pytest.raises(ValueError, match="needs a stateful GumbelSoftmaxActor"):
+        SequenceActor(make_actor(), group="team0")
+    actor = make_actor(stateful=True)
+    observation, features = inputs(2, 3)
+    view = observation.unsqueeze(1).expand(2, 3, 3, CHANNELS, SIDE, SIDE)
+    state = torch.zeros(2, 3, actor.net.hidden)
+    is_init = torch.zeros(2, 3, dtype=torch.bool)
+    logits, states = actor.sequence_logits(
+        view, features.unsqueeze(1).expand(2, 3, 3, -1), state, is_init, burn_in=2
+    )
+    assert logits.shape == (2, 3, 3, ACTIONS) and states.shape == (2, 3, 3, actor.net.hidden)
+    # the burn-in steps' logits reach the head, not the GRU
+    logits[:, :2].sum().backward(retain_graph=True)
+    gru = [p for name, p in actor.net.params.items(True, True) if "gru" in str(name)]
+    assert gru and all(p.grad is None or not p.grad.any() for p in gru)
+    logits[:, 2].sum().backward()
+    assert any(p.grad is not None and p.grad.any() for p in gru)
