@@ -316,6 +316,10 @@ class Algorithm(GroupLearner):
     #: agents' transitions in one stored transition (a team transition holds the whole group's)
     team_memory = False
 
+    #: transitions in one stored item (a sequence of ``L`` steps holds ``L``):
+    #: ``learning_starts`` counts transitions, not stored sequences
+    steps_per_stored = 1
+
     @property
     def agent_samples_per_update(self) -> int:
         """Agent transitions drawn per optimizer step (a team transition counts its agents)."""
@@ -345,7 +349,7 @@ class Algorithm(GroupLearner):
         if self.prioritized:
             metrics["train/beta"] = self.beta(frames_seen)
             self.buffer.sampler.beta = metrics["train/beta"]
-        if len(self.buffer) >= max(self.learning_starts, 1):
+        if len(self.buffer) * self.steps_per_stored >= max(self.learning_starts, 1):
             for _ in range(self.updates_per_batch):
                 metrics.update(self._optimizer_step())
         metrics["train/updates"] = float(self.n_updates)
@@ -391,3 +395,35 @@ class Algorithm(GroupLearner):
         self.generator.set_state(state_dict["generator"])
         if self.target_updater is not None and "target_updater" in state_dict:
             self.target_updater.load_state_dict(state_dict["target_updater"])
+
+
+class SequenceReplay:
+    """What the learners that store and replay sequences of ``length`` steps share (DRQN/R2D2
+    sequence replay: :class:`~phalanx.algorithms.dqn.SequenceQLearner`,
+    :class:`~phalanx.algorithms.maddpg.SequenceMADDPGLearner`)."""
+
+    #: R2D2's weight of a sequence's largest |delta| in its priority (the rest: the mean).
+    PRIORITY_MAX_WEIGHT = 0.9
+
+    length: int
+    burn_in: int
+
+    @property
+    def steps_per_stored(self) -> int:
+        return self.length
+
+    def check_batch(self, steps: int) -> None:
+        if steps % self.length:
+            raise ValueError(
+                f"algo.sequence_length={self.length} must divide the collector's {steps} steps "
+                "per sub-env (collector.frames_per_batch / collector.num_envs, by default the "
+                "episode length)."
+            )
+
+    def sequence_priority(self, error: torch.Tensor, trained: torch.Tensor) -> torch.Tensor:
+        """A sequence's priority from its steps' ``|delta|`` ``[..., L]``: R2D2's
+        ``0.9 max + 0.1 mean`` over the ``trained`` steps."""
+        error = torch.where(trained, error, torch.zeros_like(error))
+        mean = error.sum(-1) / trained.sum(-1).clamp_min(1)
+        weight = self.PRIORITY_MAX_WEIGHT
+        return weight * error.amax(-1) + (1 - weight) * mean

@@ -29,6 +29,7 @@ from phalanx.algorithms.base import (
     Algorithm,
     AlgorithmConfig,
     GroupLearner,
+    SequenceReplay,
     group_dims,
     history_frames,
     register,
@@ -195,7 +196,7 @@ class TeamQLearner(QLearner):
         return float(chosen[group.get("mask")].mean())
 
 
-class SequenceQLearner(QLearner):
+class SequenceQLearner(SequenceReplay, QLearner):
     """The DQN family with a GRU whose state lasts the episode (``recurrent=true`` and
     ``sequence_length=L > 0``): sequence replay of agent steps.
 
@@ -210,9 +211,6 @@ class SequenceQLearner(QLearner):
     R2D2's mix of its steps' ``|delta|``: ``0.9 max + 0.1 mean``. The replay ratio counts the
     trained steps (``L - burn_in`` per sequence).
     """
-
-    #: R2D2's weight of a sequence's largest |delta| in its priority (the rest: the mean).
-    PRIORITY_MAX_WEIGHT = 0.9
 
     def __init__(
         self, *, config: DQNConfig, net: StatefulMultiAgentQNet, group: str, **kwargs
@@ -243,14 +241,6 @@ class SequenceQLearner(QLearner):
     def agent_samples_per_update(self) -> int:
         return self._samples_per_step() * (self.length - self.burn_in)
 
-    def check_batch(self, steps: int) -> None:
-        if steps % self.length:
-            raise ValueError(
-                f"algo.sequence_length={self.length} must divide the collector's {steps} steps "
-                "per sub-env (collector.frames_per_batch / collector.num_envs, by default the "
-                "episode length)."
-            )
-
     def extend(self, batch: TensorDictBase) -> None:
         self._store(agent_sequences(batch, self.group, length=self.length, state_key=STATE_KEY))
 
@@ -275,10 +265,7 @@ class SequenceQLearner(QLearner):
     def _abs_td_error(self, sample: TensorDictBase) -> torch.Tensor:
         """A sequence's priority: ``0.9 max + 0.1 mean`` of its trained steps' ``|delta|``."""
         error = sample.get("td_error").squeeze(-1).sqrt()
-        mask = sample.get("mask")
-        error = torch.where(mask, error, torch.zeros_like(error))
-        mean = error.sum(-1) / mask.sum(-1).clamp_min(1)
-        return self.PRIORITY_MAX_WEIGHT * error.amax(-1) + (1 - self.PRIORITY_MAX_WEIGHT) * mean
+        return self.sequence_priority(error, sample.get("mask"))
 
     def _update_priorities(self, sample: TensorDictBase, td_error: torch.Tensor) -> None:
         if self.prioritized:
@@ -350,7 +337,8 @@ class DQNConfig(AlgorithmConfig):
     updates_per_batch: int = 1
     """Optimizer steps per collector batch."""
     learning_starts: int = 1_000
-    """Transitions in memory before the first optimizer step."""
+    """Transitions in memory before the first optimizer step (a stored sequence of ``L`` steps
+    counts ``L``)."""
     max_grad_norm: float = 10.0
     """Gradient-norm clip (<= 0: none)."""
     buffer: BufferConfig = field(default_factory=lambda: BufferConfig(kind="uniform"))

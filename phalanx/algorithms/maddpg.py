@@ -48,6 +48,7 @@ from torchrl.objectives import DDPGLoss, SoftUpdate
 from phalanx.algorithms.base import (
     Algorithm,
     AlgorithmConfig,
+    SequenceReplay,
     group_dims,
     history_frames,
     register,
@@ -250,7 +251,7 @@ class MADDPGLearner(Algorithm):
         self.n_actor_updates = int(state_dict.get("n_actor_updates", self.n_updates))
 
 
-class SequenceMADDPGLearner(MADDPGLearner):
+class SequenceMADDPGLearner(SequenceReplay, MADDPGLearner):
     """MADDPG whose actors have a GRU state that lasts the episode (``recurrent=true`` and
     ``sequence_length=L > 0``): sequence replay of team transitions, DRQN/R2D2-style.
 
@@ -267,9 +268,6 @@ class SequenceMADDPGLearner(MADDPGLearner):
     steps (``L - burn_in`` per sequence, ``n`` agents each).
     """
 
-    #: R2D2's weight of a sequence's largest |delta| in its priority (the rest: the mean).
-    PRIORITY_MAX_WEIGHT = 0.9
-
     def __init__(self, *, config: MADDPGConfig, **kwargs) -> None:
         self.length, self.burn_in = config.sequence_length, config.burn_in
         super().__init__(config=config, **kwargs)
@@ -283,14 +281,6 @@ class SequenceMADDPGLearner(MADDPGLearner):
     @property
     def agent_samples_per_update(self) -> int:
         return self._samples_per_step() * self.group_size * (self.length - self.burn_in)
-
-    def check_batch(self, steps: int) -> None:
-        if steps % self.length:
-            raise ValueError(
-                f"algo.sequence_length={self.length} must divide the collector's {steps} steps "
-                "per sub-env (collector.frames_per_batch / collector.num_envs, by default the "
-                "episode length)."
-            )
 
     def extend(self, batch: TensorDictBase) -> None:
         self._store(team_sequences(batch, self.group, length=self.length, state_key=STATE_KEY))
@@ -319,11 +309,7 @@ class SequenceMADDPGLearner(MADDPGLearner):
         trained agent)."""
         if not self.prioritized:
             return
-        active = sample.get((self.group, "mask")).any(-1)
-        error = torch.where(active, td_error, torch.zeros_like(td_error))
-        mean = error.sum(-1) / active.sum(-1).clamp_min(1)
-        weight = self.PRIORITY_MAX_WEIGHT
-        priority = weight * error.amax(-1) + (1 - weight) * mean
+        priority = self.sequence_priority(td_error, sample.get((self.group, "mask")).any(-1))
         index = sample.get("index")[:, 0].cpu()
         self.buffer.update_priority(index, priority.detach().cpu())
 
@@ -399,7 +385,8 @@ class MADDPGConfig(AlgorithmConfig):
     updates_per_batch: int = 1
     """Optimizer steps per collector batch."""
     learning_starts: int = 1_000
-    """Team transitions in memory before the first optimizer step."""
+    """Team transitions in memory before the first optimizer step (a stored sequence of ``L``
+    team steps counts ``L``)."""
     max_grad_norm: float = 10.0
     """Gradient-norm clip of the actors and of the critic (<= 0: none)."""
     buffer: BufferConfig = field(default_factory=lambda: BufferConfig(kind="uniform"))

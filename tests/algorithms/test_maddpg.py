@@ -470,3 +470,11 @@ def test_a_sequence_length_must_divide_the_collectors_steps():
     learner = tiny_learner(tiny_env(), recurrent=True, sequence_length=4)
     with pytest.raises(ValueError, match="sequence_length=4 must divide the collector's 6 steps"):
         learner.check_batch(6)
+
+
+@pytest.mark.parametrize("learning_starts, updates", [(8, 1), (9, 0)])
+def test_learning_starts_counts_the_team_steps_of_stored_sequences(learning_starts, updates):
+    env = tiny_env()
+    learner = tiny_learner(env, recurrent=True, sequence_length=2, learning_starts=learning_starts)
+    metrics = collect(learner, env, iterations=1)  # 2 sub-envs x 4 steps: 4 sequences of 2
+    assert metrics[-1]["train/buffer_size"] == 4 and metrics[-1]["train/updates"] == updates
