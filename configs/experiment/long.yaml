@@ -37,15 +37,15 @@ eval:
     n_landmarks: null
     max_steps: 300
 sections:
-  # The quick preset's MAPF-DQN settings with a larger memory, and the exploring walk.
+  # The quick preset's MAPF-DQN settings with a larger memory (no assist unless asked, as
+  # every preset: e.g. `phalanx train experiment=long assist=search`).
   - when: {algo: mapf_dqn}
     values:
-      assist: explore
       algo:
         lr: 0.0001
         learning_starts: 2000
         updates_per_batch: 32
-        target_update_interval: 500
+        target_update_interval: 200
         buffer:
           capacity: 500000
           batch_size: 32
