@@ -65,18 +65,17 @@ def test_the_default_run_has_three_sources_schema_preset_command_line() -> None:
         "experiment/quick.yaml [env=formation]",
         "experiment/quick.yaml [family=dqn]",
         "experiment/quick.yaml [algo=mapf_dqn]",
-        "experiment/quick.yaml [env=formation, algo=mapf_dqn]",
     }
     assert sources["seed"] == "command line"
-    assert sources["assist"] == "experiment/quick.yaml [env=formation, algo=mapf_dqn]"
+    assert sources["algo.target_update_interval"] == "experiment/quick.yaml [algo=mapf_dqn]"
 
 
+@pytest.mark.parametrize("experiment", EXPERIMENTS)
 @pytest.mark.parametrize("algo", ["mapf_dqn", "centralized", "dqn", "maddpg", "random"])
-def test_quick_formation_assists_are_named_per_algorithm(algo: str) -> None:
-    expected = {"mapf_dqn": "search", "centralized": "explore", "dqn": "explore"}
-    assert compose(["env=formation", f"algo={algo}"]).assist == expected.get(algo, "none")
-    assert compose(["env=battle", f"algo={algo}"]).assist == "none"
-    assert compose(["env=formation", f"algo={algo}", "assist=none"]).assist == "none"
+def test_no_preset_gives_an_assist_unless_the_command_line_asks(experiment: str, algo: str):
+    assert compose([f"experiment={experiment}", f"algo={algo}"]).assist == "none"
+    asked = compose([f"experiment={experiment}", f"algo={algo}", "assist=search"])
+    assert asked.assist == "search"
 
 
 def test_family_is_an_algorithm_and_the_ones_derived_from_it() -> None:
