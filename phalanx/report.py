@@ -1156,6 +1156,58 @@ def section_commands(runs: list[RunRecord], algos: list[str] | None = None) -> l
     return commands
 
 
+def preset_drift(runs: list[RunRecord]) -> tuple[dict[str, tuple[set, set]], list[str]]:
+    """What the runs' recorded commands would give today but the runs did not run with:
+    ``{key: (values the runs ran with, values today)}`` over the keys whose value differs
+    (bookkeeping keys excepted), from composing each distinct recorded command again, and the
+    errors of the commands that no longer compose."""
+    from phalanx.config import compose
+
+    composed: dict[tuple, dict[str, Any] | str] = {}
+    drift: dict[str, tuple[set, set]] = {}
+    for run in runs:
+        overrides = _read_overrides(run)
+        if overrides is None:
+            continue
+        command = tuple(sorted((k, v) for k, v in overrides.items() if not _ignored(k)))
+        if command not in composed:
+            try:
+                cfg = compose([f"{key}={value}" for key, value in command])
+                composed[command] = _flatten(OmegaConf.to_container(cfg, resolve=True))
+            except Exception as error:  # a key or value the code no longer takes
+                composed[command] = str(error).splitlines()[0]
+        today = composed[command]
+        if isinstance(today, str):
+            continue
+        for key, value in today.items():
+            if _ignored(key) or key not in run.config or run.config[key] == value:
+                continue
+            then, now = drift.setdefault(key, (set(), set()))
+            then.add(_format_value(run.config[key]))
+            now.add(_format_value(value))
+    errors = sorted({value for value in composed.values() if isinstance(value, str)})
+    return drift, errors
+
+
+def drift_note(runs: list[RunRecord]) -> str:
+    """The line under a section's commands when they would not remake its runs today."""
+    drift, errors = preset_drift(runs)
+    parts = []
+    if drift:
+        changes = ", ".join(
+            f"`{key}` ({'/'.join(sorted(then))}; today {'/'.join(sorted(now))})"
+            for key, (then, now) in sorted(drift.items())
+        )
+        parts.append(
+            f"> **The presets have changed since these runs.** The commands above give today "
+            f"other values than the runs ran with: {changes}; add the runs' values to the "
+            "commands to remake them."
+        )
+    if errors:
+        parts.append("> **Some of these commands no longer compose:** " + "; ".join(errors))
+    return "\n\n".join(parts)
+
+
 def _distinct(values, sep: str = "/") -> str:
     found = sorted({value for value in values if value is not None}, key=_value_order)
     return sep.join(str(value) for value in found)
@@ -1285,6 +1337,9 @@ def section_markdown(root: Path, section: dict[str, Any]) -> str:
     parts += [note for note in notes if note]
     parts.append(f"Runs: {', '.join(folder_notes)}, trained with:")
     parts.append("```bash\n" + "\n".join(commands) + "\n```")
+    drift = drift_note(runs)
+    if drift:
+        parts.append(drift)
     return "\n\n".join(parts)
 
 

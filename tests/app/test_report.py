@@ -501,3 +501,40 @@ def test_the_column_notes_name_the_env_the_final_evaluation_played() -> None:
     assert _evaluation_env([scheduled]) == (
         "the evaluation env (the training env of the last `env_schedule` phase with `env.shape=x`)"
     )
+
+
+def _composed_run(path: Path, overrides: list[str], recorded=(), **changes) -> None:
+    """A run folder whose ``config.yaml`` is what ``overrides`` compose today, with ``changes``
+    (dotted key -> value) as if it had been made under other presets; its recorded command is
+    ``overrides`` and ``recorded``."""
+    from omegaconf import OmegaConf
+
+    from phalanx.config import compose, to_saved
+
+    cfg = compose(overrides)
+    saved = to_saved(cfg, env_name="formation", algo_name="mapf_dqn")
+    for key, value in changes.items():
+        OmegaConf.update(saved, key, value)
+    path.mkdir(parents=True)
+    OmegaConf.save(saved, path / "config.yaml")
+    (path / ".hydra").mkdir()
+    lines = "".join(f"- {o}\n" for o in [*overrides, *recorded])
+    (path / ".hydra" / "overrides.yaml").write_text(lines)
+    summary = {"env": "formation", "algo": "mapf_dqn", "seed": 0, "eval": {"coverage": 0.5}}
+    (path / "summary.json").write_text(json.dumps(summary))
+
+
+def test_a_note_says_when_the_recorded_commands_would_not_remake_the_runs(tmp_path: Path):
+    from phalanx.report import drift_note
+
+    command = ["env=formation", "algo=mapf_dqn", "seed=0"]
+    _composed_run(tmp_path / "today", command)
+    assert drift_note(find_runs(tmp_path / "today")) == ""
+    _composed_run(tmp_path / "then" / "0", command, **{"algo.target_update_interval": 500})
+    _composed_run(tmp_path / "then" / "1", [*command[:2], "seed=1"], assist="search")
+    note = drift_note(find_runs(tmp_path / "then"))
+    assert "The presets have changed since these runs" in note
+    assert "`algo.target_update_interval` (500; today 200)" in note
+    assert "`assist` (search; today none)" in note and "seed" not in note
+    _composed_run(tmp_path / "gone", command, recorded=["algo.no_such_key=1"])
+    assert "no longer compose" in drift_note(find_runs(tmp_path / "gone"))
