@@ -1407,8 +1407,9 @@ def results_page(root: str | Path) -> str:
         "RESULTS.md` instead of editing it. Each row is one setting: n runs (seeds), each cell "
         "the mean ± sample standard deviation over them, train time the training wall-clock "
         "seconds (`wall_time_s`). Under each table are the commands that trained its runs, "
-        "rebuilt from the overrides they recorded; each run's `config.yaml` holds its full "
-        "resolved configuration."
+        "rebuilt from the overrides they recorded, and a note where today's presets would "
+        "give those commands other values than the runs ran with; each run's `config.yaml` "
+        "holds its full resolved configuration."
     )
     sections = [section_markdown(root, section) for section in manifest["sections"]]
     title = manifest.get("title", "Results")
