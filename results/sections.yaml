@@ -15,8 +15,7 @@ intro: >-
   trains.
 sections:
   - title: "Pattern formation: MAPF-DQN against the baselines, two tracks"
-    folders: [fair_none, fair_none_pooled, fair_none_centralized_tuned, fair_none_memory,
-              fair_none_maddpg_tuned, fair_search, fair_search_centralized_tuned]
+    folders: [fair_none, fair_search]
     tracks: assist
     text: >-
       The chapter-5 comparison under one protocol (docs/comparisons.md): every method trained
@@ -24,30 +23,40 @@ sections:
       env, views, reward terms, frame budget and replay ratio (1.28 agent transitions drawn
       per agent transition collected), evaluated on unseen random patterns of the training
       size, then zero-shot on the thesis's five shapes (drawn with its landmark counts at
-      150x150, scaled to 40x40) with one agent per landmark. The first table is the headline:
-      the learned policies alone (`assist=none`), next to the greedy bot, a hand-written
-      yardstick. In the second every method, the random policy and the greedy bot included,
-      walks planned paths through its own memory of the episode when it sees no free landmark
-      (`assist=search`). `mapf_dqn` gives each agent its own network, with one shared replay
-      memory and an averaged target network; `env.memory=true` gives its agents two more view
-      planes, their own memory of the episode, which the network reads (learned memory, no
-      rule choosing moves). `centralized` is one network per team over the joint view
-      (`algo.network=joint`, the thesis's stacked views) or over each agent's own view encoded
-      and pooled over the team (`pooled`); `maddpg` has one shared Gumbel-softmax actor and a
-      critic pooled over the agents' views, trained alone for its first 500 steps. The
-      learners were not tuned alike: `mapf_dqn`'s rate and target interval were chosen
-      earlier, partly on zero-shot shapes; the others keep their defaults, except the
-      `maddpg` rows with `algo.actor_lr=0.001` and `algo.tau=0.02` and the `centralized` row
-      with `algo.trunk=mlp`, `algo.lr=0.0005` and `algo.target_update_interval=200`, the
-      values the equal search on validation episodes selected on the headline track (next
-      section; the tuned `maddpg` rows on that track only). Coverage is the
-      fraction of the landmarks taken by an agent at the episode end; success, the share of
-      episodes whose coverage reaches `env.success_threshold`.
-    algos: [mapf_dqn, centralized, maddpg, greedy, random]
+      150x150, scaled to 40x40) and on its 150x150 X (532 agents, 500 steps, `tag=x150`), one
+      agent per landmark. The first table is the headline: the learned policies alone
+      (`assist=none`), next to the greedy bot, a hand-written yardstick. In the second every
+      method, the random policy and the greedy bot included, walks planned paths through its
+      own memory of the episode when it sees no free landmark (`assist=search`). `mapf_dqn`
+      gives each agent its own network, with one shared replay memory and an averaged target
+      network; `ddqn` is the same learner (discount, prioritized memory, exploration, rate,
+      target, replay ratio) with one network shared by the team, so the two differ in the
+      per-agent networks and the averaged target alone; `centralized` is one network per team
+      over each agent's own view encoded and pooled over the team; `maddpg` has one shared
+      Gumbel-softmax actor and a critic pooled over the agents' views, trained alone for its
+      first 500 steps. The preset's rates and target paces of `mapf_dqn`, `centralized` and
+      `maddpg` are the ones the equal search on validation episodes selected (next section);
+      `ddqn` takes `mapf_dqn`'s. Coverage is the fraction of the landmarks taken by an agent
+      at the episode end; success, the share of episodes whose coverage reaches
+      `env.success_threshold`.
+    algos: [mapf_dqn, ddqn, centralized, maddpg, greedy, random]
     fields: [coverage, success_rate, return]
     tags: [x, o, house, dolphin, mandala, x150]
     settings: [env.height, env.width, env.n_landmarks, env.view_radius, env.max_steps,
                env.team_reward, env.approach_reward, env.success_threshold, train.total_frames]
+
+  - title: "Pattern formation: the centralized network's two inputs, no assist"
+    folders: [fair_none_joint, fair_none]
+    text: >-
+      `centralized` on the first table's headline track with the thesis's joint input
+      (`algo.network=joint`: the 30 agents' views stacked as channels, not aligned with each
+      other) and with the quick preset's pooled input (each agent's own view encoded, then
+      pooled over the team). The joint rows ran with the network's defaults before the search
+      (the note under the commands lists what the same command gives today).
+    algos: [centralized]
+    fields: [coverage]
+    tags: [x, o, house, dolphin, mandala, x150]
+    settings: [env.height, env.width, env.n_landmarks, env.max_steps, train.total_frames]
 
   - title: "Pattern formation: equal tuning, no assist"
     folders: [tune_none]
@@ -66,19 +75,19 @@ sections:
       encoder (`--set ... algo.network=pooled algo.trunk=mlp`: five times faster than its CNN
       encoder, 1.9 s against 9.3 s per quick iteration; the joint network has not been
       searched): the faster rate with the frequent target wins, 0.69 ± 0.02, by 0.025 over
-      the next. The comparison tables above still use the presets' values, except the rows
-      that say otherwise in their columns.
+      the next. The quick preset holds the selected values, each with its reason.
     algos: [mapf_dqn, centralized, maddpg]
     fields: [coverage]
     settings: [env.height, env.width, env.n_landmarks, env.view_radius, env.max_steps,
                env.team_reward, env.approach_reward, train.total_frames, eval.seed_offset]
 
   - title: "Pattern formation: learned memory for MAPF-DQN, no assist"
-    folders: ["fair_none/mapf_dqn", fair_none_memory, fair_none_gru]
+    folders: [fair_none_memory, fair_none_gru]
     text: >-
-      The headline `mapf_dqn` of the first table (two-frame views, feed-forward networks) next
-      to two ways of letting the network itself remember the episode, with no rule choosing
-      moves (`assist=none`), at the same frame budget and replay ratio: `env.memory=true` adds
+      `mapf_dqn` with two-frame views and feed-forward networks next to two ways of letting
+      the network itself remember the episode, with no rule choosing moves (`assist=none`), at
+      the same frame budget and replay ratio, all three with a target every 500 steps (the
+      preset's value when they were made): `env.memory=true` adds
       two coarse egocentric planes of what the agent has seen; `algo.recurrent=true` with
       `algo.sequence_length=10` gives each agent's network a GRU of 128 units whose state lasts
       the episode (single-frame views, `env.history=false`), replayed as sequences of 10 steps
@@ -119,8 +128,10 @@ sections:
     folders: [main_job, main_job_explore, main_job_unreachable, main_job_up64, ddqn_search,
               ddqn_reachable, ddqn_reachable_60]
     text: >-
-      The default learner (`phalanx train`: `mapf_dqn` on formation) and a parameter-shared
-      Double DQN (`algo=ddqn`), trained on random patterns and evaluated zero-shot on two thin
+      `mapf_dqn` on formation and a parameter-shared Double DQN (`algo=ddqn`), with the quick
+      preset's values when these runs were made (the note under the commands lists what
+      differs today: the `ddqn` rows here had the DQN family's own learner, not `mapf_dqn`'s,
+      and a tenth of its replay ratio), trained on random patterns and evaluated zero-shot on two thin
       spirals and two thick letters on a larger grid, one agent per landmark, by
       `bench/zero_shot.py` (command below the table). The rows differ in what an agent that
       sees no reachable free landmark does (the `assist`): `explore` takes

@@ -1,5 +1,5 @@
 env_name: formation
-algo_name: centralized
+algo_name: mapf_dqn
 env:
   height: 24  # experiment/quick.yaml [env=formation]
   width: 24  # experiment/quick.yaml [env=formation]
@@ -18,8 +18,8 @@ env:
   history_frames: 2
   memory: false
 algo:
-  mode: joint
-  trunk: cnn
+  mode: per_agent
+  trunk: mlp
   hidden_sizes:
   - 256
   - 256
@@ -29,16 +29,18 @@ algo:
   double_dqn: true
   dueling: false
   recurrent: false
+  sequence_length: 0
+  burn_in: 0
   lr: 0.0001
   gamma: 0.9
-  target_update_interval: 500  # experiment/quick.yaml [family=dqn]
-  updates_per_batch: 16  # experiment/quick.yaml [algo=centralized]
+  target_update_interval: 200  # experiment/quick.yaml [algo=mapf_dqn]
+  updates_per_batch: 32  # experiment/quick.yaml [algo=mapf_dqn]
   learning_starts: 2000  # experiment/quick.yaml [family=dqn]
   max_grad_norm: 10.0
   buffer:
     kind: prioritized
-    capacity: 20000  # experiment/quick.yaml [algo=centralized]
-    batch_size: 64  # experiment/quick.yaml [algo=centralized]
+    capacity: 200000  # experiment/quick.yaml [family=dqn]
+    batch_size: 32  # experiment/quick.yaml [algo=mapf_dqn]
     alpha: 0.6
     beta: 0.4
     beta_frames: 100000  # experiment/quick.yaml [family=dqn]
@@ -57,7 +59,8 @@ algo:
     - 0.5
     - 0.01
     eval_epsilon: 0.0
-  network: joint
+  identical_init: true
+  extra_agents: modulo
 collector:
   num_envs: 8
   frames_per_batch: null
@@ -99,7 +102,7 @@ logger:
   backend: csv
   project: phalanx
   run_name: null
-  group: runs/fair_none_c
+  group: /work/runs/fair19/none
   uri: null
 seed: 2  # command line
 device: auto
@@ -107,6 +110,7 @@ resume: null
 opponent: self
 opponent_mix: 0.5
 opponent_schedule: []
+env_schedule: []
 threads: 1  # command line
 assist: none
 preset: quick  # config.yaml

@@ -1,5 +1,5 @@
 env_name: formation
-algo_name: maddpg
+algo_name: centralized
 env:
   height: 24  # experiment/quick.yaml [env=formation]
   width: 24  # experiment/quick.yaml [env=formation]
@@ -18,42 +18,37 @@ env:
   history_frames: 2
   memory: false
 algo:
-  share_actor_params: true  # experiment/quick.yaml [algo=maddpg]
-  extra_agents: modulo
-  trunk: mlp
-  critic: pooled  # experiment/quick.yaml [algo=maddpg]
-  critic_trunk: mlp  # experiment/quick.yaml [algo=maddpg]
+  mode: joint
+  trunk: mlp  # experiment/quick.yaml [env=formation, algo=centralized]
   hidden_sizes:
   - 256
   - 256
   channels:
   - 32
   - 32
-  temperature: 1.0
-  actor_lr: 0.0001
-  critic_lr: 0.001
+  double_dqn: true
+  dueling: false
+  recurrent: false
+  sequence_length: 0
+  burn_in: 0
+  lr: 0.0005  # experiment/quick.yaml [env=formation, algo=centralized]
   gamma: 0.9
-  tau: 0.01
-  logit_penalty: 0.001
-  actor_objective: own
-  critic_warmup: 500  # experiment/quick.yaml [algo=maddpg]
-  actor_update_interval: 1
-  target_update_interval: 1
-  updates_per_batch: 16  # experiment/quick.yaml [algo=maddpg]
-  learning_starts: 2000  # experiment/quick.yaml [algo=maddpg]
+  target_update_interval: 200  # experiment/quick.yaml [env=formation, algo=centralized]
+  updates_per_batch: 16  # experiment/quick.yaml [algo=centralized]
+  learning_starts: 2000  # experiment/quick.yaml [family=dqn]
   max_grad_norm: 10.0
   buffer:
-    kind: uniform
-    capacity: 20000  # experiment/quick.yaml [algo=maddpg]
-    batch_size: 64  # experiment/quick.yaml [algo=maddpg]
+    kind: prioritized
+    capacity: 20000  # experiment/quick.yaml [algo=centralized]
+    batch_size: 64  # experiment/quick.yaml [algo=centralized]
     alpha: 0.6
     beta: 0.4
-    beta_frames: 1000000
+    beta_frames: 100000  # experiment/quick.yaml [family=dqn]
     eps: 1.0e-06
     storage: auto
   exploration:
     kind: linear
-    anneal_frames: 50000  # experiment/quick.yaml [algo=maddpg]
+    anneal_frames: 50000  # experiment/quick.yaml [family=dqn]
     fractions:
     - 0.0
     - 0.1
@@ -64,6 +59,7 @@ algo:
     - 0.5
     - 0.01
     eval_epsilon: 0.0
+  network: pooled  # experiment/quick.yaml [env=formation, algo=centralized]
 collector:
   num_envs: 8
   frames_per_batch: null
@@ -105,7 +101,7 @@ logger:
   backend: csv
   project: phalanx
   run_name: null
-  group: runs/fair_none_c
+  group: /work/runs/fair19/none
   uri: null
 seed: 0
 device: auto
@@ -113,6 +109,7 @@ resume: null
 opponent: self
 opponent_mix: 0.5
 opponent_schedule: []
+env_schedule: []
 threads: 1  # command line
 assist: none
 preset: quick  # config.yaml

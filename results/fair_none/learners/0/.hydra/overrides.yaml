@@ -1,7 +1,7 @@
 - env=formation
-- algo=centralized
-- assist=none
-- seed=0
 - experiment=quick
+- assist=none
+- algo=mapf_dqn
+- seed=0
 - threads=1
 - train.progress=False

@@ -1,7 +1,7 @@
 - env=formation
-- algo=centralized
-- assist=none
-- seed=2
 - experiment=quick
+- assist=none
+- algo=mapf_dqn
+- seed=2
 - threads=1
 - train.progress=False

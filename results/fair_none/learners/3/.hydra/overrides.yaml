@@ -1,7 +1,7 @@
 - env=formation
-- algo=maddpg
-- assist=none
-- seed=0
 - experiment=quick
+- assist=none
+- algo=centralized
+- seed=0
 - threads=1
 - train.progress=False

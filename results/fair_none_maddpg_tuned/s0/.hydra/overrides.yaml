@@ -1,9 +1,0 @@
-- env=formation
-- algo=maddpg
-- experiment=quick
-- assist=none
-- algo.actor_lr=0.001
-- algo.tau=0.02
-- seed=0
-- threads=1
-- train.progress=false

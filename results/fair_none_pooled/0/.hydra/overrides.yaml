@@ -1,8 +1,0 @@
-- env=formation
-- algo=centralized
-- algo.network=pooled
-- assist=none
-- seed=0
-- experiment=quick
-- threads=1
-- train.progress=False

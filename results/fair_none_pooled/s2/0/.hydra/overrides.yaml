@@ -1,8 +1,0 @@
-- env=formation
-- algo=centralized
-- algo.network=pooled
-- experiment=quick
-- assist=none
-- seed=2
-- threads=1
-- train.progress=False
