@@ -397,6 +397,20 @@ class Algorithm(GroupLearner):
             self.target_updater.load_state_dict(state_dict["target_updater"])
 
 
+def check_sequence_options(name: str, recurrent: bool, sequence_length: int, burn_in: int) -> None:
+    """One clear ``ValueError`` for sequence-replay options that cannot run (``sequence_length``
+    without ``recurrent``, a negative one, a ``burn_in`` outside ``[0, sequence_length)``)."""
+    if sequence_length < 0 or (sequence_length and not recurrent):
+        raise ValueError(
+            f"{name} sequence_length must be 0, or positive with recurrent=true; got "
+            f"sequence_length={sequence_length}, recurrent={recurrent}."
+        )
+    if sequence_length and not 0 <= burn_in < sequence_length:
+        raise ValueError(
+            f"{name} burn_in must be in [0, sequence_length={sequence_length}), got {burn_in}."
+        )
+
+
 class SequenceReplay:
     """What the learners that store and replay sequences of ``length`` steps share (DRQN/R2D2
     sequence replay: :class:`~phalanx.algorithms.dqn.SequenceQLearner`,

@@ -30,6 +30,7 @@ from phalanx.algorithms.base import (
     AlgorithmConfig,
     GroupLearner,
     SequenceReplay,
+    check_sequence_options,
     group_dims,
     history_frames,
     register,
@@ -356,16 +357,7 @@ class DQNConfig(AlgorithmConfig):
                 f"{self.name} recurrent=true unrolls each agent's own frames; it needs mode "
                 "shared or per_agent, got mode 'joint'."
             )
-        if self.sequence_length < 0 or (self.sequence_length and not self.recurrent):
-            raise ValueError(
-                f"{self.name} sequence_length must be 0, or positive with recurrent=true; got "
-                f"sequence_length={self.sequence_length}, recurrent={self.recurrent}."
-            )
-        if self.sequence_length and not 0 <= self.burn_in < self.sequence_length:
-            raise ValueError(
-                f"{self.name} burn_in must be in [0, sequence_length={self.sequence_length}), "
-                f"got {self.burn_in}."
-            )
+        check_sequence_options(self.name, self.recurrent, self.sequence_length, self.burn_in)
 
     @property
     def stateful(self) -> bool:

@@ -49,6 +49,7 @@ from phalanx.algorithms.base import (
     Algorithm,
     AlgorithmConfig,
     SequenceReplay,
+    check_sequence_options,
     group_dims,
     history_frames,
     register,
@@ -406,16 +407,7 @@ class MADDPGConfig(AlgorithmConfig):
             raise ValueError(
                 f"maddpg extra_agents must be one of {EXTRA_AGENTS}, got {self.extra_agents!r}."
             )
-        if self.sequence_length < 0 or (self.sequence_length and not self.recurrent):
-            raise ValueError(
-                f"maddpg sequence_length must be 0, or positive with recurrent=true; got "
-                f"sequence_length={self.sequence_length}, recurrent={self.recurrent}."
-            )
-        if self.sequence_length and not 0 <= self.burn_in < self.sequence_length:
-            raise ValueError(
-                f"maddpg burn_in must be in [0, sequence_length={self.sequence_length}), "
-                f"got {self.burn_in}."
-            )
+        check_sequence_options("maddpg", self.recurrent, self.sequence_length, self.burn_in)
 
     @property
     def stateful(self) -> bool:
