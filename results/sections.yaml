@@ -23,8 +23,9 @@ sections:
       env, views, reward terms, frame budget and replay ratio (1.28 agent transitions drawn
       per agent transition collected), evaluated on unseen random patterns of the training
       size, then zero-shot on the thesis's five shapes (drawn with its landmark counts at
-      150x150, scaled to 40x40) and on its 150x150 X (532 agents, 500 steps, `tag=x150`), one
-      agent per landmark. The first table is the headline: the learned policies alone
+      150x150, scaled to 40x40) and, on the headline track, on its 150x150 X (532 agents, 500
+      steps, `tag=x150`; with the `search` assist one such episode takes minutes of one core),
+      one agent per landmark. The first table is the headline: the learned policies alone
       (`assist=none`), next to the greedy bot, a hand-written yardstick. In the second every
       method, the random policy and the greedy bot included, walks planned paths through its
       own memory of the episode when it sees no free landmark (`assist=search`). `mapf_dqn`
@@ -46,14 +47,13 @@ sections:
                env.team_reward, env.approach_reward, env.success_threshold, train.total_frames]
 
   - title: "Pattern formation: the centralized network's two inputs, no assist"
-    folders: [fair_none_joint, fair_none]
+    folders: [fair_none_joint, "fair_none/learners/[345]"]
     text: >-
       `centralized` on the first table's headline track with the thesis's joint input
       (`algo.network=joint`: the 30 agents' views stacked as channels, not aligned with each
       other) and with the quick preset's pooled input (each agent's own view encoded, then
       pooled over the team). The joint rows ran with the network's defaults before the search
       (the note under the commands lists what the same command gives today).
-    algos: [centralized]
     fields: [coverage]
     tags: [x, o, house, dolphin, mandala, x150]
     settings: [env.height, env.width, env.n_landmarks, env.max_steps, train.total_frames]

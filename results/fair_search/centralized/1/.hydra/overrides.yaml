@@ -1,7 +1,0 @@
-- env=formation
-- algo=centralized
-- assist=search
-- seed=2
-- experiment=quick
-- threads=1
-- train.progress=False

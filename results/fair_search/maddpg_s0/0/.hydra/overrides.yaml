@@ -1,7 +1,0 @@
-- env=formation
-- algo=maddpg
-- assist=search
-- seed=0
-- experiment=quick
-- threads=1
-- train.progress=False

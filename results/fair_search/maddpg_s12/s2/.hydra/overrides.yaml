@@ -1,7 +1,0 @@
-- env=formation
-- algo=maddpg
-- experiment=quick
-- assist=search
-- seed=2
-- threads=1
-- train.progress=false

@@ -1,7 +1,0 @@
-- env=formation
-- algo=mapf_dqn
-- experiment=quick
-- assist=search
-- seed=1
-- threads=1
-- train.progress=False
