@@ -198,17 +198,7 @@ class SequenceActor(TensorDictModuleBase):
     def _bootstrap(self, tensordict: TensorDictBase) -> torch.Tensor:
         _, states = self._unroll(tensordict, prefix="context_")
         group = tensordict.get(self.group)
-        features = group.get("features")
-        view = as_planes(group.get("observation"), features, self.actor.net.view_shape)
-        no_reset = torch.zeros(features.shape[:-1], dtype=torch.bool, device=features.device)
-        logits, _ = self.actor.net.unroll(
-            view.unsqueeze(-4),
-            features.unsqueeze(-2),
-            states,
-            no_reset.unsqueeze(-1),
-            agent_dim=features.ndim - 2,
-        )
-        return logits.squeeze(-2)
+        return self.actor.net.step(group.get("observation"), group.get("features"), states)[0]
 
 
 def with_team_context(sequence: TensorDictBase, group: str) -> TensorDictBase:

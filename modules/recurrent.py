@@ -182,6 +182,30 @@ class StatefulMultiAgentQNet(MultiAgentQNet):
             randomness="same",
         )(params, view, features, state, is_init)
 
+    def step(
+        self,
+        observation: torch.Tensor,
+        features: torch.Tensor,
+        state: torch.Tensor,
+        is_init: torch.Tensor | None = None,
+        agent_dim: int | None = None,
+    ) -> tuple[torch.Tensor, torch.Tensor]:
+        """One step: ``observation (*B, C, S, S)`` (uint8 or float planes), ``features (*B,
+        F)``, ``state (*B, H)`` and ``is_init (*B)`` (the state restarts from zeros there;
+        ``None``: nowhere) -> Q-values ``(*B, A)`` and the state after the step ``(*B, H)``;
+        ``agent_dim``: where ``n`` is in ``*B`` (default: the last of ``*B``)."""
+        view = as_planes(observation, features, self.view_shape)
+        if is_init is None:
+            is_init = torch.zeros(features.shape[:-1], dtype=torch.bool, device=features.device)
+        q_values, states = self.unroll(
+            view.unsqueeze(-4),
+            features.unsqueeze(-2),
+            state,
+            is_init.unsqueeze(-1),
+            agent_dim=features.ndim - 2 if agent_dim is None else agent_dim,
+        )
+        return q_values.squeeze(-2), states.squeeze(-2)
+
     def forward(self, *args, **kwargs):
         return self.unroll(*args, **kwargs)
 
@@ -227,24 +251,15 @@ class StatefulQModule(TensorDictModuleBase):
         """One env step of the team ``[*B, n]``."""
         group = tensordict.get(self.group)
         features = group.get("features")
-        view = as_planes(group.get("observation"), features, self.net.view_shape)
         state = group.get(STATE_KEY, None)
         if state is None:
             state = features.new_zeros(*features.shape[:-1], self.net.hidden)
         is_init = tensordict.get("is_init", None)
-        if is_init is None:
-            fresh = torch.zeros(features.shape[:-1], dtype=torch.bool, device=features.device)
-        else:
-            fresh = is_init.reshape(*tensordict.batch_size, 1).expand(features.shape[:-1])
-        q_values, states = self.net(
-            view.unsqueeze(-4),
-            features.unsqueeze(-2),
-            state,
-            fresh.unsqueeze(-1),
-            agent_dim=features.ndim - 2,
-        )
-        tensordict.set((self.group, "action_value"), q_values.squeeze(-2))
-        tensordict.set(("next", self.group, STATE_KEY), states.squeeze(-2))
+        if is_init is not None:
+            is_init = is_init.reshape(*tensordict.batch_size, 1).expand(features.shape[:-1])
+        q_values, state = self.net.step(group.get("observation"), features, state, is_init)
+        tensordict.set((self.group, "action_value"), q_values)
+        tensordict.set(("next", self.group, STATE_KEY), state)
         return tensordict
 
     def _sequence_inputs(self, tensordict: TensorDictBase, prefix: str = ""):
@@ -279,15 +294,8 @@ class StatefulQModule(TensorDictModuleBase):
         _, states = self.net(
             view, features, state, is_init, burn_in=self.burn_in, agent_dim=agent_dim
         )
-        next_features = tensordict.get("features")
-        next_view = as_planes(tensordict.get("observation"), next_features, self.net.view_shape)
-        no_reset = torch.zeros_like(is_init).unsqueeze(-1)
-        q_values, _ = self.net(
-            next_view.unsqueeze(-4),
-            next_features.unsqueeze(-2),
-            states,
-            no_reset,
-            agent_dim=agent_dim,
+        q_values, _ = self.net.step(
+            tensordict.get("observation"), tensordict.get("features"), states, agent_dim=agent_dim
         )
-        tensordict.set("action_value", q_values.squeeze(-2))
+        tensordict.set("action_value", q_values)
         return tensordict
