@@ -31,6 +31,8 @@ from torch import nn
 from torchrl.data import Categorical, TensorDictReplayBuffer
 from torchrl.envs import EnvBase, TransformedEnv
 
+from phalanx.modules.recurrent import STATE_KEY
+
 #: name -> config class of every algorithm (Hydra group ``algo``); filled by :func:`register`.
 ALGOS: dict[str, type] = {}
 #: key of the replay memory in an :class:`Algorithm`'s state dict.
@@ -422,9 +424,28 @@ class SequenceReplay:
     length: int
     burn_in: int
 
+    #: what a stored sequence holds once, not per step: spread over its steps when sampled
+    PER_SEQUENCE_KEYS = (STATE_KEY, "index", "priority_weight")
+
     @property
     def steps_per_stored(self) -> int:
         return self.length
+
+    def _steps(self, stored: TensorDictBase, drop: tuple[str, ...] = ()) -> TensorDictBase:
+        """The steps ``[*stored.shape, L]`` of sampled sequences ``stored``, each sequence's
+        :data:`PER_SEQUENCE_KEYS` spread over its steps, its ``drop`` keys left out."""
+        steps = stored.exclude(*self.PER_SEQUENCE_KEYS, *drop)
+        steps.batch_size = (*stored.shape, self.length)
+        for key in self.PER_SEQUENCE_KEYS:
+            if key in stored:
+                value = stored.get(key).unsqueeze(stored.ndim)
+                steps.set(key, value.expand(*steps.shape, *value.shape[stored.ndim + 1 :]))
+        return steps
+
+    @property
+    def _trained_steps(self) -> torch.Tensor:
+        """``[L]`` bool: the steps of a sequence after its burn-in."""
+        return torch.arange(self.length, device=self.device) >= self.burn_in
 
     def check_batch(self, steps: int) -> None:
         if steps % self.length:

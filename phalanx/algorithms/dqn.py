@@ -251,16 +251,8 @@ class SequenceQLearner(SequenceReplay, QLearner):
         stored = self.buffer.sample()
         if self.per_agent:
             stored = stored.reshape(self.buffer_config.batch_size, self.net.n_agents)
-        stored = stored.to(self.device)
-        per_sequence = [STATE_KEY, "index", "priority_weight", "agent_index"]
-        steps = stored.exclude(*per_sequence)
-        steps.auto_batch_size_(batch_dims=stored.ndim + 1)
-        for key in per_sequence[:3]:
-            if key in stored:
-                value = stored.get(key).unsqueeze(stored.ndim)
-                steps.set(key, value.expand(*steps.shape, *value.shape[stored.ndim + 1 :]))
-        trained = torch.arange(self.length, device=self.device) >= self.burn_in
-        steps.set("mask", steps.get("mask") & trained)
+        steps = self._steps(stored.to(self.device), drop=("agent_index",))
+        steps.set("mask", steps.get("mask") & self._trained_steps)
         return with_context(steps)
 
     def _abs_td_error(self, sample: TensorDictBase) -> torch.Tensor:

@@ -289,17 +289,9 @@ class SequenceMADDPGLearner(SequenceReplay, MADDPGLearner):
     def _minibatch(self) -> TensorDictBase:
         """``[batch, L]`` team steps, each sequence's start states, index and importance weight
         spread over its steps, the burn-in steps masked out, the context for the target."""
-        stored = self.buffer.sample().to(self.device)
-        per_sequence = [STATE_KEY, "index", "priority_weight"]
-        steps = stored.exclude(*per_sequence)
-        steps.batch_size = (*stored.shape, self.length)
-        for key in per_sequence:
-            if key in stored:
-                value = stored.get(key).unsqueeze(1)
-                steps.set(key, value.expand(*steps.shape, *value.shape[2:]))
-        trained = torch.arange(self.length, device=self.device) >= self.burn_in
+        steps = self._steps(self.buffer.sample().to(self.device))
         mask = steps.get((self.group, "mask"))
-        steps.set((self.group, "mask"), mask & trained.unsqueeze(-1))
+        steps.set((self.group, "mask"), mask & self._trained_steps.unsqueeze(-1))
         return with_team_context(self._with_actions(steps), self.group)
 
     def _actor_logits(self, sample: TensorDictBase) -> torch.Tensor:
@@ -446,7 +438,7 @@ class MADDPGConfig(AlgorithmConfig):
                 channels=self.channels,
                 extra_agents=self.extra_agents,
                 frames=frames,
-                recurrent=self.recurrent and not self.stateful,
+                recurrent=self.recurrent,
                 stateful=self.stateful,
                 device=device,
             )
