@@ -1161,23 +1161,17 @@ def preset_drift(runs: list[RunRecord]) -> tuple[dict[str, tuple[set, set]], lis
     ``{key: (values the runs ran with, values today)}`` over the keys whose value differs
     (bookkeeping keys excepted), from composing each distinct recorded command again, and the
     errors of the commands that no longer compose."""
-    from phalanx.config import compose
-
-    composed: dict[tuple, dict[str, Any] | str] = {}
     drift: dict[str, tuple[set, set]] = {}
+    errors = set()
     for run in runs:
         overrides = _read_overrides(run)
         if overrides is None:
             continue
-        command = tuple(sorted((k, v) for k, v in overrides.items() if not _ignored(k)))
-        if command not in composed:
-            try:
-                cfg = compose([f"{key}={value}" for key, value in command])
-                composed[command] = _flatten(OmegaConf.to_container(cfg, resolve=True))
-            except Exception as error:  # a key or value the code no longer takes
-                composed[command] = str(error).splitlines()[0]
-        today = composed[command]
+        today = _composed_today(
+            tuple(sorted((k, v) for k, v in overrides.items() if not _ignored(k)))
+        )
         if isinstance(today, str):
+            errors.add(today)
             continue
         for key, value in today.items():
             if _ignored(key) or key not in run.config or run.config[key] == value:
@@ -1185,8 +1179,20 @@ def preset_drift(runs: list[RunRecord]) -> tuple[dict[str, tuple[set, set]], lis
             then, now = drift.setdefault(key, (set(), set()))
             then.add(_format_value(run.config[key]))
             now.add(_format_value(value))
-    errors = sorted({value for value in composed.values() if isinstance(value, str)})
-    return drift, errors
+    return drift, sorted(errors)
+
+
+@functools.cache
+def _composed_today(command: tuple[tuple[str, str], ...]) -> dict[str, Any] | str:
+    """The flattened config that ``command`` (override pairs) composes today, or the first
+    line of the error it raises; once per command (a page's sections share runs)."""
+    from phalanx.config import compose
+
+    try:
+        cfg = compose([f"{key}={value}" for key, value in command])
+    except Exception as error:  # a key or value the code no longer takes
+        return str(error).splitlines()[0]
+    return _flatten(OmegaConf.to_container(cfg, resolve=True))
 
 
 def drift_note(runs: list[RunRecord]) -> str:
