@@ -18,6 +18,14 @@ opponent has no living agent it counts as one (phi = v / max(w, 1)), so wiping o
 with v survivors scores v, and 0 survivors on both sides scores 0. Each field ``x`` also comes
 with ``x_std`` (over episodes); ``episodes`` says how many were played.
 
+Formation evaluations also say what the agents did while they were still looking for a
+landmark (each a per-episode rate, then averaged; :func:`behaviour_counts`): ``blind_share``,
+the share of the uncommitted agents' steps with no free landmark of their team in view;
+``blind_stay`` and ``blind_straight``, of those steps the share in which the agent stayed
+where it was and the share in which it repeated its last move (the greedy bot walks straight
+on: about 0 and 0.9); ``blocked_moves``, the share of chosen moves that failed (a wall, an
+agent, a lost contest).
+
 Two optional records (thesis figures 5.9-5.10 and 4.10):
 
 - ``per_step=True`` adds curves, lists of floats with one value per step ``1..T`` (``T`` the
@@ -155,6 +163,52 @@ def step_values(env: EnvBase, td: TensorDictBase) -> dict[str, torch.Tensor]:
     return {}
 
 
+def behaviour_counts(td: TensorDictBase, groups: list[str]) -> dict[str, torch.Tensor]:
+    """``[B]`` counts of what the formation agents that were acting at the start of a step
+    (not committed) did in it (``td``: the step's tensordict, with its ``next``): ``acting``
+    agent-steps; ``blind``, those with no free own landmark in view (view plane 2); of these,
+    ``blind_stay`` chose to stay and ``blind_straight`` repeated their last move; ``moves``,
+    the acting agent-steps that chose a move, ``blocked`` of them ended where they started."""
+    batch = td.batch_size[0]
+    counts: dict[str, torch.Tensor] = {}
+    for group in groups:
+        acting = ~td.get((group, "committed")).reshape(batch, -1)
+        view = td.get((group, "observation"))
+        blind = acting & ~view[..., 2, :, :].flatten(-2).any(-1).reshape(batch, -1)
+        action = td.get((group, "action")).reshape(batch, -1)
+        moving = acting & action.ne(0)
+        still = (td.get((group, "position")) == td.get(("next", group, "position"))).all(-1)
+        straight = action.eq(td.get((group, "last_action")).reshape(batch, -1)) & action.ne(0)
+        for name, cells in (
+            ("acting", acting),
+            ("blind", blind),
+            ("blind_stay", blind & action.eq(0)),
+            ("blind_straight", blind & straight),
+            ("moves", moving),
+            ("blocked", moving & still.reshape(batch, -1)),
+        ):
+            counts[name] = counts.get(name, 0) + cells.sum(-1)
+    return counts
+
+
+#: the behaviour fields of a formation evaluation: name -> (count, over which count).
+BEHAVIOUR_RATES = {
+    "blind_share": ("blind", "acting"),
+    "blind_stay": ("blind_stay", "blind"),
+    "blind_straight": ("blind_straight", "blind"),
+    "blocked_moves": ("blocked", "moves"),
+}
+
+
+def behaviour_rates(counts: dict[str, torch.Tensor]) -> dict[str, torch.Tensor]:
+    """Per episode ``[B]`` rates of :data:`BEHAVIOUR_RATES` from summed
+    :func:`behaviour_counts` (0 where the denominator is)."""
+    return {
+        name: counts[part].float() / counts[whole].clamp_min(1).float()
+        for name, (part, whole) in BEHAVIOUR_RATES.items()
+    }
+
+
 def _held(previous: torch.Tensor | None, value: torch.Tensor, done: torch.Tensor) -> torch.Tensor:
     """``value``, except in sub-envs whose episode is ``done``, which keep ``previous``."""
     return value if previous is None else torch.where(done, previous, value)
@@ -212,10 +266,16 @@ class _Round:
         self.curves: dict[str, list[torch.Tensor]] | None = {} if per_step else None
         self.visits = visits
         self.kept = torch.arange(self.batch, device=env.device) < keep
+        self.behaviour: dict[str, torch.Tensor] = {}
 
-    def record(self, td: TensorDictBase) -> torch.Tensor:
-        """Add one step (``td``: the ``next`` tensordict); returns ``[B]`` the episodes it ends."""
+    def record(self, step: TensorDictBase) -> torch.Tensor:
+        """Add one step (``step``: the step's tensordict, with its ``next``); returns ``[B]``
+        the episodes it ends."""
+        td = step.get("next")
         running = ~self.done
+        if self.task == "formation":
+            for name, count in behaviour_counts(step, self.scored).items():
+                self.behaviour[name] = self.behaviour.get(name, 0) + count * running
         self.values["team_return"] += _team_reward(td, self.scored, self.batch) * running
         self.values["steps"] += running
         for name, value in final_metrics(self.task, td, self.groups).items():
@@ -230,6 +290,13 @@ class _Round:
         self.done |= ends
         return ends
 
+    def per_episode(self) -> dict[str, torch.Tensor]:
+        """``[B]`` values of the round's episodes: :attr:`values`, and for formation the
+        behaviour rates (:func:`behaviour_rates`)."""
+        if not self.behaviour:
+            return self.values
+        return {**self.values, **behaviour_rates(self.behaviour)}
+
 
 def _play_round(
     env: EnvBase, policy: TensorDictModuleBase, max_steps: int, record_every: int, played: _Round
@@ -241,7 +308,7 @@ def _play_round(
     for step in range(max_steps):
         td = env.step(policy(td))
         first_running = record_every and not bool(played.done[0])
-        ends = played.record(td.get("next"))
+        ends = played.record(td)
         if first_running and (step % record_every == 0 or bool(ends[0])):
             frames.append(env.render(0))
         if bool(played.done.all()):
@@ -302,7 +369,7 @@ def run_episodes(
             keep = min(env.batch_size[0], episodes - played)
             round_ = _Round(env, per_step=per_step, visits=counter, keep=keep)
             frames.extend(_play_round(env, policy, max_steps, record_every, round_))
-            for name, value in round_.values.items():
+            for name, value in round_.per_episode().items():
                 columns.setdefault(name, []).append(value[:keep].cpu())
             for name, history in (round_.curves or {}).items():
                 curves.setdefault(name, []).append(torch.stack(history, 1)[:keep].cpu())

@@ -121,3 +121,44 @@ def test_a_finished_magent2_copy_is_not_stepped_while_the_others_play() -> None:
     )
     assert done.returncode == 0, done.stderr[-2000:]
     assert done.stdout.split()[:2] == ["3.0", "1.0"]  # episodes of 4 and 2 steps
+
+
+#: agent 0 (top) sees no landmark: it walks right once, then twice into the wall, then stays;
+#: agent 1 (bottom) sees its landmark, steps onto it and commits, then no longer counts.
+BLIND_WALK = """
+A.#......L
+..........
+..........
+AL........
+"""
+
+
+def test_behaviour_rates_of_a_scripted_walk() -> None:
+    env = FormationEnv(num_envs=1, layout=BLIND_WALK, view_radius=1, max_steps=4, seed=0)
+    plan = torch.tensor([[RIGHT, RIGHT], [RIGHT, STAY], [RIGHT, STAY], [STAY, STAY]])
+    step = iter(range(4))
+
+    def policy(td: TensorDictBase) -> TensorDictBase:
+        return td.set(("team0", "action"), plan[next(step)].unsqueeze(0))
+
+    fields, _ = run_episodes(env, policy, 1)
+    # acting agent-steps: agent 0 four, agent 1 two (it commits on its second step); blind:
+    # agent 0's four, of which one stay and two repeats of its last move; moves: agent 0's
+    # three (the last two into the wall) and agent 1's one.
+    assert fields["blind_share"] == pytest.approx(4 / 6)
+    assert fields["blind_stay"] == pytest.approx(1 / 4)
+    assert fields["blind_straight"] == pytest.approx(2 / 4)
+    assert fields["blocked_moves"] == pytest.approx(2 / 4)
+    assert fields["coverage"] == 0.5
+
+
+def test_battle_evaluations_have_no_behaviour_rates() -> None:
+    env = BattleEnv(num_envs=1, height=8, width=8, n_per_team=2, max_steps=3, seed=0)
+
+    def policy(td: TensorDictBase) -> TensorDictBase:
+        for group in ("red", "blue"):
+            td.set((group, "action"), torch.zeros(1, 2, dtype=torch.int64))
+        return td
+
+    fields, _ = run_episodes(env, policy, 1)
+    assert "blind_share" not in fields and "win_rate" in fields
