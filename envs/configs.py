@@ -144,6 +144,9 @@ class FormationConfig(EnvConfig):
     """Share of the team's coverage gain added to every teammate's reward (0 = the thesis)."""
     approach_reward: float = 0.0
     """Potential-based shaping toward the nearest free landmark in view (0 = the thesis)."""
+    idle_reward: float = 0.0
+    """Added to the reward of a searching agent that stays put off a free landmark of its team
+    (e.g. ``-0.1``; 0 = the thesis)."""
     success_threshold: float = 0.85
     """Coverage at the episode end that counts as a success."""
     history: bool = False
@@ -159,7 +162,7 @@ class FormationConfig(EnvConfig):
     def __post_init__(self) -> None:
         _positive(self, "height", "width", "n_agents", "n_landmarks", "n_teams", "max_steps")
         _non_negative(self, "view_radius")
-        _finite(self, "team_reward", "approach_reward", "success_threshold")
+        _finite(self, "team_reward", "approach_reward", "idle_reward", "success_threshold")
         _fraction(self, "obstacle_density")
 
     def build(self, *, num_envs: int, device: torch.device | str, seed: int) -> EnvBase:

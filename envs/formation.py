@@ -51,6 +51,11 @@ and is done. Further choices:
   landmark of its team in its view (``2k+1`` when none is in view), and ``phi = 0`` once
   committed. It pays for closing in on a visible landmark and charges for moving away; over an
   episode it adds up to ``c x (phi_end - phi_start)``. ``c = 0`` (default) is the thesis.
+- Idle term: with ``idle_reward = c`` (e.g. ``-0.1``), an agent not committed at the start of a
+  step that chooses "stay" and does not commit by it (it stands off a free landmark of its
+  team) also gets ``c``. Staying put while searching then costs more than walking, whose
+  value the agent cannot see when no landmark is in view; it still may, where waiting pays
+  more than ``c``. ``c = 0`` (default) is the thesis.
 - Memory planes (``memory=True``): each agent keeps its own record of the episode, every cell
   it has seen (in any view of its so far) and what it last saw there. Two planes of the same
   ``S x S`` size (``S = 2k+1``) show it egocentrically and coarse: plane cell ``(i, j)`` stands
@@ -164,6 +169,7 @@ class FormationEnv(GridEnvBase):
         n_landmarks: landmarks of a random shape (default ``n_agents`` or ~3.1 % of cells).
         team_reward: coefficient of the team term (0 = the thesis's reward).
         approach_reward: coefficient of the approach term (0 = the thesis's reward).
+        idle_reward: the idle term, per "stay" off a free own landmark (0 = the thesis's).
         success_threshold: coverage needed at the end of an episode for ``success``.
         history: append the previous frames' planes to the observation (thesis: t and t-1).
         history_frames: frames in that history, newest first (2: the thesis's t and t-1).
@@ -192,6 +198,7 @@ class FormationEnv(GridEnvBase):
         n_landmarks: int | None = None,
         team_reward: float = 0.0,
         approach_reward: float = 0.0,
+        idle_reward: float = 0.0,
         success_threshold: float = 0.85,
         history: bool = False,
         history_frames: int = 2,
@@ -200,13 +207,16 @@ class FormationEnv(GridEnvBase):
         seed: int | None = None,
     ) -> None:
         _check_options(n_teams, max_steps, obstacle_density, success_threshold)
-        _check_finite(team_reward=team_reward, approach_reward=approach_reward)
+        _check_finite(
+            team_reward=team_reward, approach_reward=approach_reward, idle_reward=idle_reward
+        )
         walls, landmarks, spawn = self._parse_world(layout, height, width, shape, n_teams)
         self.height, self.width = walls.shape
         self.n_teams = n_teams
         self.max_steps = max_steps
         self.team_reward = float(team_reward)
         self.approach_reward = float(approach_reward)
+        self.idle_reward = float(idle_reward)
         self.success_threshold = float(success_threshold)
         self.history = bool(history)
         if self.history:
@@ -512,6 +522,8 @@ class FormationEnv(GridEnvBase):
         if self.team_reward:
             gain = (commit.float() @ self._team_onehot) / self._team_landmarks
             reward = reward + self.team_reward * gain[:, self._team] * ~committed
+        if self.idle_reward:
+            reward = reward + self.idle_reward * (movable & action.eq(0))
         self._pos, self._committed = new_pos, now_committed
         frame = self._frame()
         if self.approach_reward:

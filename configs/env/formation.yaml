@@ -14,6 +14,7 @@ obstacle_density: 0.0
 layout: null
 team_reward: 0.0
 approach_reward: 0.0
+idle_reward: 0.0
 success_threshold: 0.85
 history: false
 history_frames: 2

@@ -241,7 +241,23 @@ def test_without_approach_reward_moving_closer_earns_nothing():
         assert reward(td) == pytest.approx([STEP_REWARD, STEP_REWARD])
 
 
-@pytest.mark.parametrize("name", ["team_reward", "approach_reward"])
+def test_idle_reward_charges_staying_off_a_landmark_only():
+    # agent 0 stays off a landmark (charged), agent 1 stays on its landmark (commits, not
+    # charged), then agent 0 walks (not charged) and a committed agent is never charged.
+    env = make("A..\n...\nL.L\n..A", idle_reward=-0.25)
+    td = env.reset()
+    td = act(env, td, [STAY, UP])
+    assert reward(td) == pytest.approx([STEP_REWARD - 0.25, STEP_REWARD])
+    td = act(env, td, [DOWN, STAY])
+    assert reward(td) == pytest.approx([STEP_REWARD, COMMIT_REWARD])
+    td = act(env, td, [STAY, STAY])
+    assert reward(td) == pytest.approx([STEP_REWARD - 0.25, 0.0])
+    without = make("A..\n...\nL.L\n..A")
+    td = act(without, without.reset(), [STAY, UP])
+    assert reward(td) == pytest.approx([STEP_REWARD, STEP_REWARD])
+
+
+@pytest.mark.parametrize("name", ["team_reward", "approach_reward", "idle_reward"])
 def test_reward_terms_must_be_finite(name):
     with pytest.raises(ValueError, match=f"{name} must be a finite number, got nan"):
         make("AL", **{name: float("nan")})
