@@ -145,8 +145,9 @@ class FormationConfig(EnvConfig):
     approach_reward: float = 0.0
     """Potential-based shaping toward the nearest free landmark in view (0 = the thesis)."""
     idle_reward: float = 0.0
-    """Added to the reward of a searching agent that stays put off a free landmark of its team
-    (e.g. ``-0.1``; 0 = the thesis)."""
+    """Added to the reward of a searching agent that ends a step where it started without
+    committing: it stayed off a free landmark of its team, or its move failed (e.g. ``-0.1``;
+    0 = the thesis)."""
     success_threshold: float = 0.85
     """Coverage at the episode end that counts as a success."""
     history: bool = False

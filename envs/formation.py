@@ -52,10 +52,11 @@ and is done. Further choices:
   committed. It pays for closing in on a visible landmark and charges for moving away; over an
   episode it adds up to ``c x (phi_end - phi_start)``. ``c = 0`` (default) is the thesis.
 - Idle term: with ``idle_reward = c`` (e.g. ``-0.1``), an agent not committed at the start of a
-  step that chooses "stay" and does not commit by it (it stands off a free landmark of its
-  team) also gets ``c``. Staying put while searching then costs more than walking, whose
-  value the agent cannot see when no landmark is in view; it still may, where waiting pays
-  more than ``c``. ``c = 0`` (default) is the thesis.
+  step that ends it where it started without committing (it stayed off a free landmark of its
+  team, or its move failed: a wall, an agent, a lost contest) also gets ``c``. Standing still
+  while searching then costs more than walking, whose value the agent cannot see when no
+  landmark is in view; it still may wait where waiting pays more than ``c``. ``c = 0``
+  (default) is the thesis.
 - Memory planes (``memory=True``): each agent keeps its own record of the episode, every cell
   it has seen (in any view of its so far) and what it last saw there. Two planes of the same
   ``S x S`` size (``S = 2k+1``) show it egocentrically and coarse: plane cell ``(i, j)`` stands
@@ -169,7 +170,8 @@ class FormationEnv(GridEnvBase):
         n_landmarks: landmarks of a random shape (default ``n_agents`` or ~3.1 % of cells).
         team_reward: coefficient of the team term (0 = the thesis's reward).
         approach_reward: coefficient of the approach term (0 = the thesis's reward).
-        idle_reward: the idle term, per "stay" off a free own landmark (0 = the thesis's).
+        idle_reward: the idle term, per step a searching agent ends where it started without
+            committing (0 = the thesis's reward).
         success_threshold: coverage needed at the end of an episode for ``success``.
         history: append the previous frames' planes to the observation (thesis: t and t-1).
         history_frames: frames in that history, newest first (2: the thesis's t and t-1).
@@ -523,7 +525,7 @@ class FormationEnv(GridEnvBase):
             gain = (commit.float() @ self._team_onehot) / self._team_landmarks
             reward = reward + self.team_reward * gain[:, self._team] * ~committed
         if self.idle_reward:
-            reward = reward + self.idle_reward * (movable & action.eq(0))
+            reward = reward + self.idle_reward * (movable & new_pos.eq(pos).all(-1))
         self._pos, self._committed = new_pos, now_committed
         frame = self._frame()
         if self.approach_reward:

@@ -241,17 +241,18 @@ def test_without_approach_reward_moving_closer_earns_nothing():
         assert reward(td) == pytest.approx([STEP_REWARD, STEP_REWARD])
 
 
-def test_idle_reward_charges_staying_off_a_landmark_only():
-    # agent 0 stays off a landmark (charged), agent 1 stays on its landmark (commits, not
-    # charged), then agent 0 walks (not charged) and a committed agent is never charged.
+def test_idle_reward_charges_a_searching_agent_that_ends_where_it_started():
+    # step 1: agent 0 stays off a landmark (charged), agent 1 walks onto its landmark (not);
+    # step 2: agent 0 walks into the border (charged), agent 1 commits (not);
+    # step 3: agent 0 walks (not charged), a committed agent is never charged.
     env = make("A..\n...\nL.L\n..A", idle_reward=-0.25)
     td = env.reset()
     td = act(env, td, [STAY, UP])
     assert reward(td) == pytest.approx([STEP_REWARD - 0.25, STEP_REWARD])
+    td = act(env, td, [LEFT, STAY])
+    assert reward(td) == pytest.approx([STEP_REWARD - 0.25, COMMIT_REWARD])
     td = act(env, td, [DOWN, STAY])
-    assert reward(td) == pytest.approx([STEP_REWARD, COMMIT_REWARD])
-    td = act(env, td, [STAY, STAY])
-    assert reward(td) == pytest.approx([STEP_REWARD - 0.25, 0.0])
+    assert reward(td) == pytest.approx([STEP_REWARD, 0.0])
     without = make("A..\n...\nL.L\n..A")
     td = act(without, without.reset(), [STAY, UP])
     assert reward(td) == pytest.approx([STEP_REWARD, STEP_REWARD])
