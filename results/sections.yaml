@@ -46,6 +46,26 @@ sections:
     settings: [env.height, env.width, env.n_landmarks, env.view_radius, env.max_steps,
                env.team_reward, env.approach_reward, env.success_threshold, train.total_frames]
 
+  - title: "Pattern formation: what the agents do while they see no landmark, no assist"
+    folders: [fair_none]
+    text: >-
+      The first table's headline runs, replayed on their final evaluation's 32 episodes
+      (`phalanx evaluate <run> episodes=32 tag=behaviour`, the same coverage): of the steps
+      of agents not yet committed, the share with no free landmark in view (`blind_share`);
+      of those blind steps, the share in which the agent stayed put (`blind_stay`) and the
+      share in which it repeated its last move (`blind_straight`); of all chosen moves, the
+      share that failed (`blocked_moves`: a wall, an agent, a lost contest). Agents are blind
+      in most of their searching steps. The greedy bot walks straight on and turns when
+      blocked. No learner does both: `mapf_dqn` and `centralized` stay put in a quarter to
+      two fifths of their blind steps (one `centralized` seed walks on into walls instead),
+      `maddpg` and `ddqn` walk on more often but into walls and agents. With nothing in view
+      every action looks alike to a value learner, and the pure policies stall there.
+    algos: [mapf_dqn, ddqn, centralized, maddpg, greedy, random]
+    fields: [coverage]
+    tags: [behaviour]
+    tag_fields: [blind_share, blind_stay, blind_straight, blocked_moves]
+    settings: [env.height, env.width, env.n_landmarks, env.view_radius, env.max_steps]
+
   - title: "Pattern formation: the centralized network's two inputs, no assist"
     folders: [fair_none_joint, "fair_none/learners/[345]"]
     text: >-
@@ -235,9 +255,12 @@ sections:
     text: >-
       The landmarks of each random pattern are split between `env.n_teams` teams by position,
       with one agent per landmark; each team learns its own policy, and an agent also sees the
-      other teams' agents and free landmarks. Same preset as the view-radius section.
+      other teams' agents and free landmarks. These runs use an older preset than the first
+      section's: no approach term (`env.approach_reward=0`), `mapf_dqn` with a learning rate
+      of 1e-3 and a target every 200 steps, no assist (see the commands). `centralized` and
+      `maddpg` have not been run in this setting with their current networks and settings.
     against: env.n_teams
-    algos: [mapf_dqn, centralized, maddpg, greedy, random]
+    algos: [mapf_dqn, greedy, random]
     fields: [coverage, success_rate, return]
     settings: [env.height, env.width, env.n_landmarks, env.view_radius, env.max_steps,
                env.approach_reward, train.total_frames]

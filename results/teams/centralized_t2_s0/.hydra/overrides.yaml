@@ -1,9 +1,0 @@
-- env=formation
-- experiment=quick
-- eval.zero_shot=[]
-- env.approach_reward=0
-- algo.exploration.empty_view=policy
-- algo=centralized
-- env.n_teams=2
-- seed=0
-- threads=1

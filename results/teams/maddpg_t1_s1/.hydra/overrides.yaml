@@ -1,9 +1,0 @@
-- env=formation
-- algo=maddpg
-- experiment=quick
-- eval.zero_shot=[]
-- env.approach_reward=0
-- algo.exploration.empty_view=policy
-- train.final_replay=false
-- seed=1
-- threads=1
