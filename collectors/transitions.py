@@ -46,6 +46,38 @@ def _step_entries(current: TensorDictBase, following: TensorDictBase) -> dict:
     }
 
 
+def n_step_entries(entries: dict, *, n_step: int, gamma: float) -> dict:
+    """``n``-step returns over the time axis of a ``[B, T]`` batch's step entries
+    (:func:`_step_entries`, ``[B, T, n_agents, ...]``).
+
+    Per agent and step ``t``: ``next.reward`` becomes ``sum_k gamma^k r_{t+k}`` over the steps
+    ``t .. t + K - 1`` with ``K = min(n_step, steps to the agent's own end (its next.done:
+    episode end or commit/death) inclusive, steps left in the batch)``; ``next``'s observation,
+    features, done and terminated become those of step ``t + K - 1``; and ``steps_to_next_obs``
+    ``[B, T, n_agents, 1]`` holds ``K``, which torchrl's TD(0) estimator reads to discount the
+    bootstrap by ``gamma^K``. A window cut by the batch's end bootstraps from where it stops.
+    """
+    following = dict(entries["next"])
+    reward, done = following["reward"], following["done"]
+    steps = reward.shape[1]
+    time = torch.arange(steps, device=reward.device).view(1, steps, 1, 1)
+    last = time.expand_as(done).clone()
+    total = reward.clone()
+    running = ~done
+    for k in range(1, n_step):
+        index = (torch.arange(steps, device=reward.device) + k).clamp(max=steps - 1)
+        going = running & (time + k < steps)
+        total = total + gamma**k * reward[:, index] * going
+        last = torch.where(going, time + k, last)
+        running = going & ~done[:, index]
+    for key in ("observation", "features", "done", "terminated"):
+        value = following[key]
+        index = last.reshape(*last.shape[:3], *([1] * (value.ndim - 3)))
+        following[key] = value.gather(1, index.expand_as(value))
+    following["reward"] = total
+    return {**entries, "next": following, "steps_to_next_obs": last - time + 1}
+
+
 def team_transitions(batch: TensorDictBase, group: str) -> TensorDict:
     """Team transitions ``[M]`` (joint/CTDT mode) from a collector batch.
 
@@ -67,13 +99,29 @@ def team_transitions(batch: TensorDictBase, group: str) -> TensorDict:
     return out[entries["mask"].any(-1)]
 
 
-def agent_transitions(batch: TensorDictBase, group: str) -> TensorDict:
+def agent_transitions(
+    batch: TensorDictBase, group: str, *, n_step: int = 1, gamma: float = 1.0
+) -> TensorDict:
     """Agent transitions ``[N]``, one per agent-step where the agent was active at t.
 
     Keys: ``observation`` ``[N, C, S, S]``, ``features`` ``[N, F]``, ``action`` ``[N]``,
     ``agent_index`` ``[N]``, ``("next", key)`` for ``observation``, ``features``, ``reward``
-    ``[N, 1]``, ``done`` and ``terminated`` ``[N, 1]``.
+    ``[N, 1]``, ``done`` and ``terminated`` ``[N, 1]``. With ``n_step > 1`` (a ``[B, T]``
+    batch) the transitions carry ``n_step``-step returns discounted by ``gamma`` and
+    ``steps_to_next_obs`` ``[N, 1]`` (:func:`n_step_entries`).
     """
+    if n_step > 1:
+        if batch.ndim != 2:
+            raise ValueError(
+                f"n-step returns need a [B, T] collector batch, got {tuple(batch.batch_size)}."
+            )
+        entries = _step_entries(batch.get(group), batch.get(("next", group)))
+        entries = n_step_entries(entries, n_step=n_step, gamma=gamma)
+        mask = entries.pop("mask")
+        out = TensorDict(entries, batch_size=mask.shape, device=batch.device)
+        agent_index = torch.arange(mask.shape[-1], device=mask.device).expand_as(mask)
+        out.set("agent_index", agent_index)
+        return out[mask]
     team = team_transitions(batch, group)
     mask = team.get((group, "mask"))
     n_agents = mask.shape[-1]

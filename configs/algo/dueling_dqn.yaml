@@ -14,6 +14,7 @@ sequence_length: 0
 burn_in: 0
 lr: 0.0001
 gamma: 0.99
+n_step: 1
 target_update_interval: 10000
 updates_per_batch: 1
 learning_starts: 1000

@@ -118,7 +118,9 @@ class QLearner(Algorithm):
         return self.buffer_config.batch_size * (self.net.n_agents if self.per_agent else 1)
 
     def extend(self, batch: TensorDictBase) -> None:
-        self._store(agent_transitions(batch, self.group))
+        self._store(
+            agent_transitions(batch, self.group, n_step=self.config.n_step, gamma=self.config.gamma)
+        )
 
     def _sample(self) -> TensorDictBase:
         """``[batch]``, or ``[batch, n_agents]`` for per-agent nets."""
@@ -325,6 +327,11 @@ class DQNConfig(AlgorithmConfig):
     """Adam learning rate."""
     gamma: float = 0.99
     """Discount factor."""
+    n_step: int = 1
+    """Steps of reward summed before the bootstrap (``n``-step returns, discounted by
+    ``gamma``; 1 = the one-step target of the thesis). ``shared`` and ``per_agent`` modes
+    without sequence replay; each agent's window stops at its own end (episode end, commit or
+    death) and at the collector batch's end."""
     target_update_interval: int = 10_000
     """tau: optimizer steps between hard target updates."""
     updates_per_batch: int = 1
@@ -350,6 +357,14 @@ class DQNConfig(AlgorithmConfig):
                 "shared or per_agent, got mode 'joint'."
             )
         check_sequence_options(self.name, self.recurrent, self.sequence_length, self.burn_in)
+        if not isinstance(self.n_step, int) or self.n_step < 1:
+            raise ValueError(f"{self.name} n_step must be a positive integer, got {self.n_step!r}.")
+        if self.n_step > 1 and (self.mode == "joint" or self.stateful):
+            raise ValueError(
+                f"{self.name} n_step > 1 needs mode shared or per_agent without sequence replay, "
+                f"got mode {self.mode!r}"
+                + (f" and sequence_length={self.sequence_length}." if self.stateful else ".")
+            )
 
     @property
     def stateful(self) -> bool:

@@ -78,6 +78,9 @@ STATEFUL = {"recurrent": True, "sequence_length": 2, "burn_in": 1}
         ("formation", "mapf_dqn", STATEFUL),
         ("formation", "dqn_no_target", STATEFUL),
         ("battle", "dueling_ddqn", STATEFUL),
+        # n-step returns: shared and per-agent nets
+        ("formation", "ddqn", {"n_step": 3}),
+        ("formation", "mapf_dqn", {"n_step": 3}),
     ],
 )
 def test_algo_trains_and_resumes_exactly(name, env_name, options, make_corridor):
@@ -130,13 +133,15 @@ def greedy_return(learner, env, steps):
     return total / env.num_envs
 
 
-def test_ddqn_beats_random_on_the_corridor(make_corridor):
+@pytest.mark.parametrize("n_step", [1, 3])
+def test_ddqn_beats_random_on_the_corridor(n_step, make_corridor):
     torch.manual_seed(0)
     env = make_corridor(num_envs=8, n_agents=1, length=5, max_steps=10, seed=0)
     config = ALGOS["ddqn"](
         hidden_sizes=[32],
         lr=3e-3,
         gamma=0.9,
+        n_step=n_step,
         target_update_interval=25,
         updates_per_batch=4,
         learning_starts=64,
@@ -200,3 +205,29 @@ def test_a_sequence_memory_needs_whole_sequences_per_batch(make_corridor):
     learner.check_batch(8)
     with pytest.raises(ValueError, match="sequence_length=4 must divide the collector's 6 steps"):
         learner.check_batch(6)
+
+
+def test_n_step_memory_holds_the_window_lengths_the_loss_discounts_by(make_corridor):
+    env = tiny_envs(make_corridor)["formation"]()
+    config = dataclasses.replace(tiny_config("mapf_dqn"), n_step=3)
+    learners = build(config, env, seed=0)
+    run_iterations(learners, env, iterations=1)
+    learner = learners["team0"]
+    steps = learner.buffer[:]["steps_to_next_obs"]
+    assert steps.min() >= 1 and steps.max() == 3 and bool(steps.lt(3).any())
+    assert learner.loss.value_estimator.tensor_keys.steps_to_next_obs == "steps_to_next_obs"
+
+
+@pytest.mark.parametrize(
+    "name,options,match",
+    [
+        ("ddqn", {"n_step": 0}, "n_step must be a positive integer, got 0"),
+        ("centralized", {"n_step": 2}, "n_step > 1 needs mode shared or per_agent"),
+        ("ddqn", {"n_step": 2, **STATEFUL}, "without sequence replay, got mode 'shared' and"),
+    ],
+)
+def test_n_step_options_are_checked(name, options, match, make_corridor):
+    env = tiny_envs(make_corridor)["formation"]()
+    config = dataclasses.replace(tiny_config(name), **options)
+    with pytest.raises(ValueError, match=match):
+        config.build(env=env, group="team0")

@@ -198,3 +198,54 @@ def test_history_transform_stacks_previous_frame_as_channels():
     assert torch.equal(views[:, 2, :, :8], views[:, 1, :, 8:])
     with pytest.raises(ValueError, match="n_frames"):
         history_transform(groups=["red"], n_frames=0)
+
+
+def _one_agent_batch(rewards: list[float], dones: list[bool]) -> TensorDict:
+    """A ``[1, T]`` batch of one formation-like agent: observation t, features t, the reward
+    and done of each step; the agent never commits (``committed`` False)."""
+    steps = len(rewards)
+    time = torch.arange(steps, dtype=torch.float32).view(1, steps, 1, 1)
+    group = {
+        "observation": time.view(1, steps, 1, 1, 1, 1).expand(1, steps, 1, 1, 2, 2).clone(),
+        "features": time.clone(),
+        "action": torch.zeros(1, steps, 1, dtype=torch.int64),
+        "committed": torch.zeros(1, steps, 1, dtype=torch.bool),
+    }
+    done = torch.tensor(dones).view(1, steps, 1, 1)
+    following = {
+        "observation": group["observation"] + 1,
+        "features": group["features"] + 1,
+        "committed": torch.zeros(1, steps, 1, dtype=torch.bool),
+        "reward": torch.tensor(rewards).view(1, steps, 1, 1),
+        "done": done,
+        "terminated": done,
+    }
+    return TensorDict({"team0": group, "next": {"team0": following}}, batch_size=[1, steps])
+
+
+def test_n_step_returns_stop_at_the_agents_end_and_at_the_batch_end() -> None:
+    batch = _one_agent_batch([1.0, 2.0, 3.0, 4.0], [False, False, True, False])
+    out = agent_transitions(batch, "team0", n_step=3, gamma=0.5)
+    # t0: 1 + 0.5 * 2 + 0.25 * 3 (the agent's episode ends at t2); t1: 2 + 0.5 * 3; t2: 3;
+    # t3: 4 (the batch ends).
+    assert out.get(("next", "reward")).flatten().tolist() == [2.75, 3.5, 3.0, 4.0]
+    assert out.get("steps_to_next_obs").flatten().tolist() == [3, 2, 1, 1]
+    # the bootstrap reads the next observation of the window's last step, and its done
+    assert out.get(("next", "features")).flatten().tolist() == [3.0, 3.0, 3.0, 4.0]
+    assert out.get(("next", "observation"))[:, 0, 0, 0].tolist() == [3.0, 3.0, 3.0, 4.0]
+    assert out.get(("next", "done")).flatten().tolist() == [True, True, True, False]
+    assert out.get("features").flatten().tolist() == [0.0, 1.0, 2.0, 3.0]
+
+
+def test_one_step_is_the_plain_transition() -> None:
+    batch = _one_agent_batch([1.0, 2.0, 3.0], [False, True, False])
+    plain, one = agent_transitions(batch, "team0"), agent_transitions(batch, "team0", n_step=1)
+    assert (plain == one).all() and "steps_to_next_obs" not in plain
+    two = agent_transitions(batch, "team0", n_step=2, gamma=0.9)
+    assert two.get(("next", "reward")).flatten().tolist() == pytest.approx([2.8, 2.0, 3.0])
+
+
+def test_n_step_needs_a_time_axis() -> None:
+    batch = _one_agent_batch([1.0, 2.0], [False, False]).reshape(-1)
+    with pytest.raises(ValueError, match=r"n-step returns need a \[B, T\] collector batch"):
+        agent_transitions(batch, "team0", n_step=2, gamma=0.9)
