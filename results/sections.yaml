@@ -269,7 +269,8 @@ sections:
     folders: k6
     text: >-
       The several-teams setting for `mapf_dqn` and the bots, with a wider view
-      (`env.view_radius` in the settings below).
+      (`env.view_radius` in the settings below), in the same older preset as the previous
+      section.
     against: env.n_teams
     algos: [mapf_dqn, greedy, random]
     fields: [coverage, success_rate, return]
