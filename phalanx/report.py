@@ -56,7 +56,8 @@ from omegaconf import OmegaConf
 from phalanx.config import assist_from_algo, assist_override
 from phalanx.outputs import curve, read_metrics
 
-#: config keys that never make two runs different settings.
+#: config keys that never make two runs different settings (``eval.zero_shot``: which test
+#: shapes a run played after training, which its columns show, not how it trained).
 IGNORED_KEYS = (
     "seed",
     "resume",
@@ -69,6 +70,7 @@ IGNORED_KEYS = (
     "train.stop_after_iterations",
     "train.final_replay",
     "eval.gif",
+    "eval.zero_shot",
 )
 #: evaluation fields shown, in this order, when present.
 FIELDS = ("coverage", "success_rate", "win_rate", "alive_ratio", "return", "steps")

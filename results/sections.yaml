@@ -101,6 +101,25 @@ sections:
     settings: [env.height, env.width, env.n_landmarks, env.view_radius, env.max_steps,
                env.team_reward, env.approach_reward, train.total_frames, eval.seed_offset]
 
+  - title: "Pattern formation: MAPF-DQN's searching agents, validation probes, no assist"
+    folders: ["tune_none/mapf_dqn/lr=0.0001,target_update_interval=200_s*", probe_none]
+    text: >-
+      What helps MAPF-DQN's agents while they see no landmark (previous section), measured as
+      the equal search measures, on validation episodes (unseen random patterns of the
+      training distribution, evaluation seeds `seed + 20000`; no test shape played), at the
+      quick preset's frame budget and replay ratio, no assist. The first row is the preset's
+      own setting (its runs are the search's selected candidate). `algo.n_step=5` sums five
+      steps of reward before the bootstrap; `env.idle_reward=-0.1` charges a searching agent
+      every step it ends where it started without committing (it stayed off a landmark, or
+      its move failed); `algo.gamma` the discount. Rows with one run are probes of one seed.
+      Neither option is in the presets yet: the idle term changes the reward, so every method
+      of a comparison would need it, and n-step returns exist for the DQN family and MAPF-DQN
+      only, not yet for the team networks of `centralized` and MADDPG's critic.
+    algos: [mapf_dqn]
+    fields: [coverage, blind_stay, blind_straight, blocked_moves]
+    settings: [env.height, env.width, env.n_landmarks, env.view_radius, env.max_steps,
+               env.team_reward, env.approach_reward, train.total_frames, eval.seed_offset]
+
   - title: "Pattern formation: learned memory for MAPF-DQN, no assist"
     folders: [fair_none_memory, fair_none_gru]
     text: >-
@@ -235,19 +254,21 @@ sections:
     settings: [env.map_size, env.max_cycles, collector.frames_per_batch, algo.updates_per_batch,
                train.total_frames]
 
-  - title: "Pattern formation: coverage against the view radius"
-    folders: [k, "teams/*_t1_*"]
+  - title: "Pattern formation: coverage against the view radius, no assist"
+    folders: [k_none, "fair_none/learners/[0-8]", fair_none/bots]
     text: >-
-      Every method of the first section at each view radius `env.view_radius`, with one
-      team. These runs share a preset that differs from the first section's: no approach term
-      (`env.approach_reward`), the learners act by their own policy alone, without an
-      assist (`assist=none`), and `mapf_dqn` has a higher
-      learning rate and a shorter target interval (see the commands). The runs at the
-      preset's own view radius are the one-team runs of the next section.
+      Figure 5.4 under the first section's protocol: the learned policies alone
+      (`assist=none`) and the bots, the formation quick preset at each view radius
+      `env.view_radius` (views of `2k+1` cells a side), trained on random patterns of 30
+      landmarks at 24x24 and evaluated on unseen ones; the radius-3 runs are the first
+      section's. At radius 1 (3x3 views) `maddpg` covers the most and `mapf_dqn` the least
+      of the three, the thesis's order at that radius; at radius 3 the order turns
+      (`mapf_dqn` first). The learners at radii 2 and 4 have not been run under this preset.
     against: env.view_radius
     algos: [mapf_dqn, centralized, maddpg, greedy, random]
     fields: [coverage, success_rate, return]
-    settings: [env.height, env.width, env.n_landmarks, env.n_teams, env.max_steps,
+    tags: []
+    settings: [env.height, env.width, env.n_landmarks, env.max_steps, env.team_reward,
                env.approach_reward, train.total_frames]
 
   - title: "Pattern formation: several teams"

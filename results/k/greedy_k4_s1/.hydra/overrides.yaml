@@ -1,8 +1,0 @@
-- algo=greedy
-- env=formation
-- experiment=quick
-- eval.zero_shot=[]
-- env.approach_reward=0
-- env.view_radius=4
-- seed=1
-- threads=1

@@ -1,9 +1,0 @@
-- env=formation
-- experiment=quick
-- eval.zero_shot=[]
-- env.approach_reward=0
-- algo.exploration.empty_view=policy
-- algo=maddpg
-- env.view_radius=4
-- seed=1
-- threads=1

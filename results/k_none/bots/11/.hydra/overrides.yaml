@@ -1,0 +1,9 @@
+- env=formation
+- experiment=quick
+- assist=none
+- threads=1
+- train.progress=False
+- eval.zero_shot=[]
+- algo=random
+- env.view_radius=1
+- seed=2

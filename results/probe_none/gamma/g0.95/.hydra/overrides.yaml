@@ -1,0 +1,10 @@
+- env=formation
+- experiment=quick
+- assist=none
+- algo=mapf_dqn
+- algo.gamma=0.95
+- seed=0
+- threads=1
+- eval.zero_shot=[]
+- eval.seed_offset=20000
+- train.progress=false
