@@ -56,11 +56,12 @@ def validation_score(algo: str, candidate: dict, seed: int, extra: list[str], ro
     run_dir = root / algo / f"{label(candidate)}_s{seed}"
     if (run_dir / "summary.json").exists():
         summary = json.loads((run_dir / "summary.json").read_text())
-    elif (run_dir / CHECKPOINT).exists():
-        summary = resume(run_dir)
     else:
         overrides = run_overrides(algo, candidate, seed, extra)
-        summary = train(compose(overrides), run_dir)
+        if (run_dir / CHECKPOINT).exists():
+            summary = resume(run_dir)
+        else:
+            summary = train(compose(overrides), run_dir)
         record_overrides(run_dir, overrides)
     fields = summary["eval"]
     return float(fields["coverage"] if "coverage" in fields else fields["return"])

@@ -35,9 +35,10 @@ sections:
       per-agent networks and the averaged target alone; `centralized` is one network per team
       over each agent's own view encoded and pooled over the team; `maddpg` has one shared
       Gumbel-softmax actor and a critic pooled over the agents' views, trained alone for its
-      first 500 steps. The preset's rates and target paces of `mapf_dqn`, `centralized` and
-      `maddpg` are the ones the equal search on validation episodes selected (next section);
-      `ddqn` takes `mapf_dqn`'s. Coverage is the fraction of the landmarks taken by an agent
+      first 500 steps. The rates and target paces of `mapf_dqn`, `centralized` and `maddpg`
+      are the ones the equal search on validation episodes selected (the tuning section);
+      the `ddqn` rows ran with `mapf_dqn`'s, before `ddqn`'s own search picked a rate of 5e-4
+      for the preset (the note under the commands). Coverage is the fraction of the landmarks taken by an agent
       at the episode end; success, the share of episodes whose coverage reaches
       `env.success_threshold`.
     algos: [mapf_dqn, ddqn, centralized, maddpg, greedy, random]
@@ -88,15 +89,17 @@ sections:
       distribution with evaluation seeds of their own, `seed + 20000`), never on the test
       shapes, which these runs do not play. The coverage column is that validation score; the
       search selects each learner's best mean (`python bench/tune.py --algos mapf_dqn maddpg
-      --set env=formation experiment=quick assist=none threads=1`; its output per learner in
-      `results/tune_none/bench_tune_<algo>.json`): for `mapf_dqn` the four candidates lie
+      ddqn --set env=formation experiment=quick assist=none threads=1`; its output per learner
+      in `results/tune_none/bench_tune_<algo>.json`): for `mapf_dqn` the four candidates lie
       within 0.016 of each other, for `maddpg` the faster actor and target win by 0.08 over
-      the next. `centralized` was searched as the pooled network with the per-agent nets' MLP
+      the next, for `ddqn` (one network shared by the team, MAPF-DQN's other values) the
+      faster rate with the frequent target wins, 0.75 ± 0.02, by 0.02 over `mapf_dqn`'s
+      values. `centralized` was searched as the pooled network with the per-agent nets' MLP
       encoder (`--set ... algo.network=pooled algo.trunk=mlp`: five times faster than its CNN
       encoder, 1.9 s against 9.3 s per quick iteration; the joint network has not been
       searched): the faster rate with the frequent target wins, 0.69 ± 0.02, by 0.025 over
       the next. The quick preset holds the selected values, each with its reason.
-    algos: [mapf_dqn, centralized, maddpg]
+    algos: [mapf_dqn, ddqn, centralized, maddpg]
     fields: [coverage]
     settings: [env.height, env.width, env.n_landmarks, env.view_radius, env.max_steps,
                env.team_reward, env.approach_reward, train.total_frames, eval.seed_offset]

@@ -105,12 +105,13 @@ sections:
         buffer:
           batch_size: 32
   # One network shared by the team, otherwise MAPF-DQN's learner (discount, prioritized memory,
-  # epsilon 0.5 -> 0.01, rate and target) at its replay ratio: 240 x 128 = 32 x 32 x 30 agent
-  # transitions per iteration; per-agent nets + the averaged target are all that differ.
+  # epsilon 0.5 -> 0.01) at its replay ratio: 240 x 128 = 32 x 32 x 30 agent transitions per
+  # iteration; per-agent nets + the averaged target and each one's searched values differ.
   - when: {env: formation, algo: ddqn}
     values:
       algo:
-        lr: 0.0001
+        # bench/tune.py's pick on validation patterns (0.75 +- 0.02; the next 0.73, mapf_dqn's)
+        lr: 0.0005
         gamma: 0.9
         updates_per_batch: 240
         target_update_interval: 200

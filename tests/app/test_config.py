@@ -87,12 +87,13 @@ def test_quick_formation_gives_every_method_the_same_assist() -> None:
 
 
 def test_quick_formation_ddqn_is_mapf_dqn_with_one_shared_net() -> None:
-    """``ddqn`` against ``mapf_dqn`` on formation isolates the per-agent nets and the averaged
-    target: the learner's other values are the same."""
+    """``ddqn`` against ``mapf_dqn`` on formation: the per-agent nets and the averaged target
+    differ, and the values each learner's own equal search picked (rate, target pace); the
+    learner's other values are the same."""
 
     def values(name: str) -> dict:
         algo = compose(["experiment=quick", "env=formation", f"algo={name}"]).algo
-        keys = ["lr", "gamma", "target_update_interval", "double_dqn", "dueling", "trunk"]
+        keys = ["gamma", "n_step", "double_dqn", "dueling", "trunk"]
         return {
             **{key: algo[key] for key in keys},
             "buffer": (algo.buffer.kind, algo.buffer.capacity, algo.buffer.alpha),

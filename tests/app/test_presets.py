@@ -34,9 +34,10 @@ def test_quick_battle_learners_get_the_battle_settings(algo: str) -> None:
     assert (battle.algo.updates_per_batch, battle.algo.lr) == (100, 0.0005)
     assert battle.algo.target_update_interval == 500
     assert battle.algo.exploration.anneal_frames == 160_000
-    # on formation ddqn replays as mapf_dqn does (test_config.py holds it there)
-    updates = 240 if algo == "ddqn" else 20
-    assert (formation.algo.updates_per_batch, formation.algo.lr) == (updates, 0.0001)
+    # on formation ddqn replays as mapf_dqn does (test_config.py holds it there), at the rate
+    # its own search picked
+    updates, lr = (240, 0.0005) if algo == "ddqn" else (20, 0.0001)
+    assert (formation.algo.updates_per_batch, formation.algo.lr) == (updates, lr)
     assert formation.algo.exploration.anneal_frames == formation.train.total_frames // 2
 
 

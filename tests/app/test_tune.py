@@ -49,6 +49,8 @@ def test_a_stopped_tuning_goes_on_from_the_runs_it_kept(tmp_path: Path, tiny, mo
     # one run lost its summary, as if killed after its last checkpoint: it resumes from the
     # checkpoint, the other is read back, and nothing is trained from scratch
     (tmp_path / "ddqn" / "lr=0.001_s0" / "summary.json").unlink()
+    # ... before the overrides were written: the resumed run records them too
+    (tmp_path / "ddqn" / "lr=0.001_s0" / ".hydra" / "overrides.yaml").unlink()
     real_resume, resumed = tune.resume, []
 
     def resume(run_dir):
@@ -60,3 +62,5 @@ def test_a_stopped_tuning_goes_on_from_the_runs_it_kept(tmp_path: Path, tiny, mo
     again = tune.tune(["ddqn"], [0], extra, tmp_path, spaces)
     assert resumed == ["lr=0.001_s0"]
     assert again == first
+    recorded = (tmp_path / "ddqn" / "lr=0.001_s0" / ".hydra" / "overrides.yaml").read_text()
+    assert "algo.lr=0.001" in recorded and "seed=0" in recorded

@@ -1,0 +1,11 @@
+- env=formation
+- experiment=quick
+- assist=none
+- algo=mapf_dqn
+- algo.n_step=5
+- env.idle_reward=-0.1
+- seed=0
+- threads=1
+- eval.zero_shot=[]
+- eval.seed_offset=20000
+- train.progress=false
