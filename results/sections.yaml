@@ -37,8 +37,8 @@ sections:
       Gumbel-softmax actor and a critic pooled over the agents' views, trained alone for its
       first 500 steps. The rates and target paces of `mapf_dqn`, `centralized` and `maddpg`
       are the ones the equal search on validation episodes selected (the tuning section);
-      the `ddqn` rows ran with `mapf_dqn`'s, before `ddqn`'s own search picked a rate of 5e-4
-      for the preset (the note under the commands). Coverage is the fraction of the landmarks taken by an agent
+      the `ddqn` rows ran with `mapf_dqn`'s; `ddqn`'s own search picks a rate of 5e-4, which
+      the preset holds (the note under the commands). Coverage is the fraction of the landmarks taken by an agent
       at the episode end; success, the share of episodes whose coverage reaches
       `env.success_threshold`.
     algos: [mapf_dqn, ddqn, centralized, maddpg, greedy, random]
