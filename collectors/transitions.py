@@ -110,25 +110,16 @@ def agent_transitions(
     batch) the transitions carry ``n_step``-step returns discounted by ``gamma`` and
     ``steps_to_next_obs`` ``[N, 1]`` (:func:`n_step_entries`).
     """
+    if n_step > 1 and batch.ndim != 2:
+        raise ValueError(
+            f"n-step returns need a [B, T] collector batch, got {tuple(batch.batch_size)}."
+        )
+    entries = _step_entries(batch.get(group), batch.get(("next", group)))
     if n_step > 1:
-        if batch.ndim != 2:
-            raise ValueError(
-                f"n-step returns need a [B, T] collector batch, got {tuple(batch.batch_size)}."
-            )
-        entries = _step_entries(batch.get(group), batch.get(("next", group)))
         entries = n_step_entries(entries, n_step=n_step, gamma=gamma)
-        mask = entries.pop("mask")
-        out = TensorDict(entries, batch_size=mask.shape, device=batch.device)
-        agent_index = torch.arange(mask.shape[-1], device=mask.device).expand_as(mask)
-        out.set("agent_index", agent_index)
-        return out[mask]
-    team = team_transitions(batch, group)
-    mask = team.get((group, "mask"))
-    n_agents = mask.shape[-1]
-    agent_index = torch.arange(n_agents, device=mask.device).expand_as(mask)
-    per_agent = team.get(group).exclude("mask")
-    per_agent.set("agent_index", agent_index)
-    per_agent.set("next", team.get(("next", group)))
+    mask = entries.pop("mask")
+    per_agent = TensorDict(entries, batch_size=mask.shape, device=batch.device)
+    per_agent.set("agent_index", torch.arange(mask.shape[-1], device=mask.device).expand_as(mask))
     return per_agent[mask]
 
 

@@ -176,16 +176,16 @@ def behaviour_counts(td: TensorDictBase, groups: list[str]) -> dict[str, torch.T
         view = td.get((group, "observation"))
         blind = acting & ~view[..., 2, :, :].flatten(-2).any(-1).reshape(batch, -1)
         action = td.get((group, "action")).reshape(batch, -1)
-        moving = acting & action.ne(0)
+        moves = action.ne(0)
         still = (td.get((group, "position")) == td.get(("next", group, "position"))).all(-1)
-        straight = action.eq(td.get((group, "last_action")).reshape(batch, -1)) & action.ne(0)
+        repeated = action.eq(td.get((group, "last_action")).reshape(batch, -1))
         for name, cells in (
             ("acting", acting),
             ("blind", blind),
-            ("blind_stay", blind & action.eq(0)),
-            ("blind_straight", blind & straight),
-            ("moves", moving),
-            ("blocked", moving & still.reshape(batch, -1)),
+            ("blind_stay", blind & ~moves),
+            ("blind_straight", blind & moves & repeated),
+            ("moves", acting & moves),
+            ("blocked", acting & moves & still.reshape(batch, -1)),
         ):
             counts[name] = counts.get(name, 0) + cells.sum(-1)
     return counts
