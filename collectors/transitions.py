@@ -46,7 +46,7 @@ def _step_entries(current: TensorDictBase, following: TensorDictBase) -> dict:
     }
 
 
-def n_step_entries(entries: dict, *, n_step: int, gamma: float) -> dict:
+def n_step_entries(entries: dict, *, n_step: int, gamma: float, team: bool = False) -> dict:
     """``n``-step returns over the time axis of a ``[B, T]`` batch's step entries
     (:func:`_step_entries`, ``[B, T, n_agents, ...]``).
 
@@ -56,20 +56,28 @@ def n_step_entries(entries: dict, *, n_step: int, gamma: float) -> dict:
     features, done and terminated become those of step ``t + K - 1``; and ``steps_to_next_obs``
     ``[B, T, n_agents, 1]`` holds ``K``, which torchrl's TD(0) estimator reads to discount the
     bootstrap by ``gamma^K``. A window cut by the batch's end bootstraps from where it stops.
+
+    ``team=True`` (team transitions, whose ``next`` is one joint observation): the window
+    ``K`` is the team's, cut where every agent has ended or by the batch's end, so all agents'
+    ``next`` entries come from the same step; an agent's reward still stops at its own end,
+    where its transition is terminal (its ``done`` stays set once it has ended).
     """
     following = dict(entries["next"])
     reward, done = following["reward"], following["done"]
+    stop = done.all(2, keepdim=True).expand_as(done) if team else done
     steps = reward.shape[1]
     time = torch.arange(steps, device=reward.device).view(1, steps, 1, 1)
     last = time.expand_as(done).clone()
     total = reward.clone()
-    running = ~done
+    window, earning = ~stop, ~done
     for k in range(1, n_step):
         index = (torch.arange(steps, device=reward.device) + k).clamp(max=steps - 1)
-        going = running & (time + k < steps)
-        total = total + gamma**k * reward[:, index] * going
+        going = window & (time + k < steps)
+        adding = earning & going
+        total = total + gamma**k * reward[:, index] * adding
         last = torch.where(going, time + k, last)
-        running = going & ~done[:, index]
+        window = going & ~stop[:, index]
+        earning = adding & ~done[:, index]
     for key in ("observation", "features", "done", "terminated"):
         value = following[key]
         index = last.reshape(*last.shape[:3], *([1] * (value.ndim - 3)))
@@ -78,7 +86,22 @@ def n_step_entries(entries: dict, *, n_step: int, gamma: float) -> dict:
     return {**entries, "next": following, "steps_to_next_obs": last - time + 1}
 
 
-def team_transitions(batch: TensorDictBase, group: str) -> TensorDict:
+def _entries(batch: TensorDictBase, group: str, n_step: int, gamma: float, team: bool) -> dict:
+    """The step entries of ``group`` (:func:`_step_entries`), with ``n_step``-step returns
+    where asked (a ``[B, T]`` batch)."""
+    if n_step > 1 and batch.ndim != 2:
+        raise ValueError(
+            f"n-step returns need a [B, T] collector batch, got {tuple(batch.batch_size)}."
+        )
+    entries = _step_entries(batch.get(group), batch.get(("next", group)))
+    if n_step > 1:
+        entries = n_step_entries(entries, n_step=n_step, gamma=gamma, team=team)
+    return entries
+
+
+def team_transitions(
+    batch: TensorDictBase, group: str, *, n_step: int = 1, gamma: float = 1.0
+) -> TensorDict:
     """Team transitions ``[M]`` (joint/CTDT mode) from a collector batch.
 
     Returns a TensorDict with ``(group, "observation")`` ``[M, n, C, S, S]``,
@@ -86,17 +109,18 @@ def team_transitions(batch: TensorDictBase, group: str) -> TensorDict:
     ``(group, "mask")`` ``[M, n]`` (agent active at t) and ``("next", group, key)`` for
     ``observation``, ``features``, ``reward`` ``[M, n, 1]``, ``done`` and ``terminated``
     ``[M, n, 1]`` (per agent: the episode ended or the agent became inactive). Steps where no
-    agent of the group is active are dropped.
+    agent of the group is active are dropped. With ``n_step > 1`` (a ``[B, T]`` batch): the
+    team's ``n_step``-step windows (:func:`n_step_entries` with ``team=True``) and
+    ``(group, "steps_to_next_obs")`` ``[M, n, 1]``.
     """
-    flat = batch.reshape(-1)
-    entries = _step_entries(flat.get(group), flat.get(("next", group)))
+    entries = _entries(batch, group, n_step, gamma, team=True)
     following = entries.pop("next")
     out = TensorDict(
         {group: entries, "next": {group: following}},
-        batch_size=flat.batch_size,
-        device=flat.device,
-    )
-    return out[entries["mask"].any(-1)]
+        batch_size=batch.batch_size,
+        device=batch.device,
+    ).reshape(-1)
+    return out[out.get((group, "mask")).any(-1)]
 
 
 def agent_transitions(
@@ -110,13 +134,7 @@ def agent_transitions(
     batch) the transitions carry ``n_step``-step returns discounted by ``gamma`` and
     ``steps_to_next_obs`` ``[N, 1]`` (:func:`n_step_entries`).
     """
-    if n_step > 1 and batch.ndim != 2:
-        raise ValueError(
-            f"n-step returns need a [B, T] collector batch, got {tuple(batch.batch_size)}."
-        )
-    entries = _step_entries(batch.get(group), batch.get(("next", group)))
-    if n_step > 1:
-        entries = n_step_entries(entries, n_step=n_step, gamma=gamma)
+    entries = _entries(batch, group, n_step, gamma, team=False)
     mask = entries.pop("mask")
     per_agent = TensorDict(entries, batch_size=mask.shape, device=batch.device)
     per_agent.set("agent_index", torch.arange(mask.shape[-1], device=mask.device).expand_as(mask))

@@ -27,7 +27,9 @@ def make_dqn_loss(
 ) -> DQNLoss:
     """Huber-loss DQN on ``value_network``; with ``group``, the team layout's nested keys, the
     per-agent mask ``(group, "mask")`` and the importance weights expanded to the team under
-    the root ``group_priority_weight`` (a ``[B]`` weight would not broadcast against ``[B, n]``)."""
+    the root ``group_priority_weight`` (a ``[B]`` weight would not broadcast against ``[B, n]``);
+    ``n``-step windows are read from ``steps_to_next_obs`` (``(group, "steps_to_next_obs")``
+    in the team layout) where the memory stores them."""
     loss = DQNLoss(
         value_network,
         loss_function="smooth_l1",
@@ -48,4 +50,6 @@ def make_dqn_loss(
         )
     loss.loss_mask_key = None if group is None else (group, "mask")
     loss.make_value_estimator(gamma=gamma)
+    if group is not None:
+        loss.value_estimator.set_keys(steps_to_next_obs=(group, "steps_to_next_obs"))
     return loss

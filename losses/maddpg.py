@@ -14,7 +14,8 @@ def make_maddpg_loss(
     """MSE critic loss and ``-Q_i(o, mu(o))`` actor loss over ``group``'s nested keys, masked to
     the agents active at ``t`` (``(group, "mask")``), with target actors and critic. ``actor``:
     a module ``(observation, features) -> one-hot actions``, or a tensordict module writing
-    ``(group, "action_onehot")`` itself (stateful actors on sequences)."""
+    ``(group, "action_onehot")`` itself (stateful actors on sequences). ``n``-step windows
+    are read from ``(group, "steps_to_next_obs")`` where the memory stores them."""
     views = [(group, "observation"), (group, "features")]
     if not isinstance(actor, TensorDictModuleBase):
         actor = TensorDictModule(actor, in_keys=views, out_keys=[(group, "action_onehot")])
@@ -39,4 +40,5 @@ def make_maddpg_loss(
     )
     loss.loss_mask_key = (group, "mask")
     loss.make_value_estimator(ValueEstimators.TD0, gamma=gamma)
+    loss.value_estimator.set_keys(steps_to_next_obs=(group, "steps_to_next_obs"))
     return loss

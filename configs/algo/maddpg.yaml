@@ -16,6 +16,7 @@ temperature: 1.0
 actor_lr: 0.0001
 critic_lr: 0.001
 gamma: 0.9
+n_step: 1
 tau: 0.01
 logit_penalty: 0.001
 actor_objective: own

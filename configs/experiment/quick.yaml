@@ -29,6 +29,9 @@ sections:
         team_reward: 10.0
         # potential-based shaping toward the landmarks in view (the thesis's reward: 0 and 0)
         approach_reward: 2.0
+        # a searching agent's step that ends where it started (a stay, a blocked move) costs 0.1:
+        # MAPF-DQN's validation coverage 0.72 +- 0.02 -> 0.75 +- 0.01 (results/probe_none/idle)
+        idle_reward: -0.1
       train:
         total_frames: 100000
       eval:
@@ -41,6 +44,12 @@ sections:
           n_agents: null
           n_landmarks: null
           max_steps: 200
+  # Every formation learner bootstraps after 5 steps of reward: with the idle cost, MAPF-DQN's
+  # validation coverage 0.76 +- 0.01 (results/probe_none/both); the same for every method.
+  - when: {env: formation, family: [dqn, maddpg]}
+    values:
+      algo:
+        n_step: 5
   # 12 against 12; self-play, then the scripted bot in half the sub-envs, then both bots in
   # three quarters. At 160k frames (random from 140k) seeds won 0.16-0.88 against the scripted
   # bot; at 320k with the random bot from 200k, 0.68-0.90 (results/battle_320k).

@@ -413,6 +413,17 @@ def check_sequence_options(name: str, recurrent: bool, sequence_length: int, bur
         )
 
 
+def check_n_step(name: str, n_step: int, stateful: bool, sequence_length: int) -> None:
+    """One clear ``ValueError`` for an ``n_step`` that cannot run (not a positive integer, or
+    above 1 with sequence replay, whose stored sequences carry one-step rewards)."""
+    if not isinstance(n_step, int) or isinstance(n_step, bool) or n_step < 1:
+        raise ValueError(f"{name} n_step must be a positive integer, got {n_step!r}.")
+    if n_step > 1 and stateful:
+        raise ValueError(
+            f"{name} n_step > 1 needs one-step replay, got sequence_length={sequence_length}."
+        )
+
+
 class SequenceReplay:
     """What the learners that store and replay sequences of ``length`` steps share (DRQN/R2D2
     sequence replay: :class:`~phalanx.algorithms.dqn.SequenceQLearner`,

@@ -30,6 +30,7 @@ from phalanx.algorithms.base import (
     AlgorithmConfig,
     GroupLearner,
     SequenceReplay,
+    check_n_step,
     check_sequence_options,
     group_dims,
     history_frames,
@@ -175,7 +176,9 @@ class TeamQLearner(QLearner):
         )
 
     def extend(self, batch: TensorDictBase) -> None:
-        self._store(team_transitions(batch, self.group))
+        self._store(
+            team_transitions(batch, self.group, n_step=self.config.n_step, gamma=self.config.gamma)
+        )
 
     def _sample(self) -> TensorDictBase:
         """``[batch]`` team transitions, the importance weights expanded to the team."""
@@ -329,9 +332,10 @@ class DQNConfig(AlgorithmConfig):
     """Discount factor."""
     n_step: int = 1
     """Steps of reward summed before the bootstrap (``n``-step returns, discounted by
-    ``gamma``; 1 = the one-step target of the thesis). ``shared`` and ``per_agent`` modes
-    without sequence replay; each agent's window stops at its own end (episode end, commit or
-    death) and at the collector batch's end."""
+    ``gamma``; 1 = the one-step target of the thesis); not with sequence replay. Each agent's
+    window stops at its own end (episode end, commit or death) and at the collector batch's
+    end; in ``joint`` mode the window is the team's (one joint next observation), and an agent
+    that ends inside it stops earning there."""
     target_update_interval: int = 10_000
     """tau: optimizer steps between hard target updates."""
     updates_per_batch: int = 1
@@ -357,14 +361,7 @@ class DQNConfig(AlgorithmConfig):
                 "shared or per_agent, got mode 'joint'."
             )
         check_sequence_options(self.name, self.recurrent, self.sequence_length, self.burn_in)
-        if not isinstance(self.n_step, int) or self.n_step < 1:
-            raise ValueError(f"{self.name} n_step must be a positive integer, got {self.n_step!r}.")
-        if self.n_step > 1 and (self.mode == "joint" or self.stateful):
-            raise ValueError(
-                f"{self.name} n_step > 1 needs mode shared or per_agent without sequence replay, "
-                f"got mode {self.mode!r}"
-                + (f" and sequence_length={self.sequence_length}." if self.stateful else ".")
-            )
+        check_n_step(self.name, self.n_step, self.stateful, self.sequence_length)
 
     @property
     def stateful(self) -> bool:

@@ -49,6 +49,7 @@ from phalanx.algorithms.base import (
     Algorithm,
     AlgorithmConfig,
     SequenceReplay,
+    check_n_step,
     check_sequence_options,
     group_dims,
     history_frames,
@@ -144,7 +145,9 @@ class MADDPGLearner(Algorithm):
         return torch.optim.Adam(groups, fused=self._fused)
 
     def extend(self, batch: TensorDictBase) -> None:
-        self._store(team_transitions(batch, self.group))
+        self._store(
+            team_transitions(batch, self.group, n_step=self.config.n_step, gamma=self.config.gamma)
+        )
 
     def _minibatch(self) -> TensorDictBase:
         return self._with_actions(self.buffer.sample().to(self.device))
@@ -361,6 +364,10 @@ class MADDPGConfig(AlgorithmConfig):
     """Adam learning rate of the critic."""
     gamma: float = 0.9
     """Discount factor."""
+    n_step: int = 1
+    """Steps of reward summed before the critic's bootstrap (``n``-step returns discounted by
+    ``gamma``, the team's window as the DQN family's ``joint`` mode; 1 = the one-step target
+    of MADDPG); not with sequence replay."""
     tau: float = 0.01
     """Soft target update rate."""
     logit_penalty: float = 1e-3
@@ -400,6 +407,7 @@ class MADDPGConfig(AlgorithmConfig):
                 f"maddpg extra_agents must be one of {EXTRA_AGENTS}, got {self.extra_agents!r}."
             )
         check_sequence_options("maddpg", self.recurrent, self.sequence_length, self.burn_in)
+        check_n_step("maddpg", self.n_step, self.stateful, self.sequence_length)
 
     @property
     def stateful(self) -> bool:

@@ -78,9 +78,12 @@ STATEFUL = {"recurrent": True, "sequence_length": 2, "burn_in": 1}
         ("formation", "mapf_dqn", STATEFUL),
         ("formation", "dqn_no_target", STATEFUL),
         ("battle", "dueling_ddqn", STATEFUL),
-        # n-step returns: shared and per-agent nets
+        # n-step returns: shared, per-agent and joint nets, MADDPG's critic
         ("formation", "ddqn", {"n_step": 3}),
         ("formation", "mapf_dqn", {"n_step": 3}),
+        ("formation", "centralized", {"n_step": 3}),
+        ("formation", "ctdt", {"n_step": 3}),
+        ("battle", "maddpg", {"n_step": 3}),
     ],
 )
 def test_algo_trains_and_resumes_exactly(name, env_name, options, make_corridor):
@@ -207,23 +210,32 @@ def test_a_sequence_memory_needs_whole_sequences_per_batch(make_corridor):
         learner.check_batch(6)
 
 
-def test_n_step_memory_holds_the_window_lengths_the_loss_discounts_by(make_corridor):
+@pytest.mark.parametrize(
+    "name,key",
+    [
+        ("mapf_dqn", "steps_to_next_obs"),
+        ("centralized", ("team0", "steps_to_next_obs")),
+        ("maddpg", ("team0", "steps_to_next_obs")),
+    ],
+)
+def test_n_step_memory_holds_the_window_lengths_the_loss_discounts_by(name, key, make_corridor):
     env = tiny_envs(make_corridor)["formation"]()
-    config = dataclasses.replace(tiny_config("mapf_dqn"), n_step=3)
+    config = dataclasses.replace(tiny_config(name), n_step=3)
     learners = build(config, env, seed=0)
     run_iterations(learners, env, iterations=1)
     learner = learners["team0"]
-    steps = learner.buffer[:]["steps_to_next_obs"]
+    steps = learner.buffer[:][key]
     assert steps.min() >= 1 and steps.max() == 3 and bool(steps.lt(3).any())
-    assert learner.loss.value_estimator.tensor_keys.steps_to_next_obs == "steps_to_next_obs"
+    assert learner.loss.value_estimator.tensor_keys.steps_to_next_obs == key
 
 
 @pytest.mark.parametrize(
     "name,options,match",
     [
         ("ddqn", {"n_step": 0}, "n_step must be a positive integer, got 0"),
-        ("centralized", {"n_step": 2}, "n_step > 1 needs mode shared or per_agent"),
-        ("ddqn", {"n_step": 2, **STATEFUL}, "without sequence replay, got mode 'shared' and"),
+        ("maddpg", {"n_step": 1.5}, "maddpg n_step must be a positive integer, got 1.5"),
+        ("ddqn", {"n_step": 2, **STATEFUL}, "n_step > 1 needs one-step replay, got sequence_le"),
+        ("maddpg", {"n_step": 2, **STATEFUL}, "n_step > 1 needs one-step replay"),
     ],
 )
 def test_n_step_options_are_checked(name, options, match, make_corridor):

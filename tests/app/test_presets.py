@@ -67,6 +67,7 @@ def test_the_default_run_has_three_sources_schema_preset_command_line() -> None:
         "experiment/quick.yaml",
         "experiment/quick.yaml [env=formation]",
         "experiment/quick.yaml [family=dqn]",
+        "experiment/quick.yaml [env=formation, family=dqn|maddpg]",
         "experiment/quick.yaml [algo=mapf_dqn]",
     }
     assert sources["seed"] == "command line"

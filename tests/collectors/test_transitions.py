@@ -245,6 +245,58 @@ def test_one_step_is_the_plain_transition() -> None:
     assert two.get(("next", "reward")).flatten().tolist() == pytest.approx([2.8, 2.0, 3.0])
 
 
+def _two_agent_batch(dones: list[bool]) -> TensorDict:
+    """A ``[1, 4]`` batch of two agents: agent 0 earns 1 a step and commits at step 1, agent 1
+    earns 2 a step and never commits; ``dones`` are the episode's ends."""
+    steps = 4
+    time = torch.arange(steps, dtype=torch.float32).view(1, steps, 1, 1).expand(1, steps, 2, 1)
+    committed = torch.tensor([[False, False], [False, False], [True, False], [True, False]])
+    next_committed = torch.tensor([[False, False], [True, False], [True, False], [True, False]])
+    done = torch.tensor(dones).view(1, steps, 1, 1).expand(1, steps, 2, 1)
+    group = {
+        "observation": time.reshape(1, steps, 2, 1, 1, 1).expand(1, steps, 2, 1, 2, 2).clone(),
+        "features": time.clone(),
+        "action": torch.zeros(1, steps, 2, dtype=torch.int64),
+        "committed": committed.unsqueeze(0),
+    }
+    following = {
+        "observation": group["observation"] + 1,
+        "features": time + 1,
+        "committed": next_committed.unsqueeze(0),
+        "reward": torch.tensor([1.0, 2.0]).view(1, 1, 2, 1).expand(1, steps, 2, 1).clone(),
+        "done": done.clone(),
+        "terminated": done.clone(),
+    }
+    return TensorDict({"team0": group, "next": {"team0": following}}, batch_size=[1, steps])
+
+
+def test_team_n_step_windows_are_the_teams_and_rewards_stop_at_each_agents_end() -> None:
+    out = team_transitions(_two_agent_batch([False] * 4), "team0", n_step=3, gamma=0.5)
+    reward = out.get(("next", "team0", "reward")).squeeze(-1)
+    # agent 0 commits at step 1: 1 + 0.5 at t0, then its own reward only; agent 1 earns on
+    assert reward[:, 0].tolist() == [1.5, 1.0, 1.0, 1.0]
+    assert reward[:, 1].tolist() == [3.5, 3.5, 3.0, 2.0]
+    # one window per team step (cut by the batch's end), the same next step for both agents
+    steps = out.get(("team0", "steps_to_next_obs")).squeeze(-1)
+    assert steps.tolist() == [[3, 3], [3, 3], [2, 2], [1, 1]]
+    assert out.get(("next", "team0", "features")).squeeze(-1).tolist() == [
+        [3.0, 3.0], [4.0, 4.0], [4.0, 4.0], [4.0, 4.0]
+    ]
+    # agent 0's transitions are terminal once it committed, agent 1's not
+    done = out.get(("next", "team0", "terminated")).squeeze(-1)
+    assert done[:, 0].all() and not done[:, 1].any()
+
+
+def test_team_n_step_windows_stop_where_the_episode_ends() -> None:
+    out = team_transitions(_two_agent_batch([False, False, True, False]), "team0", n_step=3,
+                           gamma=0.5)
+    assert out.get(("team0", "steps_to_next_obs"))[:, 0, 0].tolist() == [3, 2, 1, 1]
+    assert out.get(("next", "team0", "reward"))[:, 1, 0].tolist() == [3.5, 3.0, 2.0, 2.0]
+    one = team_transitions(_two_agent_batch([False] * 4), "team0", n_step=1)
+    plain = team_transitions(_two_agent_batch([False] * 4).reshape(-1), "team0")
+    assert (one == plain).all() and ("team0", "steps_to_next_obs") not in one.keys(True)
+
+
 def test_n_step_needs_a_time_axis() -> None:
     batch = _one_agent_batch([1.0, 2.0], [False, False]).reshape(-1)
     with pytest.raises(ValueError, match=r"n-step returns need a \[B, T\] collector batch"):
