@@ -110,14 +110,14 @@ sections:
       What helps MAPF-DQN's agents while they see no landmark (previous section), measured as
       the equal search measures, on validation episodes (unseen random patterns of the
       training distribution, evaluation seeds `seed + 20000`; no test shape played), at the
-      quick preset's frame budget and replay ratio, no assist. The first row is the preset's
-      own setting (its runs are the search's selected candidate). `algo.n_step=5` sums five
-      steps of reward before the bootstrap; `env.idle_reward=-0.1` charges a searching agent
-      every step it ends where it started without committing (it stayed off a landmark, or
-      its move failed); `algo.gamma` the discount. Rows with one run are probes of one seed.
-      Neither option is in the presets yet: the idle term changes the reward, so every method
-      of a comparison would need it, and n-step returns exist for the DQN family and MAPF-DQN
-      only, not yet for the team networks of `centralized` and MADDPG's critic.
+      quick preset's frame budget and replay ratio, no assist. The first row is the quick
+      preset as it was searched, with one-step targets and no idle term (its runs are the
+      search's selected candidate). `algo.n_step=5` sums five steps of reward before the
+      bootstrap; `env.idle_reward=-0.1` charges a searching agent every step it ends where it
+      started without committing (it stayed off a landmark, or its move failed);
+      `algo.gamma` the discount. Rows with one run are probes of one seed. Both options
+      together are the quick preset now, for every formation method alike (the first
+      section's runs).
     algos: [mapf_dqn]
     fields: [coverage, blind_stay, blind_straight, blocked_moves]
     settings: [env.height, env.width, env.n_landmarks, env.view_radius, env.max_steps,

@@ -279,17 +279,17 @@ def test_team_n_step_windows_are_the_teams_and_rewards_stop_at_each_agents_end()
     # one window per team step (cut by the batch's end), the same next step for both agents
     steps = out.get(("team0", "steps_to_next_obs")).squeeze(-1)
     assert steps.tolist() == [[3, 3], [3, 3], [2, 2], [1, 1]]
-    assert out.get(("next", "team0", "features")).squeeze(-1).tolist() == [
-        [3.0, 3.0], [4.0, 4.0], [4.0, 4.0], [4.0, 4.0]
-    ]
+    following = out.get(("next", "team0", "features")).squeeze(-1)
+    assert following.tolist() == [[3.0, 3.0], [4.0, 4.0], [4.0, 4.0], [4.0, 4.0]]
     # agent 0's transitions are terminal once it committed, agent 1's not
     done = out.get(("next", "team0", "terminated")).squeeze(-1)
     assert done[:, 0].all() and not done[:, 1].any()
 
 
 def test_team_n_step_windows_stop_where_the_episode_ends() -> None:
-    out = team_transitions(_two_agent_batch([False, False, True, False]), "team0", n_step=3,
-                           gamma=0.5)
+    out = team_transitions(
+        _two_agent_batch([False, False, True, False]), "team0", n_step=3, gamma=0.5
+    )
     assert out.get(("team0", "steps_to_next_obs"))[:, 0, 0].tolist() == [3, 2, 1, 1]
     assert out.get(("next", "team0", "reward"))[:, 1, 0].tolist() == [3.5, 3.0, 2.0, 2.0]
     one = team_transitions(_two_agent_batch([False] * 4), "team0", n_step=1)
