@@ -35,17 +35,18 @@ sections:
       per-agent networks and the averaged target alone; `centralized` is one network per team
       over each agent's own view encoded and pooled over the team; `maddpg` has one shared
       Gumbel-softmax actor and a critic pooled over the agents' views, trained alone for its
-      first 500 steps. The rates and target paces of `mapf_dqn`, `centralized` and `maddpg`
-      are the ones the equal search on validation episodes selected (the tuning section);
-      the `ddqn` rows ran with `mapf_dqn`'s; `ddqn`'s own search picks a rate of 5e-4, which
-      the preset holds (the note under the commands). Coverage is the fraction of the landmarks taken by an agent
-      at the episode end; success, the share of episodes whose coverage reaches
-      `env.success_threshold`.
+      first 500 steps. The rates and target paces of every learner are the ones the equal
+      search on validation episodes selected (the tuning section); every learner bootstraps
+      after five steps of reward (`algo.n_step=5`) and every method's searching agents pay
+      0.1 for a step that ends where it began (`env.idle_reward=-0.1`; the validation probes
+      section). Coverage is the fraction of the landmarks taken by an agent at the episode
+      end; success, the share of episodes whose coverage reaches `env.success_threshold`.
     algos: [mapf_dqn, ddqn, centralized, maddpg, greedy, random]
     fields: [coverage, success_rate, return]
     tags: [x, o, house, dolphin, mandala, x150]
     settings: [env.height, env.width, env.n_landmarks, env.view_radius, env.max_steps,
-               env.team_reward, env.approach_reward, env.success_threshold, train.total_frames]
+               env.team_reward, env.approach_reward, env.idle_reward, env.success_threshold,
+               algo.n_step, train.total_frames]
 
   - title: "Pattern formation: what the agents do while they see no landmark, no assist"
     folders: [fair_none]
@@ -57,10 +58,12 @@ sections:
       share in which it repeated its last move (`blind_straight`); of all chosen moves, the
       share that failed (`blocked_moves`: a wall, an agent, a lost contest). Agents are blind
       in most of their searching steps. The greedy bot walks straight on and turns when
-      blocked. No learner does both: `mapf_dqn` and `centralized` stay put in a quarter to
-      two fifths of their blind steps (one `centralized` seed walks on into walls instead),
-      `maddpg` and `ddqn` walk on more often but into walls and agents. With nothing in view
-      every action looks alike to a value learner, and the pure policies stall there.
+      blocked. With the idle term of the quick preset the learners seldom stay put
+      (`mapf_dqn` in an eighth of its blind steps, the others almost never) and 4-11% of
+      their moves fail, but they repeat their last move in 42-60% of their blind steps
+      against the bot's 86%: they search less straight than the bot. The same learners with
+      the one-step preset and no idle term (`results/onestep_none`) stayed put in up to 28%
+      of their blind steps and 16-26% of their moves failed.
     algos: [mapf_dqn, ddqn, centralized, maddpg, greedy, random]
     fields: [coverage]
     tags: [behaviour]
@@ -68,13 +71,16 @@ sections:
     settings: [env.height, env.width, env.n_landmarks, env.view_radius, env.max_steps]
 
   - title: "Pattern formation: the centralized network's two inputs, no assist"
-    folders: [fair_none_joint, "fair_none/learners/[345]"]
+    folders: [fair_none_joint, "onestep_none/learners/[345]"]
     text: >-
-      `centralized` on the first table's headline track with the thesis's joint input
+      `centralized` on the headline track of the one-step preset (no n-step returns, no idle
+      term) with the thesis's joint input
       (`algo.network=joint`: the 30 agents' views stacked as channels, not aligned with each
       other) and with the quick preset's pooled input (each agent's own view encoded, then
       pooled over the team). The joint rows ran with the network's defaults before the search
-      (the note under the commands lists what the same command gives today).
+      (the note under the commands lists what the same command gives today). The first
+      table's pooled runs with today's preset cover 0.76 ± 0.04 of unseen training-size
+      patterns.
     fields: [coverage]
     tags: [x, o, house, dolphin, mandala, x150]
     settings: [env.height, env.width, env.n_landmarks, env.max_steps, train.total_frames]
@@ -258,13 +264,13 @@ sections:
                train.total_frames]
 
   - title: "Pattern formation: coverage against the view radius, no assist"
-    folders: [k_none, "fair_none/learners/[0-8]", fair_none/bots]
+    folders: [k_none, "onestep_none/learners/[0-8]", onestep_none/bots]
     text: >-
-      Figure 5.4 under the first section's protocol: the learned policies alone
-      (`assist=none`) and the bots, the formation quick preset at each view radius
-      `env.view_radius` (views of `2k+1` cells a side), trained on random patterns of 30
-      landmarks at 24x24 and evaluated on unseen ones; the radius-3 runs are the first
-      section's. At radius 1 (3x3 views) `maddpg` covers the most and `mapf_dqn` the least
+      Figure 5.4 under the first section's protocol with the one-step preset (no n-step
+      returns, no idle term): the learned policies alone (`assist=none`) and the bots, the
+      formation quick preset at each view radius `env.view_radius` (views of `2k+1` cells a
+      side), trained on random patterns of 30 landmarks at 24x24 and evaluated on unseen
+      ones; the radius-3 runs are those of `results/onestep_none`. At radius 1 (3x3 views) `maddpg` covers the most and `mapf_dqn` the least
       of the three, the thesis's order at that radius; at radius 3 the order turns
       (`mapf_dqn` first). The learners at radii 2 and 4 have not been run under this preset.
     against: env.view_radius

@@ -1,7 +1,7 @@
 - env=formation
-- algo=greedy
-- assist=none
-- seed=2
 - experiment=quick
+- assist=none
+- algo=greedy
+- seed=2
 - threads=1
 - train.progress=False

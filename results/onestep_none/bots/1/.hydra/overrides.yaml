@@ -1,0 +1,7 @@
+- env=formation
+- algo=greedy
+- assist=none
+- seed=1
+- experiment=quick
+- threads=1
+- train.progress=False

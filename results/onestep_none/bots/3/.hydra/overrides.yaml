@@ -1,0 +1,7 @@
+- env=formation
+- algo=random
+- assist=none
+- seed=0
+- experiment=quick
+- threads=1
+- train.progress=False
