@@ -39,3 +39,6 @@ exploration:
 finetune: lstsq
 finetune_lr: 0.001
 finetune_steps: 32
+# what evaluations play: each agent's fine-tuned copy (the test phase) or, as a diagnostic, the
+# joint network itself
+evaluate_with: decentralized

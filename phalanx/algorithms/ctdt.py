@@ -25,6 +25,8 @@ from phalanx.modules.ctdt import HeadFineTuner, decentralize
 
 #: how the decentralized head is fitted (``algo.finetune``).
 FINETUNE = ("lstsq", "adam")
+#: what evaluations play (``algo.evaluate_with``).
+EVALUATE_WITH = ("decentralized", "joint")
 
 
 def decentralized_actor(
@@ -74,11 +76,14 @@ def _team_batch(learner: TeamQLearner) -> tuple[torch.Tensor, torch.Tensor, torc
 
 class CTDTLearner(TeamQLearner):
     """The joint learner of CTDT; every evaluation plays its decentralized test phase
-    (:func:`decentralized_actor`, fine-tuned anew on the memory), not the joint network. The
+    (:func:`decentralized_actor`, fine-tuned anew on the memory), not the joint network
+    (unless ``evaluate_with="joint"``, a diagnostic). The
     fine-tuning draws its minibatches with the memory's generator, which is restored after, so
     evaluating does not change the training run."""
 
     def eval_policy(self, env: EnvBase) -> TensorDictSequential:
+        if self.config.evaluate_with == "joint":
+            return super().eval_policy(env)
         state = self.generator.get_state()
         try:
             return self.config.test_phase(self, env=env)
@@ -107,11 +112,19 @@ class CTDTConfig(DQNConfig):
     """Adam learning rate of ``finetune=adam``."""
     finetune_steps: int = 32
     """Minibatches of the team memory the head is fitted on."""
+    evaluate_with: str = "decentralized"
+    """What evaluations play: ``decentralized``, each agent's fine-tuned copy on its own view
+    (the thesis's test phase, CTDT's result); ``joint``, the joint network on the team's views
+    (the training-time policy: a diagnostic of what decentralizing costs, not CTDT's score)."""
 
     def _check(self) -> None:
         super()._check()
         if self.finetune not in FINETUNE:
             raise ValueError(f"ctdt finetune must be one of {FINETUNE}, got {self.finetune!r}.")
+        if self.evaluate_with not in EVALUATE_WITH:
+            raise ValueError(
+                f"ctdt evaluate_with must be one of {EVALUATE_WITH}, got {self.evaluate_with!r}."
+            )
 
     def test_phase(self, learner: TeamQLearner, *, env: EnvBase) -> TensorDictSequential:
         """The decentralized policy of section 4.4.2 for ``env`` (any team size):

@@ -34,6 +34,16 @@ def test_evaluations_play_the_decentralized_test_phase(tmp_path: Path, tiny) -> 
     assert not any(isinstance(module, DecentralizedQNet) for module in training.modules())
 
 
+def test_the_joint_network_can_be_evaluated_as_a_diagnostic(tmp_path: Path, tiny) -> None:
+    overrides = [*ctdt(tiny), "algo.finetune_steps=2", "algo.evaluate_with=joint"]
+    run = setup(compose(overrides), tmp_path / "run")
+    run.collector.shutdown()
+    evaluation = joint_policy(run.learners, explore=False, env=run.eval_env)
+    assert not any(isinstance(module, DecentralizedQNet) for module in evaluation.modules())
+    with pytest.raises(ValueError, match="evaluate_with must be one of"):
+        setup(compose([*ctdt(tiny), "algo.evaluate_with=both"]), tmp_path / "bad")
+
+
 def test_evaluating_does_not_change_the_training_run(tmp_path: Path, tiny) -> None:
     rows = []
     for every in (1, 1000):
