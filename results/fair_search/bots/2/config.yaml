@@ -13,6 +13,7 @@ env:
   layout: null
   team_reward: 10.0  # experiment/quick.yaml [env=formation]
   approach_reward: 2.0  # experiment/quick.yaml [env=formation]
+  idle_reward: -0.1  # experiment/quick.yaml [env=formation]
   success_threshold: 0.85
   history: true  # experiment/quick.yaml [env=formation]
   history_frames: 2
@@ -60,7 +61,7 @@ logger:
   backend: csv
   project: phalanx
   run_name: null
-  group: runs/fair_search_f
+  group: /work/runs/fair20/search/bots
   uri: null
 seed: 2  # command line
 device: auto
@@ -68,6 +69,7 @@ resume: null
 opponent: self
 opponent_mix: 0.5
 opponent_schedule: []
+env_schedule: []
 threads: 1  # command line
 assist: search  # command line
 preset: quick  # config.yaml

@@ -13,6 +13,7 @@ env:
   layout: null
   team_reward: 10.0  # experiment/quick.yaml [env=formation]
   approach_reward: 2.0  # experiment/quick.yaml [env=formation]
+  idle_reward: -0.1  # experiment/quick.yaml [env=formation]
   success_threshold: 0.85
   history: true  # experiment/quick.yaml [env=formation]
   history_frames: 2
@@ -33,6 +34,7 @@ algo:
   burn_in: 0
   lr: 0.0001
   gamma: 0.9
+  n_step: 5  # experiment/quick.yaml [env=formation, family=dqn|maddpg]
   target_update_interval: 200  # experiment/quick.yaml [algo=mapf_dqn]
   updates_per_batch: 32  # experiment/quick.yaml [algo=mapf_dqn]
   learning_starts: 2000  # experiment/quick.yaml [family=dqn]
@@ -102,7 +104,7 @@ logger:
   backend: csv
   project: phalanx
   run_name: null
-  group: /work/runs/fair19/search
+  group: /work/runs/fair20/search/learners
   uri: null
 seed: 1  # command line
 device: auto

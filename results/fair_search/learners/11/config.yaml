@@ -13,6 +13,7 @@ env:
   layout: null
   team_reward: 10.0  # experiment/quick.yaml [env=formation]
   approach_reward: 2.0  # experiment/quick.yaml [env=formation]
+  idle_reward: -0.1  # experiment/quick.yaml [env=formation]
   success_threshold: 0.85
   history: true  # experiment/quick.yaml [env=formation]
   history_frames: 2
@@ -31,8 +32,9 @@ algo:
   recurrent: false
   sequence_length: 0
   burn_in: 0
-  lr: 0.0001
+  lr: 0.0005  # experiment/quick.yaml [env=formation, algo=ddqn]
   gamma: 0.9  # experiment/quick.yaml [env=formation, algo=ddqn]
+  n_step: 5  # experiment/quick.yaml [env=formation, family=dqn|maddpg]
   target_update_interval: 200  # experiment/quick.yaml [env=formation, algo=ddqn]
   updates_per_batch: 240  # experiment/quick.yaml [env=formation, algo=ddqn]
   learning_starts: 2000  # experiment/quick.yaml [family=dqn]
@@ -100,7 +102,7 @@ logger:
   backend: csv
   project: phalanx
   run_name: null
-  group: /work/runs/fair19/search
+  group: /work/runs/fair20/search/learners
   uri: null
 seed: 2  # command line
 device: auto

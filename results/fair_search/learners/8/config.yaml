@@ -13,6 +13,7 @@ env:
   layout: null
   team_reward: 10.0  # experiment/quick.yaml [env=formation]
   approach_reward: 2.0  # experiment/quick.yaml [env=formation]
+  idle_reward: -0.1  # experiment/quick.yaml [env=formation]
   success_threshold: 0.85
   history: true  # experiment/quick.yaml [env=formation]
   history_frames: 2
@@ -22,6 +23,8 @@ algo:
   extra_agents: modulo
   trunk: mlp
   recurrent: false
+  sequence_length: 0
+  burn_in: 0
   critic: pooled  # experiment/quick.yaml [algo=maddpg]
   critic_trunk: mlp  # experiment/quick.yaml [algo=maddpg]
   hidden_sizes:
@@ -34,6 +37,7 @@ algo:
   actor_lr: 0.001  # experiment/quick.yaml [algo=maddpg]
   critic_lr: 0.001
   gamma: 0.9
+  n_step: 5  # experiment/quick.yaml [env=formation, family=dqn|maddpg]
   tau: 0.02  # experiment/quick.yaml [algo=maddpg]
   logit_penalty: 0.001
   actor_objective: own
@@ -106,7 +110,7 @@ logger:
   backend: csv
   project: phalanx
   run_name: null
-  group: /work/runs/fair19/search
+  group: /work/runs/fair20/search/learners
   uri: null
 seed: 2  # command line
 device: auto

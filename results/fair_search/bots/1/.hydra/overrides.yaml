@@ -1,7 +1,7 @@
 - env=formation
-- algo=greedy
-- assist=search
-- seed=1
 - experiment=quick
+- assist=search
+- algo=greedy
+- seed=1
 - threads=1
 - train.progress=False

@@ -1,7 +1,7 @@
 - env=formation
-- algo=greedy
-- assist=search
-- seed=2
 - experiment=quick
+- assist=search
+- algo=greedy
+- seed=2
 - threads=1
 - train.progress=False

@@ -1,7 +1,7 @@
 - env=formation
-- algo=random
-- assist=search
-- seed=1
 - experiment=quick
+- assist=search
+- algo=random
+- seed=1
 - threads=1
 - train.progress=False

@@ -1,7 +1,7 @@
 - env=formation
-- algo=random
-- assist=search
-- seed=2
 - experiment=quick
+- assist=search
+- algo=random
+- seed=2
 - threads=1
 - train.progress=False
