@@ -263,7 +263,26 @@ sections:
     settings: [env.map_size, env.max_cycles, collector.frames_per_batch, algo.updates_per_batch,
                train.total_frames]
 
-  - title: "Pattern formation: coverage against the view radius, no assist"
+  - title: "Pattern formation: coverage against the view radius, no assist, today's preset"
+    folders: [radius_none, "fair_none/learners/[0-8]", fair_none/bots]
+    text: >-
+      Figure 5.4 under the first section's protocol and preset (5-step returns, the idle
+      term): the learned policies alone (`assist=none`) and the bots at each view radius
+      `env.view_radius` (views of `2k+1` cells a side), trained on random patterns of 30
+      landmarks at 24x24 and evaluated on unseen ones; the radius-3 runs are the first
+      section's. At radius 1 (3x3 views) `maddpg` and `centralized`
+      cover more than `mapf_dqn`, the thesis's order at that radius; at radius 3
+      `mapf_dqn` and `centralized` are level and `maddpg` behind. The learners at radii 2
+      and 4 have not been run under this preset (the next section has the one-step
+      preset's radius 1).
+    against: env.view_radius
+    algos: [mapf_dqn, centralized, maddpg, greedy, random]
+    fields: [coverage, success_rate, return]
+    tags: []
+    settings: [env.height, env.width, env.n_landmarks, env.max_steps, env.team_reward,
+               env.approach_reward, env.idle_reward, train.total_frames]
+
+  - title: "Pattern formation: coverage against the view radius, no assist, one-step preset"
     folders: [k_none, "onestep_none/learners/[0-8]", onestep_none/bots]
     text: >-
       Figure 5.4 under the first section's protocol with the one-step preset (no n-step
