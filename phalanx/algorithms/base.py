@@ -420,7 +420,8 @@ def check_n_step(name: str, n_step: int, stateful: bool, sequence_length: int) -
         raise ValueError(f"{name} n_step must be a positive integer, got {n_step!r}.")
     if n_step > 1 and stateful:
         raise ValueError(
-            f"{name} n_step > 1 needs one-step replay, got sequence_length={sequence_length}."
+            f"{name} n_step > 1 needs one-step replay, got sequence_length={sequence_length}: "
+            "set algo.n_step=1 for sequence replay."
         )
 
 

@@ -435,7 +435,7 @@ def test_stateful_actors_remember_a_cue_that_a_feed_forward_actor_cannot():
 
 
 def test_stateful_actors_train_on_sequences_and_evaluate_on_more_agents(tmp_path):
-    extra = ["algo.recurrent=true", "algo.sequence_length=4", "algo.burn_in=1"]
+    extra = ["algo.recurrent=true", "algo.sequence_length=4", "algo.burn_in=1", "algo.n_step=1"]
     summary = train(compose([*FORMATION, *extra, "algo.buffer.kind=prioritized"]), tmp_path)
     rows = read_metrics(tmp_path / "metrics.csv")
     assert summary["frames"] == 32 and rows[-1]["train/updates"] == 4
