@@ -198,13 +198,15 @@ sections:
                algo.lr, algo.target_update_interval, train.total_frames]
 
   - title: "Battle: the quick preset against the bots"
-    folders: [battle_320k, battle_320k_a]
+    folders: [battle_320k, battle_320k_a, battle_320k_b]
     text: >-
       Red `dueling_ddqn` teams trained with the battle quick preset: 320,000 frames of a
       curriculum (`opponent_schedule`: self-play, the scripted bot in half the sub-envs from
       80,000 frames, the scripted and the random bot in three quarters from 200,000), seeds
       0-4, evaluated by `python bench/battle_table.py <runs> --opponents random scripted
-      --episodes 50`. The second row brings the random bot in at 280,000 frames instead. Win
+      --episodes 50`. The second row brings the random bot in at 280,000 frames instead, the
+      third at 140,000: every seed then beats the random bot, but the scripted bot falls to
+      0.40-0.78 per seed (the preset's 0.68-0.90), so the preset keeps 200,000. Win
       rate is the share of episodes red wins (at the step limit, the side with more living
       agents wins); alive ratio is red's living agents over blue's at the episode end. The
       seeds that fall short against the random bot play to the step limit (`steps` in
