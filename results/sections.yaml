@@ -273,10 +273,12 @@ sections:
       `env.view_radius` (views of `2k+1` cells a side), trained on random patterns of 30
       landmarks at 24x24 and evaluated on unseen ones; the radius-3 runs are the first
       section's. At radius 1 (3x3 views) `maddpg` and `centralized`
-      cover more than `mapf_dqn`, the thesis's order at that radius; at radius 3
-      `mapf_dqn` and `centralized` are level and `maddpg` behind. The learners at radii 2
-      and 4 have not been run under this preset (the next section has the one-step
-      preset's radius 1).
+      cover more than `mapf_dqn`, the thesis's order at that radius, and they stay ahead at
+      radius 2; from radius 3 `mapf_dqn` and `centralized` are level and `maddpg` behind,
+      and at radius 4 `centralized` leads (the thesis has `mapf_dqn` and the centralized
+      network level in success rate from radius 4, `maddpg` less stable). Every learner
+      gains with the radius, `maddpg` least after radius 2; only `centralized` at radius 4
+      comes within 0.01 of the greedy bot.
     against: env.view_radius
     algos: [mapf_dqn, centralized, maddpg, greedy, random]
     fields: [coverage, success_rate, return]
