@@ -204,9 +204,10 @@ sections:
       curriculum (`opponent_schedule`: self-play, the scripted bot in half the sub-envs from
       80,000 frames, the scripted and the random bot in three quarters from 200,000), seeds
       0-4, evaluated by `python bench/battle_table.py <runs> --opponents random scripted
-      --episodes 50`. The second row brings the random bot in at 280,000 frames instead, the
-      third at 140,000: every seed then beats the random bot, but the scripted bot falls to
-      0.40-0.78 per seed (the preset's 0.68-0.90), so the preset keeps 200,000. Win
+      --episodes 50`; the rows differ only in when the random bot enters, the preset's
+      200,000 in the middle. At 140,000 every seed beats the random bot, but the scripted bot
+      falls to 0.40-0.78 per seed (the preset's 0.68-0.90), so the preset keeps 200,000;
+      at 280,000 both fall. Win
       rate is the share of episodes red wins (at the step limit, the side with more living
       agents wins); alive ratio is red's living agents over blue's at the episode end. The
       seeds that fall short against the random bot play to the step limit (`steps` in
