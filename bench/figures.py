@@ -13,9 +13,12 @@ stays readable (not a test; prints the paths written as JSON):
 - ``--distribution KEY``: histograms of ``--metric`` (default the training episode return)
   logged in the last half of training, pooled over seeds, one per value of KEY (figure 5.7).
 
-``--algos`` keeps only runs of those algos.
+``--algos`` keeps only runs of those algos. Several directories pool their runs; a directory
+that does not exist or holds no run stops with one sentence (exit code 2).
 
     python bench/figures.py multirun/ch5 --steps x o house dolphin --out docs/figures/ch5.png
+    python bench/figures.py results/radius_none results/fair_none --against env.view_radius \
+        --algos mapf_dqn centralized maddpg greedy random --out docs/figures/ch5_radius.png
     python bench/figures.py multirun/battle --heatmaps eval_vs_dqn --out docs/figures/battle.png
     python bench/figures.py multirun/k --against env.view_radius --out docs/figures/k.png
 """
@@ -24,6 +27,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import sys
 from pathlib import Path
 
 from phalanx.report import (
@@ -40,9 +44,15 @@ from phalanx.report import (
 )
 
 
+def fail(message: str) -> None:
+    """Stop with one sentence on stderr and exit code 2 (bad input)."""
+    print(f"figures.py: {message}", file=sys.stderr)
+    raise SystemExit(2)
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("root", type=Path, help="a run or multirun directory")
+    parser.add_argument("roots", type=Path, nargs="+", help="run or multirun directories")
     parser.add_argument("--steps", nargs="*", default=[], metavar="TAG")
     parser.add_argument("--heatmaps", nargs="*", default=[], metavar="STEM")
     parser.add_argument("--against", metavar="KEY")
@@ -54,28 +64,31 @@ def main() -> None:
     args = parser.parse_args()
     modes = [bool(args.steps), bool(args.heatmaps), bool(args.against), bool(args.distribution)]
     if sum(modes) != 1:
-        raise SystemExit("give one of --steps, --heatmaps, --against or --distribution.")
-    runs = [
-        run
-        for run in find_runs(args.root)
-        if args.algos is None or run.summary["algo"] in args.algos
-    ]
+        fail("give one of --steps, --heatmaps, --against or --distribution.")
+    found = []
+    for root in args.roots:
+        try:
+            found += find_runs(root)
+        except ValueError as error:
+            fail(str(error))
+    runs = [run for run in found if args.algos is None or run.summary["algo"] in args.algos]
+    where = ", ".join(str(root) for root in args.roots)
     if not runs:
-        raise SystemExit(f"no runs of algos {args.algos} below {args.root}.")
+        fail(f"no runs of algos {args.algos} below {where}.")
     args.out.parent.mkdir(parents=True, exist_ok=True)
     if args.against:
         plot_against(runs, args.against, tuple(args.fields), args.out)
     elif args.distribution:
         groups = late_values(runs, args.distribution, args.metric)
         if not groups:
-            raise SystemExit(f"no run below {args.root} logged {args.metric!r}.")
+            fail(f"no run below {where} logged {args.metric!r}.")
         plot_distributions(groups, args.distribution, args.metric, args.out)
     elif args.steps:
         panels = step_curves(group_settings(runs))
         titles = [FINAL_EVALUATION if tag == "final" else f"tag={tag}" for tag in args.steps]
         missing = [title for title in titles if title not in panels]
         if missing:
-            raise SystemExit(f"no per-step curves for {missing}; found {sorted(panels)}.")
+            fail(f"no per-step curves for {missing}; found {sorted(panels)}.")
         plot_steps({title: panels[title] for title in titles}, args.out)
     else:
         rows = {
@@ -84,7 +97,7 @@ def main() -> None:
             if any(label.endswith(f"[{stem}]") for stem in args.heatmaps)
         }
         if not rows:
-            raise SystemExit(f"no visit maps with stems {args.heatmaps} below {args.root}.")
+            fail(f"no visit maps with stems {args.heatmaps} below {where}.")
         plot_heatmaps(rows, args.out, title="visit density per team")
     print(json.dumps({"figure": str(args.out)}))
 

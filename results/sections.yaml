@@ -304,7 +304,23 @@ sections:
     settings: [env.height, env.width, env.n_landmarks, env.max_steps, env.team_reward,
                env.approach_reward, train.total_frames]
 
-  - title: "Pattern formation: several teams"
+  - title: "Pattern formation: several teams, no assist, today's preset"
+    folders: [teams_none, "fair_none/learners/[0-8]", fair_none/bots]
+    text: >-
+      Figures 5.5-5.7 under the first section's protocol and preset (5-step returns, the
+      idle term, no assist): the landmarks of each random pattern (30 at 24x24) are split
+      between `env.n_teams` teams by position, one agent per landmark; each team learns its
+      own policy (its own networks and memory), and an agent also sees the other teams'
+      agents and free landmarks. One team is the first section's runs. The learners have run
+      at 3 teams so far; the bots at every count.
+    against: env.n_teams
+    algos: [mapf_dqn, centralized, maddpg, greedy, random]
+    fields: [coverage, success_rate, return]
+    tags: []
+    settings: [env.height, env.width, env.n_landmarks, env.view_radius, env.max_steps,
+               env.approach_reward, env.idle_reward, train.total_frames]
+
+  - title: "Pattern formation: several teams, older preset"
     folders: teams
     text: >-
       The landmarks of each random pattern are split between `env.n_teams` teams by position,
@@ -319,7 +335,7 @@ sections:
     settings: [env.height, env.width, env.n_landmarks, env.view_radius, env.max_steps,
                env.approach_reward, train.total_frames]
 
-  - title: "Pattern formation: several teams with a wide view"
+  - title: "Pattern formation: several teams with a wide view, older preset"
     folders: k6
     text: >-
       The several-teams setting for `mapf_dqn` and the bots, with a wider view

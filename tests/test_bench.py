@@ -1,4 +1,5 @@
-"""Bench scripts still run: the learner throughput bench at tiny sizes, with a GRU variant."""
+"""Bench scripts still run: the learner throughput bench at tiny sizes, with a GRU variant; the
+figures script pools several directories and refuses a missing one in one sentence."""
 
 import json
 import os
@@ -50,3 +51,37 @@ def test_learner_limit_counts_the_arithmetic_and_the_replay_memory():
     (line,) = [json.loads(line) for line in done.stdout.splitlines() if line.startswith("{")]
     assert line["agents"] == 3 and line["gflop_per_update"] > 0
     assert 0 < line["of_peak"] < 1.5 and line["replay_bytes_per_transition"] > 0
+
+
+def _run_folder(path: Path, *, algo: str, seed: int, view: int, coverage: float) -> None:
+    """A run folder with what ``bench/figures.py --against`` reads."""
+    path.mkdir(parents=True)
+    config = f"env_name: formation\nalgo_name: {algo}\nseed: {seed}\nenv:\n  view_radius: {view}\n"
+    (path / "config.yaml").write_text(config)
+    summary = {"env": "formation", "algo": algo, "seed": seed, "eval": {"coverage": coverage}}
+    (path / "summary.json").write_text(json.dumps(summary))
+
+
+def _figures(*args: str) -> subprocess.CompletedProcess:
+    return subprocess.run(
+        [sys.executable, str(BENCH / "figures.py"), *args], capture_output=True, text=True
+    )
+
+
+def test_figures_pool_several_directories_and_refuse_a_missing_one(tmp_path: Path):
+    for seed, coverage in enumerate([0.4, 0.6]):
+        _run_folder(
+            tmp_path / "a" / str(seed), algo="mapf_dqn", seed=seed, view=1, coverage=coverage
+        )
+    _run_folder(tmp_path / "b" / "0", algo="random", seed=0, view=3, coverage=0.3)
+    out = tmp_path / "k.png"
+    common = ["--against", "env.view_radius", "--fields", "coverage", "--algos", "random"]
+    alone = _figures(str(tmp_path / "a"), *common, "--out", str(out))
+    assert alone.returncode == 2 and "no runs of algos ['random']" in alone.stderr
+    assert len(alone.stderr.strip().splitlines()) == 1 and not out.exists()
+    pooled = _figures(str(tmp_path / "a"), str(tmp_path / "b"), *common, "--out", str(out))
+    assert pooled.returncode == 0, pooled.stderr[-2000:]
+    assert json.loads(pooled.stdout) == {"figure": str(out)} and out.stat().st_size > 0
+    missing = _figures(str(tmp_path / "a"), str(tmp_path / "c"), *common, "--out", str(out))
+    assert missing.returncode == 2 and "does not exist" in missing.stderr
+    assert len(missing.stderr.strip().splitlines()) == 1
