@@ -30,6 +30,7 @@ import json
 import sys
 from pathlib import Path
 
+from phalanx.cli import EXIT_USAGE
 from phalanx.report import (
     FINAL_EVALUATION,
     find_runs,
@@ -45,9 +46,9 @@ from phalanx.report import (
 
 
 def fail(message: str) -> None:
-    """Stop with one sentence on stderr and exit code 2 (bad input)."""
-    print(f"figures.py: {message}", file=sys.stderr)
-    raise SystemExit(2)
+    """Stop with one sentence on stderr and the CLI's usage exit code (bad input)."""
+    print(f"figures.py: error: {message}", file=sys.stderr)
+    raise SystemExit(EXIT_USAGE)
 
 
 def main() -> None:
