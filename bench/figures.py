@@ -27,10 +27,9 @@ from __future__ import annotations
 
 import argparse
 import json
-import sys
 from pathlib import Path
 
-from phalanx.cli import EXIT_USAGE
+from phalanx.cli import stop
 from phalanx.report import (
     FINAL_EVALUATION,
     find_runs,
@@ -47,8 +46,7 @@ from phalanx.report import (
 
 def fail(message: str) -> None:
     """Stop with one sentence on stderr and the CLI's usage exit code (bad input)."""
-    print(f"figures.py: error: {message}", file=sys.stderr)
-    raise SystemExit(EXIT_USAGE)
+    stop("figures.py", message)
 
 
 def main() -> None:

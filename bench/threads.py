@@ -23,6 +23,8 @@ import tempfile
 import time
 from pathlib import Path
 
+from phalanx.cli import stop
+
 SETTINGS = ((1, "PASSIVE"), (2, "ACTIVE"), (2, "PASSIVE"))
 BUSY = "while True: pass"
 
@@ -46,8 +48,8 @@ def time_training(threads: int, policy: str, frames: int, root: Path) -> float:
         [sys.executable, "-m", "phalanx", "train", *overrides], env=env, capture_output=True
     )
     if done.returncode != 0:
-        print(done.stderr.decode()[-500:], file=sys.stderr)
-        raise SystemExit(2)
+        tail = done.stderr.decode().strip().splitlines() or ["no output"]
+        stop("threads.py", f"training with {threads} thread(s), {policy} failed: {tail[-1]}")
     return time.perf_counter() - started
 
 

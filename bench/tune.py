@@ -29,6 +29,7 @@ import torch
 import yaml
 
 from phalanx.checkpoint import CHECKPOINT
+from phalanx.cli import stop
 from phalanx.config import compose
 from phalanx.report import mean_std
 from phalanx.train import resume, train
@@ -127,8 +128,7 @@ def main() -> int:
     try:
         results = tune(args.algos, args.seeds, args.set, root, spaces)
     except ValueError as error:
-        print(f"tune.py: error: {error}", file=sys.stderr)
-        return 2
+        stop("tune.py", str(error))
     print(json.dumps({"seeds": args.seeds, "set": args.set, "runs": str(root), **results}))
     return 0
 

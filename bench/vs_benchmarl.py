@@ -33,6 +33,8 @@ import sys
 import time
 from pathlib import Path
 
+from phalanx.cli import stop
+
 #: BenchMARL's task values of vmas/navigation that differ from VMAS's defaults.
 TASK = {"n_agents": 3, "max_steps": 100, "shared_rew": False}
 #: how Phalanx's ``env=vmas`` takes them: its own keys, the rest as scenario arguments.
@@ -48,8 +50,8 @@ PINS = ("torch==2.9.1", "benchmarl==1.5.2", "vmas==1.5.2")
 
 
 def fail(message: str) -> None:
-    print(f"vs_benchmarl: {message}", file=sys.stderr)
-    sys.exit(2)
+    """Stop with one sentence on stderr and the CLI's usage exit code."""
+    stop("vs_benchmarl.py", message)
 
 
 def ensure_venv(venv: Path) -> Path:

@@ -20,6 +20,7 @@ import shutil
 import sys
 from collections.abc import Callable, Sequence
 from pathlib import Path
+from typing import NoReturn
 
 USAGE = __doc__.split("::", 1)[1].split("Bad input", 1)[0].strip("\n")
 EXIT_USAGE = 2
@@ -27,6 +28,13 @@ EXIT_USAGE = 2
 
 class UsageError(ValueError):
     """A command line that cannot run; its message is printed as one line."""
+
+
+def stop(program: str, message: str) -> NoReturn:
+    """End ``program`` on bad input: one line ``<program>: error: <message>`` on stderr and
+    exit code :data:`EXIT_USAGE` (the commands here and the scripts of ``bench/`` alike)."""
+    print(f"{program}: error: {message}", file=sys.stderr)
+    raise SystemExit(EXIT_USAGE)
 
 
 def _hydra_hints(text: str) -> str:
@@ -184,8 +192,7 @@ def _hydra_train(argv: list[str]) -> None:
             train(cfg, run_dir, sources=sources)
         except _errors() as error:
             discard_unstarted(run_dir)
-            print(f"phalanx train: error: {one_line(error)}", file=sys.stderr)
-            sys.exit(EXIT_USAGE)
+            stop("phalanx train", one_line(error))
 
     saved_argv = sys.argv
     sys.argv = ["phalanx-train", *argv]

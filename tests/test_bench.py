@@ -1,11 +1,14 @@
 """Bench scripts still run: the learner throughput bench at tiny sizes, with a GRU variant; the
-figures script pools several directories and refuses a missing one in one sentence."""
+figures script pools several directories and refuses a missing one in one sentence; bad input
+to any bench script stops in one sentence with exit code 2."""
 
 import json
 import os
 import subprocess
 import sys
 from pathlib import Path
+
+from run_folders import write_run
 
 BENCH = Path(__file__).resolve().parents[1] / "bench"
 
@@ -53,15 +56,6 @@ def test_learner_limit_counts_the_arithmetic_and_the_replay_memory():
     assert 0 < line["of_peak"] < 1.5 and line["replay_bytes_per_transition"] > 0
 
 
-def _run_folder(path: Path, *, algo: str, seed: int, view: int, coverage: float) -> None:
-    """A run folder with what ``bench/figures.py --against`` reads."""
-    path.mkdir(parents=True)
-    config = f"env_name: formation\nalgo_name: {algo}\nseed: {seed}\nenv:\n  view_radius: {view}\n"
-    (path / "config.yaml").write_text(config)
-    summary = {"env": "formation", "algo": algo, "seed": seed, "eval": {"coverage": coverage}}
-    (path / "summary.json").write_text(json.dumps(summary))
-
-
 def _figures(*args: str) -> subprocess.CompletedProcess:
     return subprocess.run(
         [sys.executable, str(BENCH / "figures.py"), *args], capture_output=True, text=True
@@ -70,10 +64,8 @@ def _figures(*args: str) -> subprocess.CompletedProcess:
 
 def test_figures_pool_several_directories_and_refuse_a_missing_one(tmp_path: Path):
     for seed, coverage in enumerate([0.4, 0.6]):
-        _run_folder(
-            tmp_path / "a" / str(seed), algo="mapf_dqn", seed=seed, view=1, coverage=coverage
-        )
-    _run_folder(tmp_path / "b" / "0", algo="random", seed=0, view=3, coverage=0.3)
+        write_run(tmp_path / "a" / str(seed), algo="mapf_dqn", seed=seed, view=1, coverage=coverage)
+    write_run(tmp_path / "b" / "0", algo="random", seed=0, view=3, coverage=0.3)
     out = tmp_path / "k.png"
     common = ["--against", "env.view_radius", "--fields", "coverage", "--algos", "random"]
     alone = _figures(str(tmp_path / "a"), *common, "--out", str(out))
@@ -85,3 +77,20 @@ def test_figures_pool_several_directories_and_refuse_a_missing_one(tmp_path: Pat
     missing = _figures(str(tmp_path / "a"), str(tmp_path / "c"), *common, "--out", str(out))
     assert missing.returncode == 2 and "does not exist" in missing.stderr
     assert len(missing.stderr.strip().splitlines()) == 1
+
+
+def test_bench_scripts_stop_bad_input_in_one_sentence(tmp_path: Path):
+    cases = [
+        (["vs_benchmarl.py", "--frames", "7"], "vs_benchmarl.py: error: --frames must be"),
+        (
+            ["vs_benchmarl.py", "--phalanx", "qmix2", "--out", str(tmp_path)],
+            "vs_benchmarl.py: error: unknown method 'qmix2'",
+        ),
+        (["tune.py", "--algos", "nosuch", "--out", str(tmp_path)], "tune.py: error: no tuning"),
+    ]
+    for argv, start in cases:
+        done = subprocess.run(
+            [sys.executable, str(BENCH / argv[0]), *argv[1:]], capture_output=True, text=True
+        )
+        assert done.returncode == 2, (argv, done.stderr[-2000:])
+        assert done.stderr.startswith(start) and len(done.stderr.strip().splitlines()) == 1

@@ -8,6 +8,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from run_folders import write_run
 
 from phalanx.cli import main
 from phalanx.report import (
@@ -27,48 +28,12 @@ from phalanx.report import (
 )
 
 
-def _fake_run(
-    path: Path,
-    *,
-    algo: str,
-    seed: int,
-    view: int,
-    coverage: float,
-    curve: list[float] | None = None,
-    visits: np.ndarray | None = None,
-) -> None:
-    """A run folder as ``phalanx train`` + ``phalanx evaluate ... tag=x`` leave it; ``curve``
-    is the tagged evaluation's ``coverage_by_step``, ``visits`` its ``team0`` visit map."""
-    path.mkdir(parents=True)
-    config = f"env_name: formation\nalgo_name: {algo}\nseed: {seed}\nenv:\n  view_radius: {view}\n"
-    (path / "config.yaml").write_text(config)
-    summary = {
-        "env": "formation",
-        "algo": algo,
-        "seed": seed,
-        "frames": 100,
-        "wall_time_s": 10.0 + seed,
-        "eval": {"coverage": coverage, "return": 2 * coverage, "steps": 50.0},
-    }
-    (path / "summary.json").write_text(json.dumps(summary))
-    rows = "iteration,frames,eval/coverage\n" + "".join(
-        f"{i},{10 * i},{coverage * i / 3}\n" for i in range(1, 4)
-    )
-    (path / "metrics.csv").write_text(rows)
-    tagged = {"coverage": coverage / 2, "steps": 9.0}
-    if curve is not None:
-        tagged["coverage_by_step"] = curve
-    (path / "eval_x.json").write_text(json.dumps(tagged))
-    if visits is not None:
-        np.savez(path / "eval_x_visits.npz", team0=visits)
-
-
 def _fake_sweep(root: Path, values: dict[tuple[str, int], list[float]]) -> None:
     """One fake run per seed of every ``(algo, view radius) -> coverages`` entry."""
     job = 0
     for (algo, view), coverages in values.items():
         for seed, coverage in enumerate(coverages):
-            _fake_run(root / str(job), algo=algo, seed=seed, view=view, coverage=coverage)
+            write_run(root / str(job), algo=algo, seed=seed, view=view, coverage=coverage)
             job += 1
 
 
@@ -160,7 +125,7 @@ def test_report_draws_step_curves_and_visit_maps(tmp_path: Path, capsys) -> None
     corner, centre = np.zeros((3, 3)), np.zeros((3, 3))
     corner[0, 0] = centre[1, 1] = 1.0
     for job, (algo, seed) in enumerate([("mapf_dqn", 0), ("mapf_dqn", 1), ("random", 0)]):
-        _fake_run(
+        write_run(
             tmp_path / str(job),
             algo=algo,
             seed=seed,
@@ -170,7 +135,7 @@ def test_report_draws_step_curves_and_visit_maps(tmp_path: Path, capsys) -> None
             visits=(corner, centre)[seed] if algo == "mapf_dqn" else None,
         )
     # a random run without curve: its seed is missing from the band, not a zero curve
-    _fake_run(tmp_path / "3", algo="random", seed=1, view=3, coverage=0.5)
+    write_run(tmp_path / "3", algo="random", seed=1, view=3, coverage=0.5)
     result = report(tmp_path)
     settings = group_settings(find_runs(tmp_path))
     panels = step_curves(settings)
@@ -195,7 +160,7 @@ def test_report_draws_step_curves_and_visit_maps(tmp_path: Path, capsys) -> None
 
 
 def test_report_takes_the_final_curve_and_keeps_lists_out_of_the_table(tmp_path: Path) -> None:
-    _fake_run(tmp_path / "0", algo="random", seed=0, view=3, coverage=0.5)
+    write_run(tmp_path / "0", algo="random", seed=0, view=3, coverage=0.5)
     summary_path = tmp_path / "0" / "summary.json"
     summary = json.loads(summary_path.read_text())
     summary["eval"]["alive_by_step"] = [1.0, 0.5]
@@ -212,7 +177,7 @@ def test_report_takes_the_final_curve_and_keeps_lists_out_of_the_table(tmp_path:
 def test_visit_maps_of_different_sizes_are_one_sentence(tmp_path: Path) -> None:
     for seed, side in enumerate((3, 4)):
         grid = np.full((side, side), 1.0 / side**2)
-        _fake_run(tmp_path / str(seed), algo="random", seed=seed, view=3, coverage=0.5, visits=grid)
+        write_run(tmp_path / str(seed), algo="random", seed=seed, view=3, coverage=0.5, visits=grid)
     with pytest.raises(ValueError, match="different grid sizes"):
         report(tmp_path)
 
@@ -234,8 +199,8 @@ def test_against_gives_mean_and_std_per_algo_and_value(tmp_path: Path) -> None:
 
 def test_late_values_pool_the_last_half_of_each_run(tmp_path: Path) -> None:
     for seed in range(2):
-        _fake_run(tmp_path / str(seed), algo="mapf_dqn", seed=seed, view=3, coverage=0.5)
-    _fake_run(tmp_path / "2", algo="mapf_dqn", seed=0, view=5, coverage=0.9)
+        write_run(tmp_path / str(seed), algo="mapf_dqn", seed=seed, view=3, coverage=0.5)
+    write_run(tmp_path / "2", algo="mapf_dqn", seed=0, view=5, coverage=0.9)
     # _fake_run logs eval/coverage = coverage * i / 3 at iterations 1..3: the last half is i = 2
     # and 3 (int(3 * 0.5) = 1 row skipped).
     groups = late_values(find_runs(tmp_path), "env.view_radius", "eval/coverage")
@@ -431,7 +396,7 @@ def test_a_tracks_section_gives_one_table_per_assist_headline_first(tmp_path: Pa
             for seed in (0, 1):
                 path = tmp_path / "sweep" / str(job)
                 bonus = 0.3 if assist == "search" else 0.0
-                _fake_run(path, algo=algo, seed=seed, view=3, coverage=coverage + bonus)
+                write_run(path, algo=algo, seed=seed, view=3, coverage=coverage + bonus)
                 with open(path / "config.yaml", "a") as handle:
                     handle.write(f"assist: {assist}\n")
                 job += 1
@@ -455,7 +420,7 @@ def test_the_marl_eval_export_loads_in_marl_evals_own_pipeline(tmp_path: Path) -
     for job, (algo, coverage) in enumerate([("mapf_dqn", 0.8), ("maddpg", 0.6), ("random", 0.3)]):
         for seed in (0, 1):
             path = tmp_path / f"{job}_{seed}"
-            _fake_run(path, algo=algo, seed=seed, view=3, coverage=coverage + 0.01 * seed)
+            write_run(path, algo=algo, seed=seed, view=3, coverage=coverage + 0.01 * seed)
             if algo == "random":  # a bot trains nothing: no metrics rows, no frames
                 (path / "metrics.csv").unlink()
                 summary = json.loads((path / "summary.json").read_text())
