@@ -37,6 +37,17 @@ eval:
     n_landmarks: null
     max_steps: 300
 sections:
+  # Every learner: the main job's optimizer steps per batch, the DQN family its target pace (a
+  # MAPF-DQN preset: the other learners train, but not at the comparison's equal replay ratio;
+  # compare methods with the quick preset).
+  - when: {family: [dqn, maddpg]}
+    values:
+      algo:
+        updates_per_batch: 32
+  - when: {family: dqn}
+    values:
+      algo:
+        target_update_interval: 200
   # The quick preset's MAPF-DQN settings with a larger memory (no assist unless asked, as
   # every preset: e.g. `phalanx train experiment=long assist=search`).
   - when: {algo: mapf_dqn}

@@ -50,6 +50,12 @@ eval:
     shape: x
     n_landmarks: null
 sections:
+  # MADDPG's first phase at the DQN family's optimizer steps per batch (the phases above set
+  # every learner's)
+  - when: {family: maddpg}
+    values:
+      algo:
+        updates_per_batch: 24
   - when: {family: dqn}
     values:
       algo:

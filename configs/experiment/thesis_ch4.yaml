@@ -21,12 +21,13 @@ env:
 opponent: self
 collector:
   num_envs: 16
-  frames_per_batch: null
+  # 100 steps of each sub-env per batch, then as many optimizer steps (sections below)
+  frames_per_batch: 1600
 train:
   total_frames: 5000000
-  checkpoint_every: 5
+  checkpoint_every: 50
 eval:
-  every: 10
+  every: 100
   episodes: 10
   final_episodes: 50
 sections:
@@ -50,3 +51,10 @@ sections:
           kind: piecewise
           anneal_frames: 2000000
           values: [1.0, 0.5, 0.2, 0.05, 0.01]
+  # One optimizer step per env step of every learner (the thesis updates the online network
+  # after every timestep, its target every 10,000 of them): the memory is replayed at the
+  # thesis's rate, and the target interval counts the thesis's timesteps.
+  - when: {family: [dqn, maddpg]}
+    values:
+      algo:
+        updates_per_batch: ${collector.frames_per_batch}

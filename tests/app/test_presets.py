@@ -17,6 +17,7 @@ from phalanx.config import (
     compose,
     compose_with_sources,
     family_names,
+    phase_config,
     read_sources,
     section_applies,
     to_saved,
@@ -138,3 +139,51 @@ def test_runs_saved_with_the_assist_as_an_algorithm_option_still_load() -> None:
     results = Path(__file__).resolve().parents[2] / "results"
     archived = sorted(results.glob("*/*/config.yaml"))
     assert archived and {load(path).assist for path in archived} >= {"none", "search"}
+
+
+def _optimizer_steps(cfg) -> tuple[int, int]:
+    """``(optimizer steps, frames)`` of a whole run of ``cfg``: one batch per iteration, each
+    followed by ``algo.updates_per_batch`` steps of the ``env_schedule`` phase it is in."""
+    steps = frames = 0
+    while frames < cfg.train.total_frames:
+        phased = phase_config(cfg, frames)
+        episode = OmegaConf.to_object(phased.env).episode_limit
+        frames += cfg.collector.frames_per_batch or cfg.collector.num_envs * episode
+        steps += phased.algo.updates_per_batch
+    return steps, frames
+
+
+PRESET_ENVS = [(name, None) for name in EXPERIMENTS if name != "quick"] + [
+    ("quick", env) for env in sorted(ENVS)
+]
+LEARNERS = sorted(name for name in ALGOS if name not in ("greedy", "random", "scripted"))
+
+
+@pytest.mark.parametrize(("experiment", "env"), PRESET_ENVS)
+@pytest.mark.parametrize("algo", LEARNERS)
+def test_every_preset_trains_every_learner(experiment: str, env: str | None, algo: str) -> None:
+    """No preset leaves a learner at the schema's one optimizer step per batch: at least one
+    step per 200 collected frames, and a target network refreshed at least 5 times."""
+    cfg = compose([f"experiment={experiment}", f"algo={algo}", *([f"env={env}"] if env else [])])
+    OmegaConf.resolve(cfg)
+    steps, frames = _optimizer_steps(cfg)
+    assert steps * 200 >= frames, (steps, frames)
+    assert steps >= 5 * cfg.algo.target_update_interval, (steps, cfg.algo.target_update_interval)
+
+
+@pytest.mark.parametrize("experiment", ["thesis_ch3", "thesis_ch4", "thesis_ch5"])
+@pytest.mark.parametrize("algo", ["mapf_dqn", "ddqn", "ctdt", "centralized", "maddpg"])
+def test_thesis_presets_update_after_every_timestep(experiment: str, algo: str) -> None:
+    """The thesis updates the online network after every timestep and its target every 10,000:
+    one optimizer step per collected frame, whatever the batch."""
+    for batch in (None, 320):
+        extra = [f"collector.frames_per_batch={batch}"] if batch else []
+        cfg = compose([f"experiment={experiment}", f"algo={algo}", *extra])
+        OmegaConf.resolve(cfg)
+        assert (
+            cfg.algo.updates_per_batch
+            == cfg.collector.frames_per_batch
+            == (batch or 100 * cfg.collector.num_envs)
+        )
+        if algo != "maddpg":
+            assert cfg.algo.target_update_interval == 10_000
