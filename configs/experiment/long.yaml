@@ -37,13 +37,17 @@ eval:
     n_landmarks: null
     max_steps: 300
 sections:
-  # Every learner: the main job's optimizer steps per batch, the DQN family its target pace (a
-  # MAPF-DQN preset: the other learners train, but not at the comparison's equal replay ratio;
-  # compare methods with the quick preset).
+  # Every learner: the main job's optimizer steps per batch, exploration over the first half
+  # and the DQN family its target pace (a MAPF-DQN preset: the other learners train, but not at
+  # the comparison's equal replay ratio; compare methods with the quick preset).
   - when: {family: [dqn, maddpg]}
     values:
       algo:
         updates_per_batch: 32
+        buffer:
+          beta_frames: ${train.total_frames}
+        exploration:
+          anneal_frames: ${frac:${train.total_frames},0.5}
   - when: {family: dqn}
     values:
       algo:

@@ -51,11 +51,13 @@ eval:
     n_landmarks: null
 sections:
   # MADDPG's first phase at the DQN family's optimizer steps per batch (the phases above set
-  # every learner's)
+  # every learner's), its exploration over the first half as theirs
   - when: {family: maddpg}
     values:
       algo:
         updates_per_batch: 24
+        exploration:
+          anneal_frames: ${frac:${train.total_frames},0.5}
   - when: {family: dqn}
     values:
       algo:

@@ -162,13 +162,18 @@ LEARNERS = sorted(name for name in ALGOS if name not in ("greedy", "random", "sc
 @pytest.mark.parametrize(("experiment", "env"), PRESET_ENVS)
 @pytest.mark.parametrize("algo", LEARNERS)
 def test_every_preset_trains_every_learner(experiment: str, env: str | None, algo: str) -> None:
-    """No preset leaves a learner at the schema's one optimizer step per batch: at least one
-    step per 200 collected frames, and a target network refreshed at least 5 times."""
+    """No preset leaves a learner at the schema's defaults where they cannot train in its budget:
+    at least one optimizer step per 200 collected frames, a target network refreshed at least 5
+    times, exploration and the prioritized memory's correction annealed within the run."""
     cfg = compose([f"experiment={experiment}", f"algo={algo}", *([f"env={env}"] if env else [])])
     OmegaConf.resolve(cfg)
     steps, frames = _optimizer_steps(cfg)
     assert steps * 200 >= frames, (steps, frames)
     assert steps >= 5 * cfg.algo.target_update_interval, (steps, cfg.algo.target_update_interval)
+    # exploration reaches its floor, and a prioritized memory's correction its full weight
+    assert cfg.algo.exploration.anneal_frames <= cfg.train.total_frames
+    if cfg.algo.buffer.kind == "prioritized":
+        assert cfg.algo.buffer.beta_frames <= cfg.train.total_frames
 
 
 @pytest.mark.parametrize("experiment", ["thesis_ch3", "thesis_ch4", "thesis_ch5"])
