@@ -10,9 +10,12 @@ the env at each iteration) makes a resumed CPU run reproduce the uninterrupted r
 
 from __future__ import annotations
 
+import errno
 import inspect
+import os
 import pickle
 import random
+import shutil
 from pathlib import Path
 from typing import Any
 
@@ -66,11 +69,24 @@ def set_rng_state(state: dict[str, Any], envs: dict[str, EnvBase]) -> None:
             envs[name].generator.set_state(generator_state.cpu())
 
 
+#: free bytes below which a failed write is put down to a full disk
+FULL_DISK_BYTES = 64 * 2**20
+
+
 def save_checkpoint(path: Path, payload: dict[str, Any]) -> Path:
-    """Write ``payload`` atomically (a crash mid-write leaves the previous checkpoint)."""
+    """Write ``payload`` atomically (a crash mid-write leaves the previous checkpoint). A write
+    that fails (a full disk: torch's writer reports it as a ``RuntimeError``) removes its
+    partial file and raises one ``OSError`` naming the file, ``ENOSPC`` when the disk is full."""
     path = Path(path)
     tmp = path.with_suffix(".pt.tmp")
-    torch.save(payload, tmp)
+    try:
+        torch.save(payload, tmp)
+    except (RuntimeError, OSError) as error:
+        full = getattr(error, "errno", None) == errno.ENOSPC
+        full = full or shutil.disk_usage(tmp.parent).free < FULL_DISK_BYTES
+        tmp.unlink(missing_ok=True)
+        code = errno.ENOSPC if full else errno.EIO
+        raise OSError(code, os.strerror(code), str(path)) from None
     tmp.replace(path)
     return path
 

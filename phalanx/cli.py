@@ -9,7 +9,8 @@
     phalanx archive <run_or_multirun_dir> <dest>   keep what report reads, no checkpoints
 
 Bad input (unknown key, wrong type, impossible size, missing run directory or package) stops
-with one line ``phalanx <command>: error: ...`` on stderr and exit code 2.
+with one line ``phalanx <command>: error: ...`` on stderr and exit code 2; a write that fails
+during a run (a full disk) with one such line and exit code 1, the last checkpoint kept.
 """
 
 from __future__ import annotations
@@ -24,6 +25,8 @@ from typing import NoReturn
 
 USAGE = __doc__.split("::", 1)[1].split("Bad input", 1)[0].strip("\n")
 EXIT_USAGE = 2
+#: exit status of a run stopped by a fault of the machine (a write that failed: a full disk)
+EXIT_FAULT = 1
 
 
 class UsageError(ValueError):
@@ -57,6 +60,21 @@ def one_line(error: BaseException) -> str:
     lines = [line for line in lines if not line.startswith(("full_key:", "object_type", "Set the"))]
     lines = [line for line in lines if not line.startswith("To append to your config")]
     return _hydra_hints(" ".join(lines)).strip().rstrip(".") + "."
+
+
+def write_failure(error: OSError) -> str:
+    """``could not write <file> (<reason>)`` for a write that failed (a full disk)."""
+    where = f" {error.filename}" if error.filename else ""
+    return f"could not write{where} ({(error.strerror or str(error)).rstrip('.').lower()})"
+
+
+def fault_line(error: OSError, run_dir: Path) -> str:
+    """One sentence for a write that failed during a run, with how to go on from what it kept
+    (the last ``checkpoint.pt`` is written atomically, so it is whole)."""
+    return (
+        f"{write_failure(error)}; the run's finished iterations up to its last checkpoint are "
+        f"kept: make room, then phalanx train resume={run_dir}"
+    )
 
 
 def _errors() -> tuple[type[BaseException], ...]:
@@ -145,7 +163,13 @@ def _train(argv: list[str]) -> int:
     if resume is not None:
         from phalanx.train import resume as resume_run
 
-        resume_run(resume, rest)
+        try:
+            resume_run(resume, rest)
+        except OSError as error:
+            if isinstance(error, FileNotFoundError):
+                raise
+            print(f"phalanx train: error: {fault_line(error, Path(resume))}", file=sys.stderr)
+            return EXIT_FAULT
         return 0
     job = _job_config(rest)
     if job is not None:
@@ -193,6 +217,9 @@ def _hydra_train(argv: list[str]) -> None:
         except _errors() as error:
             discard_unstarted(run_dir)
             stop("phalanx train", one_line(error))
+        except OSError as error:
+            print(f"phalanx train: error: {fault_line(error, run_dir)}", file=sys.stderr)
+            sys.exit(EXIT_FAULT)
 
     saved_argv = sys.argv
     sys.argv = ["phalanx-train", *argv]
@@ -279,3 +306,6 @@ def main(argv: Sequence[str] | None = None) -> int:
     except _errors() as error:
         print(f"phalanx {command}: error: {one_line(error)}", file=sys.stderr)
         return EXIT_USAGE
+    except OSError as error:  # a write that failed (a full disk)
+        print(f"phalanx {command}: error: {write_failure(error)}.", file=sys.stderr)
+        return EXIT_FAULT

@@ -367,6 +367,17 @@ def run_loop(run: Run) -> dict[str, Any]:
     ``opponent_schedule`` switch the run checkpoints and is rebuilt from that checkpoint with
     the next opponent (:func:`switch_opponent`), exactly as ``resume`` would.
     """
+    try:
+        return _run_loop(run)
+    except OSError:
+        # a write failed (a full disk): the files written so far stay as they are, and the
+        # logger's buffered rows are not flushed into a half-written file at exit
+        with contextlib.suppress(OSError):
+            close_logger(run)
+        raise
+
+
+def _run_loop(run: Run) -> dict[str, Any]:
     cfg = run.cfg
     if not run.trained:
         run.collector.shutdown()

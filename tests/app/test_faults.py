@@ -1,17 +1,22 @@
 """Faults lose no finished work and stop with one sentence: NaN, corrupt checkpoints, a taken
-run directory, Ctrl-C, a failing optional output, a bot that cannot play the evaluation."""
+run directory, Ctrl-C, a full disk, a failing optional output, a bot that cannot play the
+evaluation."""
 
 from __future__ import annotations
 
+import errno
 import json
 import os
 import signal
+from pathlib import Path
+from types import SimpleNamespace
 
 import pytest
 
+import phalanx.checkpoint
 from phalanx import train as train_module
 from phalanx.checkpoint import load_checkpoint
-from phalanx.cli import main
+from phalanx.cli import EXIT_FAULT, main
 from phalanx.config import compose, validate
 from phalanx.train import EXIT_INTERRUPTED, TrainingDiverged, resume
 
@@ -153,3 +158,43 @@ def test_resume_is_exact_with_the_scripted_bot_as_training_opponent(tmp_path, ti
         return [[line.split(",")[i] for i in keep] for line in lines]
 
     assert rows("split") == rows("whole")
+
+
+@pytest.mark.parametrize(
+    "failure",
+    [
+        OSError(errno.ENOSPC, "No space left on device"),
+        # how torch's zip writer reports a full disk
+        RuntimeError("[enforce fail at inline_container.cc:672] . unexpected pos 171377344"),
+    ],
+)
+def test_a_full_disk_keeps_the_last_checkpoint_and_is_one_sentence(
+    tmp_path, tiny, capsys, monkeypatch, failure
+):
+    run_dir = tmp_path / "run"
+    real_save, saves = phalanx.checkpoint.torch.save, []
+
+    def save_until_the_disk_fills(payload, path):
+        saves.append(path)
+        if len(saves) == 3:
+            Path(path).write_bytes(b"PK\x03\x04half")  # a partial file, as a full disk leaves
+            raise failure
+        real_save(payload, path)
+
+    monkeypatch.setattr(phalanx.checkpoint.torch, "save", save_until_the_disk_fills)
+    monkeypatch.setattr(phalanx.checkpoint.shutil, "disk_usage", lambda _: SimpleNamespace(free=0))
+    with pytest.raises(SystemExit) as stopped:
+        main(["train", *tiny["formation"], *FAST, f"hydra.run.dir={run_dir}"])
+    assert stopped.value.code == EXIT_FAULT
+    error = capsys.readouterr().err.strip()
+    assert error.startswith("phalanx train: error: could not write") and "\n" not in error
+    assert "no space left on device" in error and f"resume={run_dir}" in error
+    assert not (run_dir / "checkpoint.pt.tmp").exists()
+    assert load_checkpoint(run_dir)["iteration"] == 2  # the last whole checkpoint
+    saves[:] = [None, None]  # the resumed run's first write is the third: it fails too
+    assert main(["train", f"resume={run_dir}"]) == EXIT_FAULT
+    error = capsys.readouterr().err.strip()
+    assert error.startswith("phalanx train: error: could not write") and "\n" not in error
+    assert load_checkpoint(run_dir)["iteration"] == 2
+    monkeypatch.setattr(phalanx.checkpoint.torch, "save", real_save)
+    assert resume(run_dir)["iterations"] == 4
