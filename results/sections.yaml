@@ -311,11 +311,14 @@ sections:
       idle term, no assist): the landmarks of each random pattern (30 at 24x24) are split
       between `env.n_teams` teams by position, one agent per landmark; each team learns its
       own policy (its own networks and memory), and an agent also sees the other teams'
-      agents and free landmarks. One team is the first section's runs. At 3 teams every
-      learner covers more than the greedy bot (which goes for the nearest free landmark of
-      its own team), `centralized` the most; the old preset's `mapf_dqn` covered 0.24 there
-      (the "older preset" section). The learners have not been run at 2, 4 and 5 teams under
-      this preset; the bots at every count.
+      agents and free landmarks. One team is the first section's runs. With one team the
+      greedy bot (which goes for the nearest free landmark of its own team) covers the most;
+      from 2 teams on the learners cover more than it, `centralized` the most at 2 and 3
+      teams, `mapf_dqn` and `centralized` level at 5 (0.61 against the bot's 0.51), where
+      `maddpg` falls to 0.48, below the bot. Coverage falls with the number of teams for
+      every method. The old preset's `mapf_dqn` covered 0.24 at 3 teams (the "older preset"
+      section). The learners have not been run at 4 teams under this preset; the bots at
+      every count.
     against: env.n_teams
     algos: [mapf_dqn, centralized, maddpg, greedy, random]
     fields: [coverage, success_rate, return]
