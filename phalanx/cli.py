@@ -62,18 +62,18 @@ def one_line(error: BaseException) -> str:
     return _hydra_hints(" ".join(lines)).strip().rstrip(".") + "."
 
 
-def write_failure(error: OSError) -> str:
-    """``could not write <file> (<reason>)`` for a write that failed (a full disk)."""
+def fault_line(error: OSError) -> str:
+    """One sentence for a write that failed (a full disk): the file and the reason, and, when
+    it stopped a run (``phalanx.train.run_loop`` puts its ``run_dir`` on the error), how to go
+    on from what the run kept (the last ``checkpoint.pt`` is written atomically, so whole)."""
     where = f" {error.filename}" if error.filename else ""
-    return f"could not write{where} ({(error.strerror or str(error)).rstrip('.').lower()})"
-
-
-def fault_line(error: OSError, run_dir: Path) -> str:
-    """One sentence for a write that failed during a run, with how to go on from what it kept
-    (the last ``checkpoint.pt`` is written atomically, so it is whole)."""
+    line = f"could not write{where} ({(error.strerror or str(error)).rstrip('.').lower()})"
+    run_dir = getattr(error, "run_dir", None)
+    if run_dir is None:
+        return line + "."
     return (
-        f"{write_failure(error)}; the run's finished iterations up to its last checkpoint are "
-        f"kept: make room, then phalanx train resume={run_dir}"
+        f"{line}; the run's finished iterations up to its last checkpoint are kept: make "
+        f"room, then phalanx train resume={run_dir}"
     )
 
 
@@ -163,13 +163,7 @@ def _train(argv: list[str]) -> int:
     if resume is not None:
         from phalanx.train import resume as resume_run
 
-        try:
-            resume_run(resume, rest)
-        except OSError as error:
-            if isinstance(error, FileNotFoundError):
-                raise
-            print(f"phalanx train: error: {fault_line(error, Path(resume))}", file=sys.stderr)
-            return EXIT_FAULT
+        resume_run(resume, rest)
         return 0
     job = _job_config(rest)
     if job is not None:
@@ -218,7 +212,7 @@ def _hydra_train(argv: list[str]) -> None:
             discard_unstarted(run_dir)
             stop("phalanx train", one_line(error))
         except OSError as error:
-            print(f"phalanx train: error: {fault_line(error, run_dir)}", file=sys.stderr)
+            print(f"phalanx train: error: {fault_line(error)}", file=sys.stderr)
             sys.exit(EXIT_FAULT)
 
     saved_argv = sys.argv
@@ -307,5 +301,5 @@ def main(argv: Sequence[str] | None = None) -> int:
         print(f"phalanx {command}: error: {one_line(error)}", file=sys.stderr)
         return EXIT_USAGE
     except OSError as error:  # a write that failed (a full disk)
-        print(f"phalanx {command}: error: {write_failure(error)}.", file=sys.stderr)
+        print(f"phalanx {command}: error: {fault_line(error)}", file=sys.stderr)
         return EXIT_FAULT

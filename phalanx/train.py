@@ -369,11 +369,13 @@ def run_loop(run: Run) -> dict[str, Any]:
     """
     try:
         return _run_loop(run)
-    except OSError:
-        # a write failed (a full disk): the files written so far stay as they are, and the
-        # logger's buffered rows are not flushed into a half-written file at exit
+    except OSError as error:
+        # a write failed (a full disk): the files written so far stay as they are, the
+        # logger's buffered rows are not flushed into a half-written file at exit, and the
+        # error carries the run directory, for the resume= command it is reported with
         with contextlib.suppress(OSError):
             close_logger(run)
+        error.run_dir = run.run_dir
         raise
 
 

@@ -195,6 +195,7 @@ def test_a_full_disk_keeps_the_last_checkpoint_and_is_one_sentence(
     assert main(["train", f"resume={run_dir}"]) == EXIT_FAULT
     error = capsys.readouterr().err.strip()
     assert error.startswith("phalanx train: error: could not write") and "\n" not in error
+    assert f"resume={run_dir}" in error
     assert load_checkpoint(run_dir)["iteration"] == 2
     monkeypatch.setattr(phalanx.checkpoint.torch, "save", real_save)
     assert resume(run_dir)["iterations"] == 4
