@@ -198,9 +198,7 @@ def setup(
     )
     if checkpoint is None:
         check_env_schedule(cfg, teams.learners, first)
-    frames_per_batch = (
-        cfg.collector.frames_per_batch or cfg.collector.num_envs * env_cfg.episode_limit
-    )
+    frames_per_batch = batch_frames(cfg, env_cfg)
     for learner in teams.learners.values():
         learner.check_batch(frames_per_batch // cfg.collector.num_envs)
     if checkpoint is None and cfg.train.total_frames < frames_per_batch:
@@ -325,6 +323,12 @@ def first_env(cfg: DictConfig, env: EnvBase, device: torch.device, frames: int) 
     if not cfg.env_schedule or frames < cfg.env_schedule[0].from_frames:
         return env
     return OmegaConf.to_object(cfg.env).build(num_envs=1, device=device, seed=cfg.seed)
+
+
+def batch_frames(cfg: DictConfig, env_cfg: Any) -> int:
+    """Frames of one collector batch: ``collector.frames_per_batch``, or one episode of every
+    sub-env of the env ``env_cfg`` (a built env config) when it is null."""
+    return cfg.collector.frames_per_batch or cfg.collector.num_envs * env_cfg.episode_limit
 
 
 def check_env_schedule(cfg: DictConfig, learners: dict, first: EnvBase) -> None:

@@ -23,6 +23,7 @@ from phalanx.config import (
     to_saved,
     validate,
 )
+from phalanx.train import batch_frames
 
 EXPERIMENTS = sorted(path.stem for path in (CONFIG_DIR / "experiment").glob("*.yaml"))
 BATTLE_Q = ["dqn", "ddqn", "dueling_dqn", "dueling_ddqn"]
@@ -147,8 +148,7 @@ def _optimizer_steps(cfg) -> tuple[int, int]:
     steps = frames = 0
     while frames < cfg.train.total_frames:
         phased = phase_config(cfg, frames)
-        episode = OmegaConf.to_object(phased.env).episode_limit
-        frames += cfg.collector.frames_per_batch or cfg.collector.num_envs * episode
+        frames += batch_frames(cfg, OmegaConf.to_object(phased.env))
         steps += phased.algo.updates_per_batch
     return steps, frames
 
