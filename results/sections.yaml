@@ -40,13 +40,41 @@ sections:
       after five steps of reward (`algo.n_step=5`) and every method's searching agents pay
       0.1 for a step that ends where it began (`env.idle_reward=-0.1`; the validation probes
       section). Coverage is the fraction of the landmarks taken by an agent at the episode
-      end; success, the share of episodes whose coverage reaches `env.success_threshold`.
+      end; success, the share of episodes whose coverage reaches `env.success_threshold`. The
+      40x40 columns here are 2 episodes per run; the next section replays the headline runs
+      with 16.
     algos: [mapf_dqn, ddqn, centralized, maddpg, greedy, random]
     fields: [coverage, success_rate, return]
     tags: [x, o, house, dolphin, mandala, x150]
     settings: [env.height, env.width, env.n_landmarks, env.view_radius, env.max_steps,
                env.team_reward, env.approach_reward, env.idle_reward, env.success_threshold,
                algo.n_step, train.total_frames]
+
+  - title: "Pattern formation: the headline's zero-shot shapes with 16 episodes per run, no assist"
+    folders: [fair_none]
+    text: >-
+      The first table's headline runs (`assist=none`) replayed zero-shot on the five 40x40
+      shapes with 16 episodes each instead of the end-of-training 2, from the same final
+      weights and the same evaluation seeds (`phalanx evaluate <run> env.height=40
+      env.width=40 env.shape=<shape> env.n_agents=null env.n_landmarks=null
+      env.max_steps=200 episodes=16 tag=<shape>16`; the quick preset now plays 16). A learner's
+      2-episode coverage of a shape differs from its 16-episode one by 0.02 on average and by
+      up to 0.11, enough to reorder methods a few points apart. With 16: `mapf_dqn` covers more than the greedy bot
+      on the house, the dolphin and the mandala and less on the X (0.84 against 0.86) and the
+      O (0.87 against 0.91); `ddqn`, one network shared by the team, is level with the bot or
+      above it on every shape but the O (0.90 against 0.91), and ahead of `mapf_dqn` on the X
+      and the O, behind it on the house and the dolphin. `centralized` and `maddpg` cover at least random +
+      0.2 on the X, the O and the dolphin, not on the house (0.62 and 0.61 against 0.65) or
+      the mandala (0.48 and 0.51 against 0.63, where no method, the bot included, reaches it).
+      Against the episode step (docs/figures/ch5_completion.png) the learners take most of
+      their landmarks sooner than the bot (at step 50 of the X `mapf_dqn` 0.79, the bot 0.70)
+      and then level off while the bot still climbs: it passes `mapf_dqn` after 153 steps of
+      the X and 101 of the O.
+    algos: [mapf_dqn, ddqn, centralized, maddpg, greedy, random]
+    fields: [coverage]
+    tags: [x16, o16, house16, dolphin16, mandala16]
+    settings: [env.height, env.width, env.n_landmarks, env.view_radius, env.max_steps,
+               env.idle_reward, algo.n_step, train.total_frames]
 
   - title: "Pattern formation: what the agents do while they see no landmark, no assist"
     folders: [fair_none]

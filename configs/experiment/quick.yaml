@@ -37,7 +37,9 @@ sections:
       eval:
         # zero-shot on the thesis's five named shapes at 40x40, one agent per landmark
         zero_shot: [x, o, house, dolphin, mandala]
-        zero_shot_episodes: 2
+        # with 2 a learner's coverage of a shape moved by 0.02 on average, up to 0.11, from
+        # its 16-episode value (results/fair_none, eval_<shape>16.json)
+        zero_shot_episodes: 16
         zero_shot_env:
           height: 40
           width: 40
