@@ -246,6 +246,26 @@ sections:
     tag_fields: [win_rate]
     settings: [env.n_per_team, env.height, env.width, env.view_radius, env.max_steps]
 
+  - title: "Battle: n-step returns, probes of two seeds"
+    folders: ["battle_320k/B_s[01]", battle_n3, battle_n5]
+    against: algo.n_step
+    text: >-
+      The quick preset's `dueling_ddqn` (one-step targets; the previous table's middle row,
+      seeds 0 and 1) next to the same preset with 3- and 5-step returns (`algo.n_step`, as
+      the formation learners use), seeds 0 and 1 only: seed 1 is the one the preset leaves
+      waiting for the random bot. Evaluated like the previous table, 50 episodes per opponent.
+      Both multi-step rows beat the random bot in every episode, seed 1 included, but lose to
+      the scripted bot: 0.38 and 0.42 of its episodes won with 3 steps, 0.36 and 0.14 with 5,
+      against the preset's 0.68 and 0.84. Multi-step returns cure the waiting and cost the
+      close fight, so the preset keeps one-step targets; the 5-step sweep was stopped after
+      these two seeds. The probes' train times are those of four to six jobs sharing the two
+      cores.
+    algos: [dueling_ddqn]
+    fields: [win_rate, alive_ratio]
+    tags: [vs_random, vs_scripted]
+    settings: [env.n_per_team, env.height, env.width, env.view_radius, env.max_steps,
+               train.total_frames]
+
   - title: "Battle: the earlier 160,000-frame preset against the bots and a DQN team"
     folders: battle
     text: >-

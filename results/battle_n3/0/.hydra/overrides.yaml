@@ -1,0 +1,7 @@
+- env=battle
+- algo=dueling_ddqn
+- experiment=quick
+- algo.n_step=3
+- seed=0
+- threads=1
+- train.progress=False
