@@ -361,12 +361,13 @@ sections:
       own policy (its own networks and memory), and an agent also sees the other teams'
       agents and free landmarks. One team is the first section's runs. With one team the
       greedy bot (which goes for the nearest free landmark of its own team) covers the most;
-      from 2 teams on the learners cover more than it, `centralized` the most at 2 and 3
-      teams, `mapf_dqn` and `centralized` level at 5 (0.61 against the bot's 0.51), where
-      `maddpg` falls to 0.48, below the bot. Coverage falls with the number of teams for
-      every method. The old preset's `mapf_dqn` covered 0.24 at 3 teams (the "older preset"
-      section). The learners have not been run at 4 teams under this preset; the bots at
-      every count.
+      from 2 teams on the learners cover more than it, `centralized` the most at 2, 3 and 4
+      teams (0.66 against `mapf_dqn`'s 0.64 at 4), `mapf_dqn` and `centralized` level at 5
+      (0.61 against the bot's 0.51); `maddpg` stays above the bot to 4 teams (0.57 against
+      0.55) and falls below it at 5 (0.48 against 0.51). Coverage falls with the number of
+      teams for every method. The old preset's `mapf_dqn` covered 0.24 at 3 teams (the "older
+      preset" section). The 4-team learners' train times are those of four to six jobs
+      sharing the two cores.
     against: env.n_teams
     algos: [mapf_dqn, centralized, maddpg, greedy, random]
     fields: [coverage, success_rate, return]
