@@ -41,38 +41,44 @@ sections:
       0.1 for a step that ends where it began (`env.idle_reward=-0.1`; the validation probes
       section). Coverage is the fraction of the landmarks taken by an agent at the episode
       end; success, the share of episodes whose coverage reaches `env.success_threshold`. The
-      40x40 columns here are 2 episodes per run; the next section replays the headline runs
-      with 16.
+      40x40 columns are 16 episodes per run (`tag=<shape>16`), the 150x150 X one; the next
+      section lists the end-of-training 2 per 40x40 shape.
     algos: [mapf_dqn, ddqn, centralized, maddpg, greedy, random]
     fields: [coverage, success_rate, return]
-    tags: [x, o, house, dolphin, mandala, x150]
+    tags: [x16, o16, house16, dolphin16, mandala16, x150]
     settings: [env.height, env.width, env.n_landmarks, env.view_radius, env.max_steps,
                env.team_reward, env.approach_reward, env.idle_reward, env.success_threshold,
                algo.n_step, train.total_frames]
 
-  - title: "Pattern formation: the headline's zero-shot shapes with 16 episodes per run, no assist"
-    folders: [fair_none]
+  - title: "Pattern formation: the zero-shot shapes with 2 episodes per run, two tracks"
+    folders: [fair_none, fair_search]
+    tracks: assist
     text: >-
-      The first table's headline runs (`assist=none`) replayed zero-shot on the five 40x40
-      shapes with 16 episodes each instead of the end-of-training 2, from the same final
-      weights and the same evaluation seeds (`phalanx evaluate <run> env.height=40
-      env.width=40 env.shape=<shape> env.n_agents=null env.n_landmarks=null
-      env.max_steps=200 episodes=16 tag=<shape>16`; the quick preset now plays 16). A learner's
-      2-episode coverage of a shape differs from its 16-episode one by 0.02 on average and by
-      up to 0.11, enough to reorder methods a few points apart. With 16: `mapf_dqn` covers more than the greedy bot
-      on the house, the dolphin and the mandala and less on the X (0.84 against 0.86) and the
-      O (0.87 against 0.91); `ddqn`, one network shared by the team, is level with the bot or
-      above it on every shape but the O (0.90 against 0.91), and ahead of `mapf_dqn` on the X
-      and the O, behind it on the house and the dolphin. `centralized` and `maddpg` cover at least random +
-      0.2 on the X, the O and the dolphin, not on the house (0.62 and 0.61 against 0.65) or
-      the mandala (0.48 and 0.51 against 0.63, where no method, the bot included, reaches it).
-      Against the episode step (docs/figures/ch5_completion.png) the learners take most of
-      their landmarks sooner than the bot (at step 50 of the X `mapf_dqn` 0.79, the bot 0.70)
-      and then level off while the bot still climbs: it passes `mapf_dqn` after 153 steps of
-      the X and 101 of the O.
+      The first section's runs on the five 40x40 shapes with the 2 episodes each that training
+      played at its end, where the first section's columns replay the same final weights on
+      the same evaluation seeds with 16 (`phalanx evaluate <run> env.height=40 env.width=40
+      env.shape=<shape> env.n_agents=null env.n_landmarks=null env.max_steps=200 episodes=16
+      tag=<shape>16`; the quick preset now plays 16 at the end of training). A learner's
+      2-episode coverage of a shape differs from its 16-episode one by 0.02 on average and up
+      to 0.11 on the headline track (0.01 and 0.03 with the `search` assist), enough to
+      reorder methods a few points apart: with 2 `mapf_dqn` seemed above the greedy bot on the
+      X (0.85 against 0.83), with 16 it is below it (0.84 against 0.86). With 16 on the headline track
+      `mapf_dqn` covers more than the greedy bot on the house, the dolphin and the mandala and
+      less on the X and the O (0.87 against 0.91); `ddqn`, one network shared by the team, is
+      level with the bot or above it on every shape but the O (0.90 against 0.91).
+      `centralized` and `maddpg` cover at least random + 0.2 on the X, the O and the dolphin,
+      not on the house (0.62 and 0.61 against 0.65) or the mandala (0.48 and 0.51 against
+      0.63, where no method, the bot included, reaches it). Against the episode step
+      (docs/figures/ch5_completion.png) the learners take most of their landmarks sooner than
+      the bot (at step 50 of the X `mapf_dqn` 0.79, the bot 0.70) and then level off while
+      the bot still climbs: it passes `mapf_dqn` after 153 steps of the X and 101 of the O.
+      With the `search` assist every learner covers 0.98-0.99 of the X and the O, the greedy
+      bot 0.97 and 0.99; `mapf_dqn` leads on the house, the dolphin and the mandala (0.72,
+      0.87, 0.54, the bot 0.69, 0.79, 0.49), and the random policy with the same assist covers
+      0.55 of the mandala, more than every method but `mapf_dqn` (0.54) and `maddpg` (0.53).
     algos: [mapf_dqn, ddqn, centralized, maddpg, greedy, random]
     fields: [coverage]
-    tags: [x16, o16, house16, dolphin16, mandala16]
+    tags: [x, o, house, dolphin, mandala]
     settings: [env.height, env.width, env.n_landmarks, env.view_radius, env.max_steps,
                env.idle_reward, algo.n_step, train.total_frames]
 
@@ -156,6 +162,26 @@ sections:
     fields: [coverage, blind_stay, blind_straight, blocked_moves]
     settings: [env.height, env.width, env.n_landmarks, env.view_radius, env.max_steps,
                env.team_reward, env.approach_reward, train.total_frames, eval.seed_offset]
+
+  - title: "Pattern formation: memory planes under the quick preset, no assist"
+    folders: ["fair_none/learners/[0-2]", memory_none]
+    text: >-
+      The headline's `mapf_dqn` runs (feed-forward networks over two-frame views) next to the
+      same learner with the two memory planes of the next section (`env.memory=true`: where
+      the agent has never looked, where it last saw a free landmark of its team), trained
+      with today's quick preset (5-step returns, the idle term, a target every 200 steps),
+      seeds 0-2, the 40x40 shapes with 16 episodes per run. The planes do not help: level on
+      the training distribution (0.76 against 0.76) and the house, 0.05 more of the mandala,
+      less of the X (0.80 against 0.84), the O and the dolphin, and far less of the 150x150 X
+      (0.47 against 0.70), where the planes' reach of 24 cells each way is a small part of
+      the grid. With the planes blind agents stay put more (17% of blind steps on the X
+      against 10%) and go straight less (44% against 54%; the `blind_*` fields of
+      `eval_x16.json`). The memory runs' train time is that of five jobs sharing the two cores.
+    algos: [mapf_dqn]
+    fields: [coverage, success_rate, return]
+    tags: [x16, o16, house16, dolphin16, mandala16, x150]
+    settings: [env.height, env.width, env.n_landmarks, env.view_radius, env.max_steps,
+               env.idle_reward, algo.n_step, train.total_frames]
 
   - title: "Pattern formation: learned memory for MAPF-DQN, no assist"
     folders: [fair_none_memory, fair_none_gru]

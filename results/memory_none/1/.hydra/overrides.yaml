@@ -1,0 +1,8 @@
+- env=formation
+- experiment=quick
+- assist=none
+- algo=mapf_dqn
+- env.memory=true
+- seed=1
+- threads=1
+- train.progress=False
