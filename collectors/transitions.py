@@ -159,7 +159,13 @@ def _sequence_steps(batch: TensorDictBase, length: int) -> tuple[int, torch.Tens
 
 
 def agent_sequences(
-    batch: TensorDictBase, group: str, *, length: int, state_key: str = "rnn_state"
+    batch: TensorDictBase,
+    group: str,
+    *,
+    length: int,
+    state_key: str = "rnn_state",
+    n_step: int = 1,
+    gamma: float = 1.0,
 ) -> TensorDict:
     """Each agent's steps of a collector batch ``[B, T]`` cut into sequences ``[M, length]``
     (sequence replay for a recurrent policy whose state ``(group, state_key)`` the batch holds).
@@ -172,7 +178,10 @@ def agent_sequences(
     ``("next", key)`` for ``observation``, ``features``, ``reward``, ``done``, ``terminated``
     (per agent, as :func:`team_transitions`); per sequence: ``state_key`` ``[M, H]``, the
     policy's state before the sequence's first step, and ``agent_index``. Sequences in which the
-    agent is never active are dropped.
+    agent is never active are dropped. With ``n_step > 1`` each step's ``next`` entries are
+    :func:`n_step_entries`'s windows over its own sequence (cut at the sequence's last step,
+    so that the state a bootstrap needs is rebuilt from the sequence alone) and the step holds
+    ``steps_to_next_obs`` ``[M, length, 1]``.
     """
     windows, is_init = _sequence_steps(batch, length)
     current = batch.get(group)
@@ -189,7 +198,22 @@ def agent_sequences(
     sequences.set(state_key, state.reshape(-1, state.shape[-1]))
     agent_index = torch.arange(n_agents, device=batch.device).view(1, n_agents, 1)
     sequences.set("agent_index", agent_index.expand(batch.shape[0], n_agents, windows).reshape(-1))
-    return sequences[sequences.get("mask").any(-1)]
+    sequences = sequences[sequences.get("mask").any(-1)]
+    if n_step > 1:
+        _sequence_n_step(sequences, n_step=n_step, gamma=gamma)
+    return sequences
+
+
+def _sequence_n_step(sequences: TensorDict, *, n_step: int, gamma: float) -> None:
+    """:func:`n_step_entries` over the steps of each sequence ``[M, L]`` (one agent each), in
+    place."""
+    following = sequences.get("next")
+    keys = ("observation", "features", "reward", "done", "terminated")
+    entries = {"next": {key: following.get(key).unsqueeze(2) for key in keys}}
+    windows = n_step_entries(entries, n_step=n_step, gamma=gamma)
+    for key in keys:
+        following.set(key, windows["next"][key].squeeze(2))
+    sequences.set("steps_to_next_obs", windows["steps_to_next_obs"].squeeze(2))
 
 
 def team_sequences(

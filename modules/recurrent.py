@@ -66,6 +66,8 @@ def with_context(sequence: TensorDictBase) -> TensorDictBase:
     following = sequence.get("next")
     for key in CONTEXT_KEYS:
         following.set(context_key(key), sequence.get(key))
+    if "steps_to_next_obs" in sequence:
+        following.set(context_key("steps_to_next_obs"), sequence.get("steps_to_next_obs"))
     return sequence
 
 
@@ -294,6 +296,12 @@ class StatefulQModule(TensorDictModuleBase):
         _, states = self.net(
             view, features, state, is_init, burn_in=self.burn_in, agent_dim=agent_dim
         )
+        steps = tensordict.get(context_key("steps_to_next_obs"), None)
+        if steps is not None:
+            # n-step windows: step t bootstraps from the next view of step t + K - 1
+            time = torch.arange(steps.shape[-2], device=steps.device).view(-1, 1)
+            last = (time + steps.long() - 1).expand(*steps.shape[:-1], states.shape[-1])
+            states = states.gather(-2, last)
         q_values, _ = self.net.step(
             tensordict.get("observation"), tensordict.get("features"), states, agent_dim=agent_dim
         )

@@ -413,9 +413,10 @@ def check_sequence_options(name: str, recurrent: bool, sequence_length: int, bur
         )
 
 
-def check_n_step(name: str, n_step: int, stateful: bool, sequence_length: int) -> None:
+def check_n_step(name: str, n_step: int, stateful: bool = False, sequence_length: int = 0) -> None:
     """One clear ``ValueError`` for an ``n_step`` that cannot run (not a positive integer, or
-    above 1 with sequence replay, whose stored sequences carry one-step rewards)."""
+    above 1 with ``stateful`` sequence replay that carries one-step rewards: MADDPG's team
+    sequences)."""
     if not isinstance(n_step, int) or isinstance(n_step, bool) or n_step < 1:
         raise ValueError(f"{name} n_step must be a positive integer, got {n_step!r}.")
     if n_step > 1 and stateful:

@@ -213,7 +213,9 @@ class SequenceQLearner(SequenceReplay, QLearner):
     from the stored state, the first ``burn_in`` steps only warm it, and torchrl's
     :class:`~torchrl.objectives.DQNLoss` trains on the other steps where the agent was active
     (a per-step mask); each step's target reads its own next observation through the GRU
-    state after the step (:class:`~phalanx.modules.StatefulQModule`). A sequence's priority is
+    state after the step (:class:`~phalanx.modules.StatefulQModule`), or with ``n_step > 1``
+    the next observation and state of the last step of its window, which stops at the
+    sequence's end. A sequence's priority is
     R2D2's mix of its steps' ``|delta|``: ``0.9 max + 0.1 mean``. The replay ratio counts the
     trained steps (``L - burn_in`` per sequence).
     """
@@ -248,7 +250,15 @@ class SequenceQLearner(SequenceReplay, QLearner):
         return self._samples_per_step() * (self.length - self.burn_in)
 
     def extend(self, batch: TensorDictBase) -> None:
-        self._store(agent_sequences(batch, self.group, length=self.length, state_key=STATE_KEY))
+        sequences = agent_sequences(
+            batch,
+            self.group,
+            length=self.length,
+            state_key=STATE_KEY,
+            n_step=self.config.n_step,
+            gamma=self.config.gamma,
+        )
+        self._store(sequences)
 
     def _sample(self) -> TensorDictBase:
         """``[batch, L]`` (``[batch, n_agents, L]`` for per-agent nets) steps, each sequence's
@@ -332,10 +342,10 @@ class DQNConfig(AlgorithmConfig):
     """Discount factor."""
     n_step: int = 1
     """Steps of reward summed before the bootstrap (``n``-step returns, discounted by
-    ``gamma``; 1 = the one-step target of the thesis); not with sequence replay. Each agent's
-    window stops at its own end (episode end, commit or death) and at the collector batch's
-    end; in ``joint`` mode the window is the team's (one joint next observation), and an agent
-    that ends inside it stops earning there."""
+    ``gamma``; 1 = the one-step target of the thesis). Each agent's window stops at its own
+    end (episode end, commit or death) and at the collector batch's end (with sequence
+    replay, at the replayed sequence's end); in ``joint`` mode the window is the team's (one
+    joint next observation), and an agent that ends inside it stops earning there."""
     target_update_interval: int = 10_000
     """tau: optimizer steps between hard target updates."""
     updates_per_batch: int = 1
@@ -361,7 +371,7 @@ class DQNConfig(AlgorithmConfig):
                 "shared or per_agent, got mode 'joint'."
             )
         check_sequence_options(self.name, self.recurrent, self.sequence_length, self.burn_in)
-        check_n_step(self.name, self.n_step, self.stateful, self.sequence_length)
+        check_n_step(self.name, self.n_step)
 
     @property
     def stateful(self) -> bool:

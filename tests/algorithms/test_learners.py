@@ -2,6 +2,7 @@
 
 import dataclasses
 import io
+import math
 
 import pytest
 import torch
@@ -229,12 +230,25 @@ def test_n_step_memory_holds_the_window_lengths_the_loss_discounts_by(name, key,
     assert learner.loss.value_estimator.tensor_keys.steps_to_next_obs == key
 
 
+@pytest.mark.parametrize("name", ["ddqn", "mapf_dqn"])
+def test_sequence_replay_takes_n_step_windows_inside_each_sequence(name, make_corridor):
+    env = tiny_envs(make_corridor)["formation"]()
+    config = dataclasses.replace(tiny_config(name), n_step=3, **STATEFUL)
+    learners = build(config, env, seed=0)
+    metrics = run_iterations(learners, env, iterations=2)
+    learner = learners["team0"]
+    steps = learner.buffer[:]["steps_to_next_obs"]  # [M, L, 1]; L = 2 cuts the windows
+    assert steps.shape[1:] == (2, 1) and steps[:, 1].eq(1).all() and bool(steps[:, 0].eq(2).any())
+    assert learner.loss.value_estimator.tensor_keys.steps_to_next_obs == "steps_to_next_obs"
+    assert [m["train/updates"] for m in metrics] == [1.0, 2.0]
+    assert all(math.isfinite(m["train/td_loss"]) for m in metrics)
+
+
 @pytest.mark.parametrize(
     "name,options,match",
     [
         ("ddqn", {"n_step": 0}, "n_step must be a positive integer, got 0"),
         ("maddpg", {"n_step": 1.5}, "maddpg n_step must be a positive integer, got 1.5"),
-        ("ddqn", {"n_step": 2, **STATEFUL}, "n_step > 1 needs one-step replay, got sequence_le"),
         ("maddpg", {"n_step": 2, **STATEFUL}, "n_step > 1 needs one-step replay"),
     ],
 )

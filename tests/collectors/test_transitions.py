@@ -107,6 +107,33 @@ def test_agent_sequences_cut_each_agents_steps_and_keep_the_start_state():
     ]
 
 
+def test_agent_sequences_with_n_step_sum_rewards_inside_each_sequence():
+    batch = sequence_batch()
+    reward = torch.arange(24, dtype=torch.float).reshape(2, 4, 3, 1)  # 12 b + 3 t + i
+    batch.set(("next", "team0", "reward"), reward)
+    sequences = agent_sequences(batch, "team0", length=4, n_step=3, gamma=0.5)
+    # sub-env 0, agent 0 (always active): windows of 3, 3, then cut by the sequence's end
+    agent0 = sequences[0]
+    rewards = [0, 3, 6, 9]
+    expected = [rewards[t] + 0.5 * rewards[t + 1] + 0.25 * rewards[t + 2] for t in (0, 1)]
+    expected += [rewards[2] + 0.5 * rewards[3], rewards[3]]
+    assert agent0["next", "reward"].squeeze(-1).tolist() == expected
+    assert agent0["steps_to_next_obs"].squeeze(-1).tolist() == [3, 3, 2, 1]
+    # step t's next view is the one after step t + K - 1 (3, 3, 3, 3: the sequence's last)
+    first = sequence_batch()["next", "team0", "features"][0, :, 0, 0]
+    assert agent0["next", "features"].squeeze(-1).tolist() == [
+        first[2],
+        first[3],
+        first[3],
+        first[3],
+    ]
+    # sub-env 0, agent 2 commits during step 1: its window stops there, terminal
+    agent2 = sequences[2]
+    assert agent2["steps_to_next_obs"][:2].squeeze(-1).tolist() == [2, 1]
+    assert agent2["next", "reward"][:2].squeeze(-1).tolist() == [2 + 0.5 * 5, 5]
+    assert agent2["next", "terminated"][:2].squeeze(-1).tolist() == [True, True]
+
+
 def test_agent_sequences_need_whole_sequences():
     with pytest.raises(ValueError, match="must divide the batch's 4 steps"):
         agent_sequences(sequence_batch(), "team0", length=3)

@@ -105,6 +105,25 @@ def test_a_replayed_sequence_reproduces_the_acting_values_and_bootstraps_on_next
     torch.testing.assert_close(bootstrap, expected_next)
 
 
+def test_an_n_step_window_bootstraps_from_its_last_steps_next_view_and_state():
+    net = make_net(share_params=True)
+    module = StatefulQModule(net, group="team0")
+    views, features = episode(6, 2)
+    states, q_values = acted_episode(module, views, features)
+    sequence = stored_sequence(views, features, states, start=1, length=4, agent=1)
+    # windows of 2, 2, 2, 1 steps: step t's next view is that after step t + K - 1
+    steps = torch.tensor([2, 2, 2, 1]).view(1, 4, 1)
+    last = [2, 3, 4, 4]
+    following = sequence.get("next")
+    for key in ("observation", "features"):
+        following.set(key, following.get(key)[:, [t - 1 for t in last]])
+    sequence.set("steps_to_next_obs", steps)
+    sequence = with_context(sequence)
+    bootstrap = module(sequence.get("next").clone(False)).get("action_value")
+    expected = torch.stack([q_values[t + 1][0, 1] for t in last]).unsqueeze(0)
+    torch.testing.assert_close(bootstrap, expected)
+
+
 def test_per_agent_sequences_use_agent_i_network_and_burn_in_stops_the_gradient():
     net = make_net(n_agents=2, share_params=False)
     for value in net.params.values(True, True):  # the two agents' nets differ
