@@ -163,20 +163,26 @@ sections:
     settings: [env.height, env.width, env.n_landmarks, env.view_radius, env.max_steps,
                env.team_reward, env.approach_reward, train.total_frames, eval.seed_offset]
 
-  - title: "Pattern formation: memory planes under the quick preset, no assist"
-    folders: ["fair_none/learners/[0-2]", memory_none]
+  - title: "Pattern formation: learned memory under the quick preset, no assist"
+    folders: ["fair_none/learners/[0-2]", memory_none, gru_none]
     text: >-
       The headline's `mapf_dqn` runs (feed-forward networks over two-frame views) next to the
-      same learner with the two memory planes of the next section (`env.memory=true`: where
-      the agent has never looked, where it last saw a free landmark of its team), trained
-      with today's quick preset (5-step returns, the idle term, a target every 200 steps),
-      seeds 0-2, the 40x40 shapes with 16 episodes per run. The planes do not help: level on
-      the training distribution (0.76 against 0.76) and the house, 0.05 more of the mandala,
-      less of the X (0.80 against 0.84), the O and the dolphin, and far less of the 150x150 X
-      (0.47 against 0.70), where the planes' reach of 24 cells each way is a small part of
-      the grid. With the planes blind agents stay put more (17% of blind steps on the X
-      against 10%) and go straight less (44% against 54%; the `blind_*` fields of
-      `eval_x16.json`). The memory runs' train time is that of five jobs sharing the two cores.
+      same learner with a memory of the episode that no rule acts on, trained with today's
+      quick preset (5-step returns, the idle term, a target every 200 steps), seeds 0-2, the
+      40x40 shapes with 16 episodes per run: `env.memory=true`, the two memory planes of the
+      next section (where the agent has never looked, where it last saw a free landmark of its
+      team); `algo.recurrent=true`, each agent's network with a GRU of 128 units whose state
+      lasts the episode over single-frame views, replayed as sequences of 10 steps (the first
+      2 only warm it, 4 sequences per agent and update) whose 5-step windows stop at the
+      sequence's end. Neither helps. Both are level with the feed-forward net on the training
+      distribution (0.76); the planes cover 0.05 more of the mandala, less of the X (0.80
+      against 0.84), the O and the dolphin; the GRU less of every shape but the mandala, the
+      dolphin by 0.09; and both far less of the 150x150 X (0.47 and 0.52 against 0.70). With
+      the planes blind agents stay put more (17% of blind steps on the X against 10%) and go
+      straight less (44% against 54%), the GRU's even less (35%; the `blind_*` fields of
+      `eval_x16.json`). Under the earlier one-step preset the GRU covered 0.67 of the training
+      distribution (next section); its train time, like the planes', is that of five jobs
+      sharing the two cores.
     algos: [mapf_dqn]
     fields: [coverage, success_rate, return]
     tags: [x16, o16, house16, dolphin16, mandala16, x150]
@@ -286,6 +292,27 @@ sections:
       close fight, so the preset keeps one-step targets; the 5-step sweep was stopped after
       these two seeds. The probes' train times are those of four to six jobs sharing the two
       cores.
+    algos: [dueling_ddqn]
+    fields: [win_rate, alive_ratio]
+    tags: [vs_random, vs_scripted]
+    settings: [env.n_per_team, env.height, env.width, env.view_radius, env.max_steps,
+               train.total_frames]
+
+  - title: "Battle: the random bot's phase without self-play"
+    folders: ["battle_320k/B_s*", battle_mix1]
+    against: opponent_schedule
+    text: >-
+      The quick preset's `dueling_ddqn` (the first battle table's middle row) next to the same
+      curriculum whose last phase, from 200,000 frames, plays the scripted bot in half the
+      sub-envs and the random bot in the other half (`opponent_mix: 1.0`, no self-play)
+      instead of both bots in three quarters and self-play in the rest, so the team meets the
+      scripted bot as often as in the phase before. Seeds 0-4, evaluated like the first table,
+      50 episodes per opponent. Every seed now beats the random bot in every episode (the
+      preset: 0.93 ± 0.16, one seed below 0.95), but the scripted bot falls to 0.72 ± 0.10
+      (0.80, 0.56, 0.78, 0.74, 0.74 per seed; the preset 0.80 ± 0.10, every seed at 0.68 or
+      more), so neither meets 0.95 against random and 0.6 against scripted on every seed, and
+      the preset keeps self-play in its last phase. The probe's train times are those of four
+      to five jobs sharing the two cores.
     algos: [dueling_ddqn]
     fields: [win_rate, alive_ratio]
     tags: [vs_random, vs_scripted]

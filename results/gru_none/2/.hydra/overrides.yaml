@@ -1,0 +1,13 @@
+- env=formation
+- experiment=quick
+- assist=none
+- algo=mapf_dqn
+- env.history=false
+- algo.recurrent=true
+- algo.sequence_length=10
+- algo.burn_in=2
+- algo.hidden_sizes=[128,256]
+- algo.buffer.batch_size=4
+- seed=2
+- threads=1
+- train.progress=False
