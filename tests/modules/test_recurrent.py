@@ -90,12 +90,17 @@ def acted_episode(module, views, features):
     return states, q_values
 
 
-def test_a_replayed_sequence_reproduces_the_acting_values_and_bootstraps_on_next_views():
-    net = make_net(share_params=True)
-    module = StatefulQModule(net, group="team0")
+def acted_and_stored():
+    """A shared net's module, its acting-time Q-values over 6 steps and agent 1's stored
+    sequence of steps 1-4."""
+    module = StatefulQModule(make_net(share_params=True), group="team0")
     views, features = episode(6, 2)
     states, q_values = acted_episode(module, views, features)
-    sequence = stored_sequence(views, features, states, start=1, length=4, agent=1)
+    return module, q_values, stored_sequence(views, features, states, start=1, length=4, agent=1)
+
+
+def test_a_replayed_sequence_reproduces_the_acting_values_and_bootstraps_on_next_views():
+    module, q_values, sequence = acted_and_stored()
     replayed = module(sequence.clone(False)).get("action_value")
     expected = torch.stack([q_values[t][0, 1] for t in range(1, 5)]).unsqueeze(0)
     torch.testing.assert_close(replayed, expected)
@@ -106,11 +111,7 @@ def test_a_replayed_sequence_reproduces_the_acting_values_and_bootstraps_on_next
 
 
 def test_an_n_step_window_bootstraps_from_its_last_steps_next_view_and_state():
-    net = make_net(share_params=True)
-    module = StatefulQModule(net, group="team0")
-    views, features = episode(6, 2)
-    states, q_values = acted_episode(module, views, features)
-    sequence = stored_sequence(views, features, states, start=1, length=4, agent=1)
+    module, q_values, sequence = acted_and_stored()
     # windows of 2, 2, 2, 1 steps: step t's next view is that after step t + K - 1
     steps = torch.tensor([2, 2, 2, 1]).view(1, 4, 1)
     last = [2, 3, 4, 4]
