@@ -298,21 +298,22 @@ sections:
     settings: [env.n_per_team, env.height, env.width, env.view_radius, env.max_steps,
                train.total_frames]
 
-  - title: "Battle: the random bot's phase without self-play"
-    folders: ["battle_320k/B_s*", battle_mix1]
+  - title: "Battle: the random bot's phase with less self-play"
+    folders: ["battle_320k/B_s*", battle_mix7, battle_mix1]
     against: opponent_schedule
     text: >-
       The quick preset's `dueling_ddqn` (the first battle table's middle row) next to the same
-      curriculum whose last phase, from 200,000 frames, plays the scripted bot in half the
-      sub-envs and the random bot in the other half (`opponent_mix: 1.0`, no self-play)
-      instead of both bots in three quarters and self-play in the rest, so the team meets the
-      scripted bot as often as in the phase before. Seeds 0-4, evaluated like the first table,
-      50 episodes per opponent. Every seed now beats the random bot in every episode (the
-      preset: 0.93 ± 0.16, one seed below 0.95), but the scripted bot falls to 0.72 ± 0.10
-      (0.80, 0.56, 0.78, 0.74, 0.74 per seed; the preset 0.80 ± 0.10, every seed at 0.68 or
-      more), so neither meets 0.95 against random and 0.6 against scripted on every seed, and
-      the preset keeps self-play in its last phase. The probe's train times are those of four
-      to five jobs sharing the two cores.
+      curriculum whose last phase, from 200,000 frames, has fewer self-play sub-envs than the
+      preset's 2 of 8 (3 scripted, 3 random): `opponent_mix: 0.875`, 4 scripted, 3 random and
+      1 self-play, and `opponent_mix: 1.0`, 4 scripted and 4 random, so the team meets the
+      scripted bot as often as in the phase before. Seeds 0-4, evaluated like the first
+      table, 50 episodes per opponent. With either, every seed beats the random bot in every
+      episode (the preset: 0.93 ± 0.16, one seed at 0.64), but one seed falls below 0.6
+      against the scripted bot: 0.82, 0.84, 0.96, 0.74, 0.48 per seed with 0.875 (0.77 ±
+      0.18), 0.80, 0.56, 0.78, 0.74, 0.74 with 1.0 (0.72 ± 0.10), the preset 0.68-0.90 (0.80 ±
+      0.10). None meets 0.95 against random and 0.6 against scripted on every seed; the preset
+      is unchanged. The probes' train times are those of three to five jobs sharing the two
+      cores.
     algos: [dueling_ddqn]
     fields: [win_rate, alive_ratio]
     tags: [vs_random, vs_scripted]
