@@ -119,14 +119,9 @@ def test_agent_sequences_with_n_step_sum_rewards_inside_each_sequence():
     expected += [rewards[2] + 0.5 * rewards[3], rewards[3]]
     assert agent0["next", "reward"].squeeze(-1).tolist() == expected
     assert agent0["steps_to_next_obs"].squeeze(-1).tolist() == [3, 3, 2, 1]
-    # step t's next view is the one after step t + K - 1 (3, 3, 3, 3: the sequence's last)
+    # step t's next view is the one after step t + K - 1 (steps 2, 3, 3, 3)
     first = sequence_batch()["next", "team0", "features"][0, :, 0, 0]
-    assert agent0["next", "features"].squeeze(-1).tolist() == [
-        first[2],
-        first[3],
-        first[3],
-        first[3],
-    ]
+    assert agent0["next", "features"].squeeze(-1).tolist() == first[[2, 3, 3, 3]].tolist()
     # sub-env 0, agent 2 commits during step 1: its window stops there, terminal
     agent2 = sequences[2]
     assert agent2["steps_to_next_obs"][:2].squeeze(-1).tolist() == [2, 1]
