@@ -26,6 +26,8 @@ from torchrl.envs import EnvBase
 from phalanx.algorithms.base import REPLAY_STATE_KEY, unwrapped
 
 CHECKPOINT = "checkpoint.pt"
+#: the trained groups' states (no replay) at the best periodic evaluation (``eval.select=best``)
+BEST = "best.pt"
 
 
 def without_replay(state: dict[str, Any]) -> dict[str, Any]:
@@ -110,7 +112,10 @@ def load_checkpoint(
     """The checkpoint of ``run_dir`` with its tensors on ``map_location`` (the device of the
     run that continues or evaluates it); a truncated, empty or foreign file is one clear
     ``ValueError``."""
-    path = checkpoint_path(run_dir)
+    return _read(checkpoint_path(run_dir), map_location)
+
+
+def _read(path: Path, map_location: torch.device | str) -> dict[str, Any]:
     try:
         checkpoint = torch.load(path, map_location=map_location, weights_only=False)
     except (RuntimeError, EOFError, OSError, pickle.UnpicklingError, AttributeError) as error:
@@ -120,4 +125,25 @@ def load_checkpoint(
         ) from None
     if not isinstance(checkpoint, dict) or not {"learners", "frames"} <= set(checkpoint):
         raise ValueError(f"{path} is not a Phalanx checkpoint (no learners and frames in it).")
+    return checkpoint
+
+
+def load_best(run_dir: str | Path, map_location: torch.device | str = "cpu") -> dict | None:
+    """``<run_dir>/best.pt`` (``learners``, and the selection's ``metric``, ``value``,
+    ``iteration`` and ``frames``), or ``None`` when the run wrote none."""
+    path = Path(run_dir) / BEST
+    return _read(path, map_location) if path.is_file() else None
+
+
+def selected_checkpoint(
+    run_dir: str | Path, map_location: torch.device | str = "cpu", *, select: str | None = None
+) -> dict[str, Any]:
+    """The checkpoint of ``run_dir`` with the networks the run is judged by: with
+    ``eval.select=best`` (the run's own, or ``select``) and a ``best.pt``, its learner states
+    replace the last ones (the replay memories are then left out)."""
+    checkpoint = load_checkpoint(run_dir, map_location)
+    select = select or checkpoint.get("config", {}).get("eval", {}).get("select", "last")
+    best = load_best(run_dir, map_location) if select == "best" else None
+    if best is not None:
+        checkpoint["learners"] = {**checkpoint["learners"], **best["learners"]}
     return checkpoint

@@ -128,6 +128,14 @@ class EvalConfig:
     n_landmarks: null, max_steps: 200}`` (a larger grid, one agent per landmark)."""
     zero_shot_episodes: int = 4
     """Episodes per zero-shot shape."""
+    select: str = "last"
+    """The networks a finished run is judged by: ``last`` (those of the last iteration) or
+    ``best`` (those of the periodic evaluation that scored highest, ``best.pt``). With ``best``
+    the periodic evaluations play validation episodes (``seed + validation_seed_offset``), never
+    the final evaluation's; the score is the first of coverage, success rate, win rate and
+    return that the task reports; ties go to the later evaluation."""
+    validation_seed_offset: int = 20_000
+    """The periodic evaluations' seed offset when ``select=best``."""
 
 
 @dataclass
@@ -150,6 +158,8 @@ class LoggerConfig:
 
 LOGGER_BACKENDS = ("csv", "tensorboard", "wandb", "mlflow", "none")
 DEVICES = ("auto", "cpu", "cuda")
+#: ``eval.select``: which networks a finished run is judged by.
+SELECTIONS = ("last", "best")
 
 
 @dataclass
@@ -590,6 +600,15 @@ def validate(cfg: DictConfig) -> None:
         )
     if cfg.eval.every < 0:
         raise ValueError(f"eval.every must be >= 0, got {cfg.eval.every}.")
+    if cfg.eval.select not in SELECTIONS:
+        raise ValueError(f"eval.select must be one of {SELECTIONS}, got {cfg.eval.select!r}.")
+    if cfg.eval.select == "best" and not cfg.eval.every:
+        raise ValueError("eval.select=best needs periodic evaluations (eval.every > 0), got 0.")
+    if cfg.eval.select == "best" and cfg.eval.validation_seed_offset == cfg.eval.seed_offset:
+        raise ValueError(
+            f"eval.validation_seed_offset={cfg.eval.validation_seed_offset} equals "
+            "eval.seed_offset: the selection would see the final evaluation's episodes."
+        )
     OmegaConf.to_object(cfg.env)
     eval_env_config(cfg)
     OmegaConf.to_object(cfg.algo)

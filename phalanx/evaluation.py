@@ -81,7 +81,7 @@ from torchrl.envs import EnvBase, ExplorationType, set_exploration_type
 from torchrl.envs.utils import step_mdp
 
 from phalanx.algorithms import group_dims
-from phalanx.checkpoint import checkpoint_path, load_checkpoint
+from phalanx.checkpoint import checkpoint_path, selected_checkpoint
 from phalanx.config import eval_env_node, eval_num_envs, load, validate
 from phalanx.runtime import resolve_device, seed_everything
 from phalanx.teams import (
@@ -96,6 +96,8 @@ from phalanx.teams import (
 
 #: the summary fields, in the order they are reported.
 SUMMARY_ORDER = ("coverage", "success_rate", "win_rate", "alive_ratio", "return", "steps")
+#: ``eval.select=best`` scores an evaluation by the first of these it reports.
+SELECTION_ORDER = ("coverage", "success_rate", "win_rate", "return")
 
 
 @contextlib.contextmanager
@@ -479,7 +481,7 @@ def evaluate_run(run_dir: str | Path, overrides: list[str] | tuple[str, ...] = (
     checkpoint_path(run_dir)
     cfg, options = evaluation_config(run_dir, overrides)
     device = resolve_device(cfg.device)
-    checkpoint = load_checkpoint(run_dir, map_location=device)
+    checkpoint = selected_checkpoint(run_dir, map_location=device, select=cfg.eval.select)
     seed_everything(cfg.seed)
     saved = load(run_dir / "config.yaml")
     env_cfg = OmegaConf.to_object(cfg.env)

@@ -25,7 +25,7 @@ from tensordict.nn import TensorDictModuleBase, TensorDictSequential
 from torchrl.envs import EnvBase
 
 from phalanx.algorithms import ALGOS
-from phalanx.checkpoint import load_checkpoint
+from phalanx.checkpoint import selected_checkpoint
 from phalanx.config import load, training_opponent
 from phalanx.modules.assist import make_assist
 
@@ -197,9 +197,10 @@ def build_frozen(run_dir: str | Path, *, group: str, device: torch.device, seed:
     second team plays from the side it trained on), else the run's first team. The learner is
     built on that run's own env (one sub-env), so its networks have the sizes they were trained
     with; its policy then acts on any env with the same view and features (per-agent and shared
-    networks handle other agent counts).
+    networks handle other agent counts). With the run's ``eval.select=best``, the selected
+    networks (:func:`~phalanx.checkpoint.selected_checkpoint`).
     """
-    checkpoint = load_checkpoint(run_dir, map_location=device)
+    checkpoint = selected_checkpoint(run_dir, map_location=device)
     saved = load(Path(run_dir) / "config.yaml")
     source_env = OmegaConf.to_object(saved.env).build(num_envs=1, device=device, seed=seed)
     algo = OmegaConf.to_object(saved.algo)

@@ -18,7 +18,8 @@ Logged metrics (``metrics.csv``, one row per iteration; also sent to the torchrl
   ``train/win_rate``, ``train/alive_ratio`` (battle), at the episode ends of the batch;
 - the learners' metrics (``train/td_loss``, ``train/epsilon``...; with several trained groups
   ``train/<group>/td_loss``);
-- ``eval/...`` every ``eval.every`` iterations: the fields of :mod:`phalanx.evaluation`;
+- ``eval/...`` every ``eval.every`` iterations: the fields of :mod:`phalanx.evaluation` (on
+  validation episodes with ``eval.select=best``, which keeps the best networks in ``best.pt``);
 - ``perf/fps`` (env steps per second of the iteration), ``perf/agent_steps_per_s`` (agent
   transitions per second), ``perf/time_env_collect``, ``perf/time_buffer``,
   ``perf/time_learner``, ``perf/time_eval`` (seconds spent in this iteration),
@@ -52,8 +53,10 @@ from tqdm import tqdm
 
 from phalanx.algorithms import ALGOS
 from phalanx.checkpoint import (
+    BEST,
     CHECKPOINT,
     checkpoint_path,
+    load_best,
     load_checkpoint,
     rng_state,
     save_checkpoint,
@@ -76,7 +79,13 @@ from phalanx.config import (
     value_sources,
 )
 from phalanx.envs.configs import ENVS
-from phalanx.evaluation import evaluate_run, final_metrics, run_episodes, seeded_evaluation
+from phalanx.evaluation import (
+    SELECTION_ORDER,
+    evaluate_run,
+    final_metrics,
+    run_episodes,
+    seeded_evaluation,
+)
 from phalanx.outputs import MetricsLog, plot_curves
 from phalanx.runtime import resolve_device, seed_everything, set_threads
 from phalanx.teams import (
@@ -118,6 +127,9 @@ class Run:
     iteration: int = 0
     frames: int = 0
     wall_time_s: float = 0.0
+    selected: dict[str, Any] | None = None
+    """``eval.select=best``: the best periodic evaluation so far (``metric``, ``value``,
+    ``iteration``, ``frames``), whose networks are in ``best.pt``."""
 
 
 def default_run_dir(env_name: str, algo_name: str) -> Path:
@@ -357,6 +369,7 @@ def _restore(run: Run, checkpoint: dict, logger) -> None:
     run.iteration = checkpoint["iteration"]
     run.frames = checkpoint["frames"]
     run.wall_time_s = checkpoint["wall_time_s"]
+    run.selected = checkpoint.get("selected")
     run.metrics = MetricsLog.resume(
         run.run_dir / "metrics.csv", iterations=run.iteration, logger=logger
     )
@@ -509,7 +522,11 @@ def iteration(run: Run, batch: TensorDictBase, *, collect_time: float) -> dict[s
     check_finite(run, row)
     every = run.cfg.eval.every
     if every and run.iteration % every == 0:
-        row.update(evaluate_policy(run, run.cfg.eval.episodes)[0])
+        selecting = run.cfg.eval.select == "best"
+        scores = evaluate_policy(run, run.cfg.eval.episodes, validation=selecting)[0]
+        row.update(scores)
+        if selecting:
+            keep_best(run, scores)
     times["eval"] = time.perf_counter() - start
     row.update(perf_metrics(run, batch.numel(), times))
     run.metrics.append(row)
@@ -589,10 +606,16 @@ def episode_metrics(batch: TensorDictBase, env: EnvBase) -> dict[str, float]:
 
 
 def evaluate_policy(
-    run: Run, episodes: int, *, record_frames: bool = False, per_step: bool = False
+    run: Run,
+    episodes: int,
+    *,
+    record_frames: bool = False,
+    per_step: bool = False,
+    validation: bool = False,
 ) -> tuple[dict[str, Any], list]:
     """Deterministic episodes on the evaluation env; the env, the global RNG and the bots are
-    reseeded (:func:`~phalanx.evaluation.seeded_evaluation`) so every evaluation is alike.
+    reseeded (:func:`~phalanx.evaluation.seeded_evaluation`) so every evaluation is alike:
+    from ``seed + eval.seed_offset``, or ``eval.validation_seed_offset`` with ``validation``.
 
     Returns the ``eval/...`` metrics (with ``per_step``, also the per-step curve lists of
     :func:`~phalanx.evaluation.run_episodes`) and the frames of one episode (when
@@ -600,7 +623,8 @@ def evaluate_policy(
     """
     cfg = run.cfg
     limit = eval_env_config(cfg).episode_limit
-    seed = cfg.seed + cfg.eval.seed_offset
+    offset = cfg.eval.validation_seed_offset if validation else cfg.eval.seed_offset
+    seed = cfg.seed + offset
     run.eval_env.set_seed(seed)
     with seeded_evaluation(run.eval_learners, seed, run.eval_env.device):
         fields, frames = run_episodes(
@@ -613,6 +637,19 @@ def evaluate_policy(
             per_step=per_step,
         )
     return {f"eval/{name}": value for name, value in fields.items() if name != "episodes"}, frames
+
+
+def keep_best(run: Run, scores: dict[str, Any]) -> None:
+    """``eval.select=best``: when this periodic evaluation scores at least as high as the best
+    so far, write the trained groups' states (without replay) to ``best.pt``."""
+    metric = next(name for name in SELECTION_ORDER if f"eval/{name}" in scores)
+    value = float(scores[f"eval/{metric}"])
+    if run.selected is not None and value < run.selected["value"]:
+        return
+    run.selected = {"metric": metric, "value": value, "iteration": run.iteration}
+    run.selected["frames"] = run.frames
+    states = {group: without_replay(run.learners[group].state_dict()) for group in run.trained}
+    save_checkpoint(run.run_dir / BEST, {"learners": states, **run.selected})
 
 
 def perf_metrics(run: Run, frames: int, times: dict[str, float]) -> dict[str, float]:
@@ -641,6 +678,7 @@ def checkpoint(run: Run, *, replay: bool = True) -> Path:
         "frames": run.frames,
         "wall_time_s": run.wall_time_s,
         "rng": rng_state({"train": run.env, "eval": run.eval_env}),
+        "selected": run.selected,
     }
     if run.metrics.logger is not None:
         payload["logger"] = run.metrics.logger.state_dict()
@@ -649,9 +687,15 @@ def checkpoint(run: Run, *, replay: bool = True) -> Path:
 
 def finish(run: Run) -> dict[str, Any]:
     """Final evaluation and ``summary.json`` first, then the optional outputs (``episode.gif``,
-    ``curves.png``, the zero-shot shapes, which update the summary); prints the paths."""
+    ``curves.png``, the zero-shot shapes, which update the summary); prints the paths. With
+    ``eval.select=best`` all of them use the networks of ``best.pt`` (``summary["selected"]``
+    says which evaluation chose them); ``checkpoint.pt`` keeps the last ones."""
     cfg = run.cfg
     checkpoint(run, replay=cfg.train.final_replay)
+    selected = cfg.eval.select == "best" and run.selected is not None
+    best = load_best(run.run_dir, resolve_device(cfg.device)) if selected else None
+    for group, state in (best or {}).get("learners", {}).items():
+        load_learner_state(run.learners[group], state, group=group)
     metrics, frames = evaluate_policy(
         run, cfg.eval.final_episodes, record_frames=cfg.eval.gif, per_step=True
     )
@@ -665,6 +709,7 @@ def finish(run: Run) -> dict[str, Any]:
         "frames": run.frames,
         "iterations": run.iteration,
         "wall_time_s": run.wall_time_s,
+        **({"selected": run.selected} if best else {}),
         "eval": {name.removeprefix("eval/"): value for name, value in metrics.items()},
     }
     summary_path = run.run_dir / "summary.json"
