@@ -114,8 +114,9 @@ class EvalConfig:
     """The evaluation env is seeded with ``seed + seed_offset`` before each evaluation, so every
     evaluation of a run sees the same episodes."""
     opponent: str | None = None
-    """Two-team envs: the second team during evaluation (``random``, ``scripted`` or a run
-    directory); ``None`` = the training opponent. With self-play, a fixed yardstick."""
+    """Two-team envs: the second team during evaluation (``random``, ``scripted``,
+    ``scripted+random``: each bot in half the sub-envs, or a run directory); ``None`` = the
+    training opponent. With self-play, a fixed yardstick."""
     env: dict[str, Any] = field(default_factory=dict)
     """Env fields changed for the evaluation env only: zero-shot evaluation on another grid,
     shape or team size, e.g. ``{height: 40, width: 40, shape: x, n_agents: 120}``."""
@@ -241,7 +242,8 @@ class PhalanxConfig:
     """Two-team envs: the second team is ``self`` (its own learner, self-play), ``random``,
     ``scripted`` (the hand-written bot), ``self+scripted``, ``self+random`` or
     ``self+scripted+random`` (those bots in a share ``opponent_mix`` of the training sub-envs,
-    split between them, self-play in the rest) or a run directory (its trained team, frozen)."""
+    split between them, self-play in the rest), ``scripted+random`` (each bot in half the
+    sub-envs) or a run directory (its trained team, frozen)."""
     opponent_mix: float = 0.5
     """Mixed opponents (``self+scripted`` ...): the share of the training sub-envs (the first
     ``ceil(opponent_mix * collector.num_envs)``) where the bots play the second team."""

@@ -8,7 +8,9 @@
   that one learned by self-play, else its first team, loaded from its ``checkpoint.pt`` and
   frozen: :func:`build_frozen`), or ``self+scripted`` / ``self+random`` /
   ``self+scripted+random``: self-play in most sub-envs and those bots in the first
-  ``ceil(opponent_mix * B)`` of the ``B`` sub-envs, split between them (:class:`MixedOpponent`).
+  ``ceil(opponent_mix * B)`` of the ``B`` sub-envs, split between them (:class:`MixedOpponent`),
+  or ``scripted+random``: the two bots, the first half of the sub-envs each (:class:`BotMix`;
+  an evaluation opponent that scores a team against both yardsticks at once).
 """
 
 from __future__ import annotations
@@ -24,7 +26,7 @@ from tensordict import TensorDictBase
 from tensordict.nn import TensorDictModuleBase, TensorDictSequential
 from torchrl.envs import EnvBase
 
-from phalanx.algorithms import ALGOS
+from phalanx.algorithms import ALGOS, FixedPolicyLearner
 from phalanx.checkpoint import selected_checkpoint
 from phalanx.config import load, training_opponent
 from phalanx.modules.assist import make_assist
@@ -37,7 +39,9 @@ MIXED_OPPONENTS = {
     "self+random": ("random",),
     "self+scripted+random": ("scripted", "random"),
 }
-BUILTIN_OPPONENTS = ("self", "random", "scripted", *MIXED_OPPONENTS)
+#: opponents of bots only, which split the sub-envs between them in consecutive blocks.
+BOT_MIXES = {"scripted+random": ("scripted", "random")}
+BUILTIN_OPPONENTS = ("self", "random", "scripted", *MIXED_OPPONENTS, *BOT_MIXES)
 #: opponents whose second team is a learner built from ``algo`` (its state is in checkpoints).
 SELF_PLAY = ("self", *MIXED_OPPONENTS)
 
@@ -219,6 +223,12 @@ def _opponent(opponent: str, *, env: EnvBase, group: str, device, seed: int):
             f"opponent {opponent!r} is a training opponent; evaluate against 'self', "
             "'random', 'scripted' or a run directory."
         )
+    if opponent in BOT_MIXES:
+        bots = [
+            _opponent(name, env=env, group=group, device=device, seed=seed + 100 * k)
+            for k, name in enumerate(BOT_MIXES[opponent])
+        ]
+        return BotMix(group=group, bots=bots)
     if opponent in BUILTIN_OPPONENTS:
         bot = ALGOS[opponent]()
         _check_supported(bot, env, f"{opponent} (as opponent)")
@@ -285,6 +295,26 @@ def load_learner_state(learner, state: dict, *, group: str) -> None:
             "keep the run's own env and algo sizes (evaluate accepts other grids, shapes and "
             "team sizes, not other views)"
         ) from None
+
+
+class BotMix(FixedPolicyLearner):
+    """``opponent=scripted+random``: the first bot plays the first half of the sub-envs (the
+    first ``ceil(B / 2)``), the second the rest (:class:`MaskedPolicy`); it learns nothing.
+    Its state is the bots' generators (each restarts from the same state when reseeded)."""
+
+    def __init__(self, *, group: str, bots: list) -> None:
+        self.bots = list(bots)
+        first, second = (bot.policy(explore=False) for bot in self.bots)
+        module = MaskedPolicy(group=group, learned=second, bots=[first], fraction=0.5)
+        super().__init__(group=group, module=module)
+
+    def state_dict(self) -> dict[str, Any]:
+        return {"mix_bots": [bot.state_dict() for bot in self.bots]}
+
+    def load_state_dict(self, state_dict: dict[str, Any]) -> None:
+        states = state_dict.get("mix_bots") or [state_dict] * len(self.bots)
+        for bot, state in zip(self.bots, states, strict=True):
+            bot.load_state_dict(state)
 
 
 @dataclass

@@ -152,3 +152,40 @@ def test_a_mixed_opponent_evaluates_with_each_members_evaluation_policy() -> Non
     joint = joint_policy({"blue": mixed}, explore=False, env=object())
     action = joint(_batch(4)).get(("blue", "action"))[:, 0]
     assert action.tolist() == [3, 3, 1, 1]
+
+
+def test_the_bot_mix_plays_scripted_then_random_and_reseeds_both(tiny: dict) -> None:
+    from phalanx.teams import BotMix, build_learners
+
+    cfg = compose(tiny["battle"])
+    env = OmegaConf.to_object(cfg.env).build(num_envs=4, device="cpu", seed=0)
+    learners = build_learners(
+        env, algo_cfg=cfg.algo, algo_name="dqn", opponent="scripted+random", device="cpu", seed=0
+    )
+    mix = learners["blue"]
+    assert isinstance(mix, BotMix) and not mix.trains
+    assert [type(bot.module).__name__[:6] for bot in mix.bots] == ["Script", "Random"]
+    td = env.reset()
+    mix.policy(explore=False)(td.clone())  # the scripted bot makes its generator when it acts
+    saved = mix.state_dict()
+    torch.manual_seed(5)  # the random bot draws from torch's global generator
+    acted = mix.policy(explore=False)(td.clone()).get(("blue", "action"))
+    mix.load_state_dict(saved)
+    torch.manual_seed(5)
+    alone = [bot.policy(explore=False)(td.clone()).get(("blue", "action")) for bot in mix.bots]
+    assert torch.equal(acted[:2], alone[0][:2]) and torch.equal(acted[2:], alone[1][2:])
+    # evaluations reseed a bot that learns nothing with one generator state: both restart
+    reseed = {"generators": saved["mix_bots"][0]["generators"]}
+    mix.load_state_dict(reseed)
+    torch.manual_seed(5)
+    assert torch.equal(mix.policy(explore=False)(td.clone()).get(("blue", "action")), acted)
+
+
+def test_a_run_validates_against_the_bot_mix(tmp_path: Path, tiny: dict) -> None:
+    overrides = [*tiny["battle"], "eval.opponent=scripted+random", "eval.select=best"]
+    summary = tiny["train"](tmp_path / "run", overrides)
+    assert summary["selected"]["metric"] == "win_rate"
+    from phalanx.evaluation import evaluate_run
+
+    fields = evaluate_run(tmp_path / "run", [])
+    assert fields["win_rate"] == pytest.approx(summary["eval"]["win_rate"])
