@@ -6,7 +6,8 @@ seed=0,1,2``) is evaluated with ``phalanx evaluate`` (:func:`phalanx.evaluation.
 against ``random``, ``scripted`` and the ``dqn`` run trained with the same seed (its own blue
 team when it learned by self-play: :func:`phalanx.teams.build_frozen`), ``--episodes`` each,
 tagged ``vs_random`` / ``vs_scripted`` / ``vs_dqn`` (``eval_<tag>.json``, columns of
-``phalanx report``). ``--heatmap`` also writes the visit densities of the ``vs_dqn`` episodes
+``phalanx report``; ``--suffix S`` tags ``vs_randomS`` ..., to keep a second evaluation
+beside the first). ``--heatmap`` also writes the visit densities of the ``vs_dqn`` episodes
 (figure 4.10). The output holds, per algorithm and opponent, the mean and sample std over seeds
 of ``win_rate``, ``alive_ratio`` (phi), ``return`` (per agent), ``team_return`` and ``steps``
 (``runs`` lists the per-seed values).
@@ -57,6 +58,9 @@ def main() -> None:
     parser.add_argument("--opponents", nargs="+", default=list(OPPONENTS), choices=OPPONENTS)
     parser.add_argument("--heatmap", action="store_true", help="visit densities against dqn")
     parser.add_argument("--algos", nargs="*", help="evaluate only these algorithms' runs")
+    parser.add_argument(
+        "--suffix", default="", help="tags vs_<opponent><suffix>, e.g. 200 beside the 50-episode"
+    )
     args = parser.parse_args()
     torch.set_num_threads(1)
     runs = battle_runs(args.roots)
@@ -74,7 +78,8 @@ def main() -> None:
                 target = str(runs[("dqn", seed)])
             else:
                 target = opponent
-            overrides = [f"opponent={target}", f"episodes={args.episodes}", f"tag=vs_{opponent}"]
+            tag = f"tag=vs_{opponent}{args.suffix}"
+            overrides = [f"opponent={target}", f"episodes={args.episodes}", tag]
             if args.heatmap and opponent == "dqn":
                 overrides.append("heatmap=true")
             fields = evaluate_run(run_dir, overrides)
