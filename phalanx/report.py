@@ -125,18 +125,23 @@ def _flatten(node: Any, prefix: str = "") -> dict[str, Any]:
 
 def schema_defaults(env_name: str | None, algo_name: str | None) -> dict[str, Any]:
     """The flattened values (``env.*``, ``algo.*``) of the env's and the algorithm's own YAML
-    configs over their schemas: what a run made before a key existed ran with. Empty for a
-    name that is not registered. Read once per pair (a report reads hundreds of runs)."""
+    configs over their schemas, and the defaults of ``collector.*``, ``train.*`` and
+    ``eval.*``: what a run made before a key existed ran with (a key is added with the default
+    that keeps the earlier behaviour). Without the env's or the algorithm's entry for a name
+    that is not registered. Read once per pair (a report reads hundreds of runs)."""
     return dict(_schema_defaults(env_name, algo_name))
 
 
 @functools.cache
 def _schema_defaults(env_name: str | None, algo_name: str | None) -> dict[str, Any]:
     from phalanx.algorithms import ALGOS
-    from phalanx.config import CONFIG_DIR
+    from phalanx.config import CONFIG_DIR, CollectionConfig, EvalConfig, TrainConfig
     from phalanx.envs.configs import ENVS
 
     defaults: dict[str, Any] = {}
+    schemas = {"collector": CollectionConfig, "train": TrainConfig, "eval": EvalConfig}
+    for section, schema in schemas.items():
+        defaults.update(_flatten({section: OmegaConf.to_container(OmegaConf.structured(schema))}))
     for section, registry, name in (("env", ENVS, env_name), ("algo", ALGOS, algo_name)):
         path = CONFIG_DIR / section / f"{name}.yaml"
         if name not in registry or not path.is_file():

@@ -258,16 +258,49 @@ sections:
                algo.lr, algo.target_update_interval, train.total_frames]
 
   - title: "Battle: the quick preset against the bots"
-    folders: [battle_320k, battle_320k_a, battle_320k_b]
+    folders: [battle_mix7, battle_select_scripted, battle_select]
     text: >-
       Red `dueling_ddqn` teams trained with the battle quick preset: 320,000 frames of a
       curriculum (`opponent_schedule`: self-play, the scripted bot in half the sub-envs from
-      80,000 frames, the scripted and the random bot in three quarters from 200,000), seeds
-      0-4, evaluated by `python bench/battle_table.py <runs> --opponents random scripted
-      --episodes 50`; the rows differ only in when the random bot enters, the preset's
-      200,000 in the middle. At 140,000 every seed beats the random bot, but the scripted bot
-      falls to 0.40-0.78 per seed (the preset's 0.68-0.90), so the preset keeps 200,000;
-      at 280,000 both fall. Win
+      80,000 frames, from 200,000 the scripted bot in 4 of the 8 sub-envs, the random bot in
+      3 and self-play in 1), seeds 0-4, evaluated by `python bench/battle_table.py <runs>
+      --opponents random scripted --episodes 50` (columns vs_random, vs_scripted) and with
+      `--episodes 200 --suffix 200` (vs_random200, vs_scripted200). The three rows are the
+      same training (the metrics' `train/` columns are equal row for row); they differ in
+      which networks are judged. The last ones (`eval.select=last`): every seed beats the
+      random bot, but the win rate against the scripted bot swings between evaluations late
+      in training (seed 4: 1.00, 0.38, 0.50 at 272k, 304k, 320k frames) and seed 4 ends at
+      0.54 over 200 episodes. `eval.select=best` keeps the networks of the best periodic
+      evaluation, played on validation episodes (other seeds than the test's): chosen against
+      the scripted bot alone (24 episodes), a seed's chosen networks lose a quarter of their
+      games to the random bot (seed 2: 0.74); chosen against both bots, each in half of 32
+      episodes (`eval.opponent=scripted+random`: the preset), every seed wins at least 0.99
+      against the random bot and 0.82 against the scripted bot over 200 test episodes (the
+      50-episode columns: 1.00 and 0.78-0.98). The last row's win rate and alive ratio are
+      its final evaluation against both bots, the other rows' against the scripted bot. The
+      first row's 200-episode columns were played by the same last networks of a re-training
+      of each seed (its 50-episode columns reproduced exactly). Win rate is the share of
+      episodes red wins (at the step limit, the side with more living agents wins); alive
+      ratio is red's living agents over blue's at the episode end.
+    algos: [dueling_ddqn]
+    fields: [win_rate, alive_ratio]
+    tags: [vs_random, vs_scripted, vs_random200, vs_scripted200]
+    tag_fields: [win_rate]
+    settings: [env.n_per_team, env.height, env.width, env.view_radius, env.max_steps,
+               train.total_frames]
+
+  - title: "Battle: when the random bot enters the curriculum"
+    folders: [battle_320k, battle_320k_a, battle_320k_b]
+    text: >-
+      Red `dueling_ddqn` teams trained with the earlier battle quick preset: 320,000 frames of
+      a curriculum (`opponent_schedule`: self-play, the scripted bot in half the sub-envs from
+      80,000 frames, the scripted and the random bot in three quarters from 200,000), judged
+      by their last networks and evaluated against `eval.opponent=scripted`, seeds 0-4,
+      evaluated by `python bench/battle_table.py <runs> --opponents random scripted
+      --episodes 50`; the rows differ only in when the random bot enters, the earlier
+      preset's 200,000 in the middle. At 140,000 every seed beats the random bot, but the
+      scripted bot falls to 0.40-0.78 per seed (0.68-0.90 from 200,000), so the preset keeps
+      200,000; at 280,000 both fall. Win
       rate is the share of episodes red wins (at the step limit, the side with more living
       agents wins); alive ratio is red's living agents over blue's at the episode end. The
       seeds that fall short against the random bot play to the step limit (`steps` in
@@ -282,14 +315,14 @@ sections:
     folders: ["battle_320k/B_s[01]", battle_n3, battle_n5]
     against: algo.n_step
     text: >-
-      The quick preset's `dueling_ddqn` (one-step targets; the previous table's middle row,
-      seeds 0 and 1) next to the same preset with 3- and 5-step returns (`algo.n_step`, as
-      the formation learners use), seeds 0 and 1 only: seed 1 is the one the preset leaves
-      waiting for the random bot. Evaluated like the previous table, 50 episodes per opponent.
+      The earlier quick preset's `dueling_ddqn` (one-step targets, judged by its last
+      networks; the previous table's middle row, seeds 0 and 1) next to the same preset with
+      3- and 5-step returns (`algo.n_step`, as the formation learners use), seeds 0 and 1
+      only: seed 1 is the one that preset leaves waiting for the random bot. Evaluated like the previous table, 50 episodes per opponent.
       Both multi-step rows beat the random bot in every episode, seed 1 included, but lose to
       the scripted bot: 0.38 and 0.42 of its episodes won with 3 steps, 0.36 and 0.14 with 5,
-      against the preset's 0.68 and 0.84. Multi-step returns cure the waiting and cost the
-      close fight, so the preset keeps one-step targets; the 5-step sweep was stopped after
+      against one-step targets' 0.68 and 0.84. Multi-step returns cure the waiting and cost
+      the close fight, so the preset keeps one-step targets; the 5-step sweep was stopped after
       these two seeds. The probes' train times are those of four to six jobs sharing the two
       cores.
     algos: [dueling_ddqn]
@@ -302,17 +335,18 @@ sections:
     folders: ["battle_320k/B_s*", battle_mix7, battle_mix1]
     against: opponent_schedule
     text: >-
-      The quick preset's `dueling_ddqn` (the first battle table's middle row) next to the same
-      curriculum whose last phase, from 200,000 frames, has fewer self-play sub-envs than the
-      preset's 2 of 8 (3 scripted, 3 random): `opponent_mix: 0.875`, 4 scripted, 3 random and
+      The earlier quick preset's `dueling_ddqn` (the second battle table's middle row) next to
+      the same curriculum whose last phase, from 200,000 frames, has fewer self-play sub-envs
+      than that preset's 2 of 8 (3 scripted, 3 random), all judged by their last networks: `opponent_mix: 0.875`, 4 scripted, 3 random and
       1 self-play, and `opponent_mix: 1.0`, 4 scripted and 4 random, so the team meets the
-      scripted bot as often as in the phase before. Seeds 0-4, evaluated like the first
+      scripted bot as often as in the phase before. Seeds 0-4, evaluated like the second
       table, 50 episodes per opponent. With either, every seed beats the random bot in every
-      episode (the preset: 0.93 ± 0.16, one seed at 0.64), but one seed falls below 0.6
+      episode (0.75: 0.93 ± 0.16, one seed at 0.64), but one seed falls below 0.6
       against the scripted bot: 0.82, 0.84, 0.96, 0.74, 0.48 per seed with 0.875 (0.77 ±
-      0.18), 0.80, 0.56, 0.78, 0.74, 0.74 with 1.0 (0.72 ± 0.10), the preset 0.68-0.90 (0.80 ±
-      0.10). None meets 0.95 against random and 0.6 against scripted on every seed; the preset
-      is unchanged. The probes' train times are those of three to five jobs sharing the two
+      0.18), 0.80, 0.56, 0.78, 0.74, 0.74 with 1.0 (0.72 ± 0.10), 0.75 0.68-0.90 (0.80 ±
+      0.10). None meets 0.95 against random and 0.6 against scripted on every seed by its
+      last networks; the 0.875 curriculum does with the networks of its best validation
+      (first battle table), today's preset. The probes' train times are those of three to five jobs sharing the two
       cores.
     algos: [dueling_ddqn]
     fields: [win_rate, alive_ratio]

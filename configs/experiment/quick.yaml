@@ -52,9 +52,14 @@ sections:
     values:
       algo:
         n_step: 5
-  # 12 against 12; self-play, then the scripted bot in half the sub-envs, then both bots in
-  # three quarters. At 160k frames (random from 140k) seeds won 0.16-0.88 against the scripted
-  # bot; at 320k with the random bot from 200k, 0.68-0.90 (results/battle_320k).
+  # 12 against 12; self-play, then the scripted bot in half the sub-envs, then 4 scripted, 3
+  # random and 1 self-play sub-envs of 8. At 160k frames (random from 140k) seeds won 0.16-0.88
+  # against the scripted bot; at 320k with the random bot from 200k, 0.68-0.90 (with 0.75 of
+  # the sub-envs to the bots; one seed 0.64 against random: results/battle_320k). The win rate
+  # swings between evaluations late in training (a seed: 1.00 -> 0.38 within 32k frames), so
+  # the run keeps the networks of its best evaluation against both bots on validation
+  # episodes: every seed >= 0.99 against random and >= 0.82 against scripted in 200 test
+  # episodes (results/battle_select; the last networks: 0.48-0.96, results/battle_mix7).
   - when: {env: battle}
     values:
       env:
@@ -70,9 +75,11 @@ sections:
           opponent: self+scripted
         - from_frames: 200000
           opponent: self+scripted+random
-          opponent_mix: 0.75
+          opponent_mix: 0.875
       eval:
-        opponent: scripted
+        opponent: scripted+random
+        episodes: 32
+        select: best
   # The DQN family at CPU scale: a small memory, frequent targets, epsilon over half the budget.
   - when: {family: dqn}
     values:

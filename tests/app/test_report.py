@@ -98,6 +98,17 @@ def test_a_key_missing_from_older_runs_does_not_split_a_setting(tmp_path: Path) 
     }
 
 
+def test_a_run_key_missing_from_older_runs_reads_as_its_default(tmp_path: Path) -> None:
+    _fake_sweep(tmp_path, {("mapf_dqn", 2): [0.5, 0.7]})
+    config = tmp_path / "1" / "config.yaml"  # run 0 predates eval.select (it judged the last)
+    config.write_text(config.read_text() + "eval:\n  select: best\n")
+    rows = {row["setting"]: row["seeds"] for row in report(tmp_path).rows}
+    assert rows == {
+        "formation / mapf_dqn (eval.select=best)": 1,
+        "formation / mapf_dqn (eval.select=last)": 1,
+    }
+
+
 def test_report_on_one_real_run(formation_run: Path) -> None:
     result = report(formation_run)
     assert len(result.rows) == 1 and result.rows[0]["seeds"] == 1

@@ -1,0 +1,10 @@
+- env=battle
+- algo=dueling_ddqn
+- experiment=quick
+- opponent_schedule=[{from_frames:80000,opponent:self+scripted},{from_frames:200000,opponent:self+scripted+random,opponent_mix:0.875}]
+- eval.select=best
+- eval.episodes=32
+- eval.opponent=scripted+random
+- seed=2
+- threads=1
+- train.progress=false
