@@ -144,6 +144,27 @@ sections:
     settings: [env.height, env.width, env.n_landmarks, env.view_radius, env.max_steps,
                env.team_reward, env.approach_reward, train.total_frames, eval.seed_offset]
 
+  - title: "Pattern formation: equal tuning under today's preset, no assist (unfinished)"
+    folders: [tune_preset]
+    text: >-
+      The previous table's search again, with the formation quick preset as it is today
+      (5-step returns and the idle cost for every learner, which entered the preset after
+      that search, chosen on MAPF-DQN's validation runs alone): `python bench/tune.py --algos
+      <algo> --out <dir> --set env=formation experiment=quick assist=none threads=1`, the
+      same 2 x 2 candidates, seeds and validation episodes. Only `centralized` has all four
+      candidates on three seeds: its candidates lie within 0.02 of each other (0.72-0.74),
+      the preset's (rate 5e-4, target every 200 steps) 0.741 against the best mean's 0.742
+      (rate 1e-4). `maddpg` (the slower actor's two candidates, and one seed of the third)
+      and `mapf_dqn` (the slower rate's two) are part-way; `ddqn` has not started. The
+      presets keep the earlier search's values until every learner has its four candidates;
+      a stopped search goes on from these runs (`--out` a copy of `results/tune_preset`:
+      finished runs are read from their `summary.json`).
+    algos: [mapf_dqn, ddqn, centralized, maddpg]
+    fields: [coverage]
+    settings: [env.height, env.width, env.n_landmarks, env.view_radius, env.max_steps,
+               env.team_reward, env.approach_reward, env.idle_reward, algo.n_step,
+               train.total_frames, eval.seed_offset]
+
   - title: "Pattern formation: MAPF-DQN's searching agents, validation probes, no assist"
     folders: ["tune_none/mapf_dqn/lr=0.0001,target_update_interval=200_s*", probe_none]
     text: >-
