@@ -30,15 +30,16 @@ import yaml
 
 from phalanx.checkpoint import CHECKPOINT
 from phalanx.cli import stop
-from phalanx.config import compose
+from phalanx.config import EvalConfig, compose
 from phalanx.report import mean_std
 from phalanx.train import resume, train
 
 #: the tuning spaces, one per learner: key -> candidate values.
 SPACES = Path(__file__).with_name("tuning.yaml")
-#: evaluation seeds of the validation episodes: ``seed + VALIDATION_OFFSET`` (the training-time
-#: evaluations use ``seed + 10000``; no test shape is ever played).
-VALIDATION_OFFSET = 20000
+#: evaluation seeds of the validation episodes: ``seed + VALIDATION_OFFSET``, the same ones as
+#: ``eval.select=best`` chooses on (the training-time evaluations use ``seed + 10000``; no test
+#: shape is ever played).
+VALIDATION_OFFSET = EvalConfig.validation_seed_offset
 
 
 def candidates(space: dict[str, list]) -> list[dict[str, object]]:

@@ -23,16 +23,11 @@ import numpy as np
 import torch
 from torchrl.envs import EnvBase
 
-from phalanx.algorithms.base import REPLAY_STATE_KEY, unwrapped
+from phalanx.algorithms.base import unwrapped
 
 CHECKPOINT = "checkpoint.pt"
 #: the trained groups' states (no replay) at the best periodic evaluation (``eval.select=best``)
 BEST = "best.pt"
-
-
-def without_replay(state: dict[str, Any]) -> dict[str, Any]:
-    """A learner's state dict without its replay memory (``train.final_replay=false``)."""
-    return {key: value for key, value in state.items() if key != REPLAY_STATE_KEY}
 
 
 def rng_state(envs: dict[str, EnvBase]) -> dict[str, Any]:

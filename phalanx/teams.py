@@ -173,8 +173,9 @@ class MixedOpponent:
     def clear_memory(self) -> None:
         self.learner.clear_memory()
 
-    def state_dict(self) -> dict[str, Any]:
-        return {**self.learner.state_dict(), "mix_bots": [bot.state_dict() for bot in self.bots]}
+    def state_dict(self, replay: bool = True) -> dict[str, Any]:
+        bots = [bot.state_dict() for bot in self.bots]
+        return {**self.learner.state_dict(replay), "mix_bots": bots}
 
     def load_state_dict(self, state_dict: dict[str, Any]) -> None:
         state = {k: v for k, v in state_dict.items() if k not in MIX_STATE_KEYS}
@@ -221,7 +222,7 @@ def _opponent(opponent: str, *, env: EnvBase, group: str, device, seed: int):
     if opponent in MIXED_OPPONENTS:
         raise ValueError(
             f"opponent {opponent!r} is a training opponent; evaluate against 'self', "
-            "'random', 'scripted' or a run directory."
+            "'random', 'scripted', 'scripted+random' or a run directory."
         )
     if opponent in BOT_MIXES:
         bots = [
@@ -308,7 +309,7 @@ class BotMix(FixedPolicyLearner):
         module = MaskedPolicy(group=group, learned=second, bots=[first], fraction=0.5)
         super().__init__(group=group, module=module)
 
-    def state_dict(self) -> dict[str, Any]:
+    def state_dict(self, replay: bool = True) -> dict[str, Any]:
         return {"mix_bots": [bot.state_dict() for bot in self.bots]}
 
     def load_state_dict(self, state_dict: dict[str, Any]) -> None:

@@ -61,7 +61,6 @@ from phalanx.checkpoint import (
     rng_state,
     save_checkpoint,
     set_rng_state,
-    without_replay,
 )
 from phalanx.collectors import make_collector
 from phalanx.config import (
@@ -646,9 +645,13 @@ def keep_best(run: Run, scores: dict[str, Any]) -> None:
     value = float(scores[f"eval/{metric}"])
     if run.selected is not None and value < run.selected["value"]:
         return
-    run.selected = {"metric": metric, "value": value, "iteration": run.iteration}
-    run.selected["frames"] = run.frames
-    states = {group: without_replay(run.learners[group].state_dict()) for group in run.trained}
+    run.selected = {
+        "metric": metric,
+        "value": value,
+        "iteration": run.iteration,
+        "frames": run.frames,
+    }
+    states = {group: run.learners[group].state_dict(replay=False) for group in run.trained}
     save_checkpoint(run.run_dir / BEST, {"learners": states, **run.selected})
 
 
@@ -667,9 +670,7 @@ def checkpoint(run: Run, *, replay: bool = True) -> Path:
     """Write ``checkpoint.pt`` (see :mod:`phalanx.checkpoint`); ``replay=False`` leaves the
     replay memories out (``train.final_replay``)."""
     saved = to_saved(run.cfg, env_name=run.env_name, algo_name=run.algo_name)
-    learners = {group: learner.state_dict() for group, learner in run.learners.items()}
-    if not replay:
-        learners = {group: without_replay(state) for group, state in learners.items()}
+    learners = {group: learner.state_dict(replay) for group, learner in run.learners.items()}
     payload = {
         "config": OmegaConf.to_container(saved),
         "learners": learners,

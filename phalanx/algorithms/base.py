@@ -196,8 +196,9 @@ class GroupLearner(abc.ABC):
         """Empty the replay memory (Algorithm 1, line 35: at each episode end, as an option)."""
 
     @abc.abstractmethod
-    def state_dict(self) -> dict[str, Any]:
-        """Everything needed to resume exactly."""
+    def state_dict(self, replay: bool = True) -> dict[str, Any]:
+        """Everything needed to resume exactly; ``replay=False`` leaves the replay memory
+        (``REPLAY_STATE_KEY``) out without copying it."""
 
     @abc.abstractmethod
     def load_state_dict(self, state_dict: dict[str, Any]) -> None:
@@ -225,7 +226,7 @@ class FixedPolicyLearner(GroupLearner):
     def clear_memory(self) -> None:
         return None
 
-    def state_dict(self) -> dict[str, Any]:
+    def state_dict(self, replay: bool = True) -> dict[str, Any]:
         """The bot's random generators (the bots keep one per device in ``_generators``)."""
         generators = getattr(self.module, "_generators", {})
         return {"generators": {str(device): g.get_state() for device, g in generators.items()}}
@@ -373,15 +374,16 @@ class Algorithm(GroupLearner):
             index = sample.get("index").reshape(-1).cpu()
             self.buffer.update_priority(index, td_error.detach().reshape(-1).cpu())
 
-    def state_dict(self) -> dict[str, Any]:
+    def state_dict(self, replay: bool = True) -> dict[str, Any]:
         state = {
             "loss": self.loss.state_dict(),
             "optimizer": self.optimizer.state_dict(),
-            REPLAY_STATE_KEY: filled_part(self.buffer.state_dict()),
             "n_updates": self.n_updates,
             "epsilon": self.explore_actor[-1].eps.clone(),
             "generator": self.generator.get_state(),
         }
+        if replay:
+            state[REPLAY_STATE_KEY] = filled_part(self.buffer.state_dict())
         if self.target_updater is not None:
             state["target_updater"] = self.target_updater.state_dict()
         return state

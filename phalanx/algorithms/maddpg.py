@@ -247,8 +247,8 @@ class MADDPGLearner(Algorithm):
             "train/actor_updates": float(self.n_actor_updates),
         }
 
-    def state_dict(self) -> dict[str, Any]:
-        return {**super().state_dict(), "n_actor_updates": self.n_actor_updates}
+    def state_dict(self, replay: bool = True) -> dict[str, Any]:
+        return {**super().state_dict(replay), "n_actor_updates": self.n_actor_updates}
 
     def load_state_dict(self, state_dict: dict[str, Any]) -> None:
         super().load_state_dict(state_dict)
