@@ -7,6 +7,7 @@ within 0.1 of the greedy bot's, on the same evaluation episodes.
 
     python bench/sanity.py                          # every learner, seeds 0-2
     python bench/sanity.py --algos maddpg --seeds 0 --set algo.critic_warmup=200
+    python bench/sanity.py --out runs/sanity           # keep the runs (metrics.csv, curves.png)
 """
 
 from __future__ import annotations
@@ -56,12 +57,14 @@ def main() -> None:
     parser.add_argument("--algos", nargs="+", default=list(LEARNERS), choices=sorted(ALGOS))
     parser.add_argument("--seeds", nargs="+", type=int, default=[0, 1, 2])
     parser.add_argument("--set", nargs="*", default=[], metavar="KEY=VALUE")
+    parser.add_argument("--out", type=Path, default=None, help="keep the runs here")
     args = parser.parse_args()
     torch.set_num_threads(1)
     results = {}
-    with tempfile.TemporaryDirectory() as root:
+    with tempfile.TemporaryDirectory() as scratch:
+        root = args.out or Path(scratch)
         for algo in [*YARDSTICKS, *args.algos]:
-            runs = [coverage(algo, seed, args.set, Path(root)) for seed in args.seeds]
+            runs = [coverage(algo, seed, args.set, root) for seed in args.seeds]
             results[algo] = {
                 "coverage": summarize([value for value, _ in runs]),
                 "runs": [round(value, 3) for value, _ in runs],

@@ -102,15 +102,16 @@ sections:
         buffer:
           capacity: 20000
           batch_size: 64
-  # Selected by bench/tune.py on validation patterns, no assist (results/tune_none): each agent's
-  # view encoded by the per-agent nets' MLP and pooled (5x faster than the CNN encoder, 1.9 s
-  # against 9.3 s per iteration), lr 5e-4 with a target every 200 steps (0.69 +- 0.02, next 0.67).
+  # Each agent's view encoded by the per-agent nets' MLP and pooled (5x faster than the CNN
+  # encoder, 1.9 s against 9.3 s per iteration; results/tune_none). lr 1e-4 with a target every
+  # 200 steps: bench/tune.py's pick on validation patterns under this preset (results/tune_preset,
+  # 0.742 +- 0.039; the four candidates within 0.02, the earlier 5e-4 0.741).
   - when: {env: formation, algo: centralized}
     values:
       algo:
         network: pooled
         trunk: mlp
-        lr: 0.0005
+        lr: 0.0001
         target_update_interval: 200
   # Per-agent nets cost n times a shared one per step: many small minibatches instead.
   - when: {algo: mapf_dqn}
@@ -118,7 +119,8 @@ sections:
       algo:
         lr: 0.0001
         updates_per_batch: 32
-        # bench/tune.py's pick on validation patterns (0.72 +- 0.02; the four candidates within 0.02)
+        # bench/tune.py's pick on validation patterns under this preset (results/tune_preset:
+        # 0.764 +- 0.008; the four candidates within 0.01)
         target_update_interval: 200
         buffer:
           batch_size: 32
@@ -153,7 +155,8 @@ sections:
         critic_trunk: mlp
         # the critic alone first, so the actors do not follow an untrained critic
         critic_warmup: 500
-        # bench/tune.py's pick on validation patterns (0.64; the next 0.57)
+        # bench/tune.py's pick on validation patterns under this preset (results/tune_preset:
+        # 0.710 +- 0.046; the next 0.683, the same actor rate with tau 0.005)
         actor_lr: 0.001
         tau: 0.02
         buffer:

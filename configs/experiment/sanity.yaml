@@ -23,9 +23,14 @@ collector:
   num_envs: 8
   frames_per_batch: null
 train:
-  total_frames: 24000
+  # 48,000 frames: at 24,000 every learner passed but ctdt's decentralized test phase (0.75,
+  # its joint network's curves still rising at the end); at 48,000 it covers 0.88
+  total_frames: 48000
   checkpoint_every: 50
 eval:
+  # the networks of the best periodic evaluation on validation episodes: at 48,000 frames the
+  # last networks of the DQN family, mapf_dqn and maddpg had fallen from their peaks
+  select: best
   every: 25
   episodes: 32
   final_episodes: 64

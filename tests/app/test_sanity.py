@@ -23,6 +23,8 @@ SMOKE = [
     "env.max_steps=12",
     "train.total_frames=6048",
     "eval.every=1000",
+    # the last networks: the smoke fails when learning breaks, not chosen among evaluations
+    "eval.select=last",
     "eval.final_episodes=32",
     "train.progress=false",
     "threads=1",
