@@ -823,7 +823,13 @@ def load_manifest(root: str | Path) -> dict[str, Any]:
     path = Path(root) / MANIFEST
     if not path.is_file():
         raise ValueError(f"no manifest {str(path)!r}: it lists the sections of the page.")
-    manifest = yaml.safe_load(path.read_text()) or {}
+    try:
+        manifest = yaml.safe_load(path.read_text()) or {}
+    except yaml.YAMLError as error:
+        # where the broken construct began, else where the parser gave up
+        mark = getattr(error, "context_mark", None) or getattr(error, "problem_mark", None)
+        where = f" at line {mark.line + 1}" if mark is not None else ""
+        raise ValueError(f"manifest {str(path)!r} is not valid YAML{where}.") from None
     sections = manifest.get("sections") if isinstance(manifest, dict) else None
     if not isinstance(sections, list) or not sections:
         raise ValueError(f"manifest {str(path)!r} needs a non-empty list 'sections'.")

@@ -15,7 +15,7 @@ intro: >-
   trains.
 sections:
   - title: "Pattern formation: MAPF-DQN against the baselines, two tracks"
-    folders: [fair_none, fair_search]
+    folders: ["fair_none/learners/[0-2]", "fair_none/learners/[6-9]", "fair_none/learners/1[01]", fair_none/bots, fair_none_central, fair_search]
     tracks: assist
     text: >-
       The chapter-5 comparison under one protocol (docs/comparisons.md): every method trained
@@ -36,7 +36,11 @@ sections:
       over each agent's own view encoded and pooled over the team; `maddpg` has one shared
       Gumbel-softmax actor and a critic pooled over the agents' views, trained alone for its
       first 500 steps. The rates and target paces of every learner are the ones the equal
-      search on validation episodes selected (the tuning section); every learner bootstraps
+      search on validation episodes selected (the tuning sections): on the headline track
+      `centralized` has the rate 1e-4 of the search under today's preset
+      (`results/fair_none_central`), on the `search` track the rate 5e-4 of the first search,
+      and `ddqn` on both tracks the first search's values (the second search picked a target
+      every 1,000 steps; those runs are not made yet); every learner bootstraps
       after five steps of reward (`algo.n_step=5`) and every method's searching agents pay
       0.1 for a step that ends where it began (`env.idle_reward=-0.1`; the validation probes
       section). Coverage is the fraction of the landmarks taken by an agent at the episode
@@ -58,7 +62,9 @@ sections:
       played at its end, where the first section's columns replay the same final weights on
       the same evaluation seeds with 16 (`phalanx evaluate <run> env.height=40 env.width=40
       env.shape=<shape> env.n_agents=null env.n_landmarks=null env.max_steps=200 episodes=16
-      tag=<shape>16`; the quick preset now plays 16 at the end of training). A learner's
+      tag=<shape>16`; the quick preset now plays 16 at the end of training). Its `centralized`
+      rows are the runs with the rate 5e-4 of the first search, which the first table's
+      runs at 1e-4 replaced. A learner's
       2-episode coverage of a shape differs from its 16-episode one by 0.02 on average and up
       to 0.11 on the headline track (0.01 and 0.03 with the `search` assist), enough to
       reorder methods a few points apart: with 2 `mapf_dqn` seemed above the greedy bot on the
@@ -83,7 +89,7 @@ sections:
                env.idle_reward, algo.n_step, train.total_frames]
 
   - title: "Pattern formation: what the agents do while they see no landmark, no assist"
-    folders: [fair_none]
+    folders: ["fair_none/learners/[0-2]", "fair_none/learners/[6-9]", "fair_none/learners/1[01]", fair_none/bots, fair_none_central]
     text: >-
       The first table's headline runs, replayed on their final evaluation's 32 episodes
       (`phalanx evaluate <run> episodes=32 tag=behaviour`, the same coverage): of the steps
@@ -93,8 +99,8 @@ sections:
       share that failed (`blocked_moves`: a wall, an agent, a lost contest). Agents are blind
       in most of their searching steps. The greedy bot walks straight on and turns when
       blocked. With the idle term of the quick preset the learners seldom stay put
-      (`mapf_dqn` in an eighth of its blind steps, the others almost never) and 4-11% of
-      their moves fail, but they repeat their last move in 42-60% of their blind steps
+      (`mapf_dqn` in an eighth of its blind steps, the others in a twentieth or less) and
+      3-9% of their moves fail, but they repeat their last move in 36-60% of their blind steps
       against the bot's 86%: they search less straight than the bot. The same learners with
       the one-step preset and no idle term (`results/onestep_none`) stayed put in up to 28%
       of their blind steps and 16-26% of their moves failed.
@@ -144,21 +150,25 @@ sections:
     settings: [env.height, env.width, env.n_landmarks, env.view_radius, env.max_steps,
                env.team_reward, env.approach_reward, train.total_frames, eval.seed_offset]
 
-  - title: "Pattern formation: equal tuning under today's preset, no assist (unfinished)"
+  - title: "Pattern formation: equal tuning under today's preset, no assist"
     folders: [tune_preset]
     text: >-
       The previous table's search again, with the formation quick preset as it is today
       (5-step returns and the idle cost for every learner, which entered the preset after
       that search, chosen on MAPF-DQN's validation runs alone): `python bench/tune.py --algos
       <algo> --out <dir> --set env=formation experiment=quick assist=none threads=1`, the
-      same 2 x 2 candidates, seeds and validation episodes. Only `centralized` has all four
-      candidates on three seeds: its candidates lie within 0.02 of each other (0.72-0.74),
-      the preset's (rate 5e-4, target every 200 steps) 0.741 against the best mean's 0.742
-      (rate 1e-4). `maddpg` (the slower actor's two candidates, and one seed of the third)
-      and `mapf_dqn` (the slower rate's two) are part-way; `ddqn` has not started. The
-      presets keep the earlier search's values until every learner has its four candidates;
-      a stopped search goes on from these runs (`--out` a copy of `results/tune_preset`:
-      finished runs are read from their `summary.json`).
+      same 2 x 2 candidates, seeds and validation episodes (its output per learner in
+      `results/tune_preset/bench_tune_<algo>.json`). `mapf_dqn` keeps its values (rate 1e-4,
+      target every 200 steps, 0.764 ± 0.008; the four candidates within 0.01) and `maddpg`
+      its own (actors' rate 1e-3, soft target 0.02, 0.710 ± 0.046; the next 0.683).
+      `centralized` moves to the rate 1e-4 (0.742 ± 0.039 against the earlier 5e-4's 0.741:
+      its four candidates lie within 0.02), which the quick preset now holds; the first
+      table's `centralized` rows are runs with it. `ddqn` picks a target every 1,000 steps at
+      its rate of 5e-4 (0.799 ± 0.042 against the preset's 0.759 ± 0.023, the widest gap of
+      the four searches, most of it from one seed: 0.794 / 0.759 / 0.843 against 0.784 /
+      0.755 / 0.739); the preset keeps a target every 200 steps until the headline's `ddqn`
+      runs are made with the new value. The train times depend on how many runs shared the
+      two cores (two to six).
     algos: [mapf_dqn, ddqn, centralized, maddpg]
     fields: [coverage]
     settings: [env.height, env.width, env.n_landmarks, env.view_radius, env.max_steps,
@@ -430,7 +440,8 @@ sections:
       term): the learned policies alone (`assist=none`) and the bots at each view radius
       `env.view_radius` (views of `2k+1` cells a side), trained on random patterns of 30
       landmarks at 24x24 and evaluated on unseen ones; the radius-3 runs are the first
-      section's. At radius 1 (3x3 views) `maddpg` and `centralized`
+      section's (`centralized` at every radius with the rate 5e-4 of the first search, its
+      radius-3 runs the ones the first table replaced by the rate 1e-4). At radius 1 (3x3 views) `maddpg` and `centralized`
       cover more than `mapf_dqn`, the thesis's order at that radius, and they stay ahead at
       radius 2; from radius 3 `mapf_dqn` and `centralized` are level and `maddpg` behind,
       and at radius 4 `centralized` leads (the thesis has `mapf_dqn` and the centralized
@@ -468,7 +479,8 @@ sections:
       idle term, no assist): the landmarks of each random pattern (30 at 24x24) are split
       between `env.n_teams` teams by position, one agent per landmark; each team learns its
       own policy (its own networks and memory), and an agent also sees the other teams'
-      agents and free landmarks. One team is the first section's runs. With one team the
+      agents and free landmarks. One team is the first section's runs (`centralized` at
+      every team count with the rate 5e-4 of the first search). With one team the
       greedy bot (which goes for the nearest free landmark of its own team) covers the most;
       from 2 teams on the learners cover more than it, `centralized` the most at 2, 3 and 4
       teams (0.66 against `mapf_dqn`'s 0.64 at 4), `mapf_dqn` and `centralized` level at 5

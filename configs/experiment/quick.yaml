@@ -134,6 +134,8 @@ sections:
         lr: 0.0005
         gamma: 0.9
         updates_per_batch: 240
+        # under this preset the search picks a target every 1,000 steps (results/tune_preset,
+        # 0.799 +- 0.042 against 0.759 +- 0.023); 200 until the headline runs are made with it
         target_update_interval: 200
         buffer:
           kind: prioritized

@@ -348,6 +348,9 @@ def test_markdown_page_errors_are_one_sentence(tmp_path: Path, capsys) -> None:
     manifest.write_text("sections:\n  - title: x\n    folders: sweep\n    colour: red\n")
     with pytest.raises(ValueError, match="unknown keys \\['colour'\\]"):
         results_page(tmp_path / "results")
+    manifest.write_text("sections:\n  - title: x\n    folders: [[sweep]\n")
+    with pytest.raises(ValueError, match="is not valid YAML at line 3"):
+        results_page(tmp_path / "results")
 
 
 def test_methods_run_with_unequal_settings_are_flagged():

@@ -1,0 +1,12 @@
+- algo=maddpg
+- seed=0
+- train.progress=false
+- eval.zero_shot=[]
+- eval.gif=false
+- eval.seed_offset=20000
+- env=formation
+- experiment=quick
+- assist=none
+- threads=1
+- algo.actor_lr=0.001
+- algo.tau=0.02

@@ -1,0 +1,12 @@
+- algo=mapf_dqn
+- seed=0
+- train.progress=false
+- eval.zero_shot=[]
+- eval.gif=false
+- eval.seed_offset=20000
+- env=formation
+- experiment=quick
+- assist=none
+- threads=1
+- algo.lr=0.0005
+- algo.target_update_interval=1000
