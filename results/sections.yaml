@@ -119,7 +119,7 @@ sections:
       other) and with the quick preset's pooled input (each agent's own view encoded, then
       pooled over the team). The joint rows ran with the network's defaults before the search
       (the note under the commands lists what the same command gives today). The first
-      table's pooled runs with today's preset cover 0.76 ± 0.04 of unseen training-size
+      table's pooled runs with today's preset (rate 1e-4) cover 0.74 ± 0.04 of unseen training-size
       patterns.
     fields: [coverage]
     tags: [x, o, house, dolphin, mandala, x150]
