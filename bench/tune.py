@@ -31,7 +31,7 @@ import yaml
 from phalanx.checkpoint import CHECKPOINT
 from phalanx.cli import stop
 from phalanx.config import EvalConfig, compose
-from phalanx.report import mean_std
+from phalanx.report import mean_std, read_yaml
 from phalanx.train import resume, train
 
 #: the tuning spaces, one per learner: key -> candidate values.
@@ -40,6 +40,17 @@ SPACES = Path(__file__).with_name("tuning.yaml")
 #: ``eval.select=best`` chooses on (the training-time evaluations use ``seed + 10000``; no test
 #: shape is ever played).
 VALIDATION_OFFSET = EvalConfig.validation_seed_offset
+
+
+def read_spaces(path: Path) -> dict[str, dict[str, list]]:
+    """The ``spaces`` mapping of a tuning file: learner -> key -> candidate values."""
+    document = read_yaml(path, "tuning file")
+    spaces = document.get("spaces") if isinstance(document, dict) else None
+    if not isinstance(spaces, dict) or not all(isinstance(s, dict) for s in spaces.values()):
+        raise ValueError(
+            f"tuning file {str(path)!r} needs a mapping 'spaces': learner -> key -> candidates."
+        )
+    return spaces
 
 
 def candidates(space: dict[str, list]) -> list[dict[str, object]]:
@@ -124,10 +135,9 @@ def main() -> int:
     parser.add_argument("--out", type=Path, default=None, help="keep the runs here")
     args = parser.parse_args()
     torch.set_num_threads(1)
-    spaces = yaml.safe_load(args.spaces.read_text())["spaces"]
     root = args.out or Path(tempfile.mkdtemp(prefix="phalanx-tune-"))
     try:
-        results = tune(args.algos, args.seeds, args.set, root, spaces)
+        results = tune(args.algos, args.seeds, args.set, root, read_spaces(args.spaces))
     except ValueError as error:
         stop("tune.py", str(error))
     print(json.dumps({"seeds": args.seeds, "set": args.set, "runs": str(root), **results}))

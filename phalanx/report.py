@@ -817,19 +817,28 @@ def _algo_order(algos: list[str] | None):
     return order
 
 
+def read_yaml(path: str | Path, what: str) -> Any:
+    """The YAML file ``path``, parsed; an unreadable or invalid file is a ``ValueError`` of one
+    sentence that names ``what`` the file is, its path and the line where the parser failed."""
+    path = Path(path)
+    try:
+        return yaml.safe_load(path.read_text())
+    except OSError as error:
+        raise ValueError(f"{what} {str(path)!r} cannot be read ({error.strerror}).") from None
+    except yaml.YAMLError as error:
+        # where the broken construct began, else where the parser gave up
+        mark = getattr(error, "context_mark", None) or getattr(error, "problem_mark", None)
+        where = f" at line {mark.line + 1}" if mark is not None else ""
+        raise ValueError(f"{what} {str(path)!r} is not valid YAML{where}.") from None
+
+
 def load_manifest(root: str | Path) -> dict[str, Any]:
     """``<root>/sections.yaml``, checked: a ``sections`` list of mappings, each with a
     ``title`` and its ``folders`` (a folder or glob pattern relative to ``root``, or a list)."""
     path = Path(root) / MANIFEST
     if not path.is_file():
         raise ValueError(f"no manifest {str(path)!r}: it lists the sections of the page.")
-    try:
-        manifest = yaml.safe_load(path.read_text()) or {}
-    except yaml.YAMLError as error:
-        # where the broken construct began, else where the parser gave up
-        mark = getattr(error, "context_mark", None) or getattr(error, "problem_mark", None)
-        where = f" at line {mark.line + 1}" if mark is not None else ""
-        raise ValueError(f"manifest {str(path)!r} is not valid YAML{where}.") from None
+    manifest = read_yaml(path, "manifest") or {}
     sections = manifest.get("sections") if isinstance(manifest, dict) else None
     if not isinstance(sections, list) or not sections:
         raise ValueError(f"manifest {str(path)!r} needs a non-empty list 'sections'.")

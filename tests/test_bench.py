@@ -80,6 +80,9 @@ def test_figures_pool_several_directories_and_refuse_a_missing_one(tmp_path: Pat
 
 
 def test_bench_scripts_stop_bad_input_in_one_sentence(tmp_path: Path):
+    broken, listed = tmp_path / "broken.yaml", tmp_path / "listed.yaml"
+    broken.write_text("spaces: [dqn\n")
+    listed.write_text("- dqn\n")
     cases = [
         (["vs_benchmarl.py", "--frames", "7"], "vs_benchmarl.py: error: --frames must be"),
         (
@@ -87,6 +90,18 @@ def test_bench_scripts_stop_bad_input_in_one_sentence(tmp_path: Path):
             "vs_benchmarl.py: error: unknown method 'qmix2'",
         ),
         (["tune.py", "--algos", "nosuch", "--out", str(tmp_path)], "tune.py: error: no tuning"),
+        (
+            ["tune.py", "--algos", "dqn", "--spaces", str(broken)],
+            f"tune.py: error: tuning file {str(broken)!r} is not valid YAML at line 1",
+        ),
+        (
+            ["tune.py", "--algos", "dqn", "--spaces", str(listed)],
+            f"tune.py: error: tuning file {str(listed)!r} needs a mapping 'spaces'",
+        ),
+        (
+            ["tune.py", "--algos", "dqn", "--spaces", str(tmp_path / "absent.yaml")],
+            "tune.py: error: tuning file",
+        ),
     ]
     for argv, start in cases:
         done = subprocess.run(
