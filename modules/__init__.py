@@ -10,6 +10,7 @@ from phalanx.modules.maddpg import (
     CentralCritic,
     GumbelSoftmaxActor,
     PooledCritic,
+    PooledHeadsCritic,
     make_gumbel_policy,
     straight_through_gumbel,
 )
@@ -26,6 +27,7 @@ __all__ = [
     "HeadFineTuner",
     "MultiAgentQNet",
     "PooledCritic",
+    "PooledHeadsCritic",
     "PooledTeamQNet",
     "QNet",
     "RandomGroupPolicy",

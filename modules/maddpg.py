@@ -24,7 +24,7 @@ from collections.abc import Sequence
 import torch
 from phalanx.modules.actor import agent_action_spec
 from phalanx.modules.centralized import PooledTeamQNet
-from phalanx.modules.qnet import MultiAgentQNet, as_planes
+from phalanx.modules.qnet import MultiAgentQNet, QNet, as_planes
 from phalanx.modules.recurrent import (
     STATE_KEY,
     StatefulMultiAgentQNet,
@@ -320,6 +320,77 @@ class PooledCritic(_ActionCritic):
             channels=channels,
             device=device,
         )
+
+
+class PooledHeadsCritic(nn.Module):
+    """Every agent's ``Q_i`` with one output per own action: ``(*B, n, C, S, S)``,
+    ``(*B, n, F)``, one-hot ``(*B, n, A)`` -> ``(*B, n, 1)``.
+
+    An encoder reads agent ``i``'s own view and features (not its action), ``e_i``; a second
+    encoder reads each agent's view, features and action, ``g_j``; a head over
+    ``(e_i, mean_{j != i} g_j)`` writes ``A`` values, one per action of agent ``i``, and
+    ``Q_i`` is the entry its one-hot action selects (COMA's critic layout, Foerster et al. 2018).
+    The own action thus picks an output instead of being one input among ``C*S*S + F + A``, so
+    the critic cannot rank actions by noise while it values the state well (with
+    :class:`PooledCritic` on the sanity task, ``Q_i`` of an agent standing on a landmark
+    spread by 0.5 over its five actions, although staying there earns +10 at once). Aligned
+    views, any team size; on a team of one the teammates' mean is zero.
+
+    Args:
+        in_channels, view_size, n_features, n_actions: one agent's view planes, view side,
+            feature length and action count.
+        trunk, hidden_sizes, channels: the encoders' (see :class:`~phalanx.modules.qnet.QNet`).
+        device: where the parameters live.
+    """
+
+    def __init__(
+        self,
+        *,
+        in_channels: int,
+        view_size: int,
+        n_features: int,
+        n_actions: int,
+        trunk: str = "mlp",
+        hidden_sizes: Sequence[int] = (256, 256),
+        channels: Sequence[int] = (32, 32),
+        device: torch.device | str | None = None,
+    ) -> None:
+        super().__init__()
+        self.n_actions = n_actions
+        self.view_shape = (in_channels, view_size, view_size)
+        sizes = dict(in_channels=in_channels, view_size=view_size, n_actions=1, trunk=trunk)
+        body = dict(hidden_sizes=hidden_sizes, channels=channels, device=device)
+        self.own = QNet(**sizes, n_features=n_features, **body)
+        self.mates = QNet(**sizes, n_features=n_features + n_actions, **body)
+        width = hidden_sizes[-1]
+        self.head = nn.Sequential(
+            nn.Linear(2 * width, width, device=device),
+            nn.ReLU(),
+            nn.Linear(width, n_actions, device=device),
+        )
+
+    def action_values(
+        self, observation: torch.Tensor, features: torch.Tensor, action: torch.Tensor
+    ) -> torch.Tensor:
+        """``(*B, n, A)``: agent ``i``'s value of each of its own actions, the teammates
+        acting as ``action`` says (agent ``i``'s own entry of ``action`` is not read)."""
+        if action.shape[:-1] != features.shape[:-1] or action.shape[-1] != self.n_actions:
+            raise ValueError(
+                f"expected one-hot actions (*B, n_agents, {self.n_actions}) beside features "
+                f"{tuple(features.shape)}, got {tuple(action.shape)}."
+            )
+        view = as_planes(observation, features, self.view_shape).to(features.dtype)
+        own = self.own.features_of(view, features)
+        mates = self.mates.features_of(view, torch.cat([features, action.to(features.dtype)], -1))
+        n_agents = mates.shape[-2]
+        others = (mates.sum(-2, keepdim=True) - mates) / max(n_agents - 1, 1)
+        return self.head(torch.cat([own, others], -1))
+
+    def forward(
+        self, observation: torch.Tensor, features: torch.Tensor, action: torch.Tensor
+    ) -> torch.Tensor:
+        values = self.action_values(observation, features, action)
+        return (values * action.to(values.dtype)).sum(-1, keepdim=True)
 
 
 class GumbelSample(TensorDictModuleBase):

@@ -15,7 +15,7 @@ intro: >-
   trains.
 sections:
   - title: "Pattern formation: MAPF-DQN against the baselines, two tracks"
-    folders: ["fair_none/learners/[0-2]", "fair_none/learners/[6-9]", "fair_none/learners/1[01]", fair_none/bots, fair_none_central, fair_search]
+    folders: ["fair_none/learners/[0-2]", "fair_none/learners/[6-8]", fair_none/bots, fair_none_central, fair_none_ddqn, fair_search]
     tracks: assist
     text: >-
       The chapter-5 comparison under one protocol (docs/comparisons.md): every method trained
@@ -30,17 +30,19 @@ sections:
       method, the random policy and the greedy bot included, walks planned paths through its
       own memory of the episode when it sees no free landmark (`assist=search`). `mapf_dqn`
       gives each agent its own network, with one shared replay memory and an averaged target
-      network; `ddqn` is the same learner (discount, prioritized memory, exploration, rate,
-      target, replay ratio) with one network shared by the team, so the two differ in the
-      per-agent networks and the averaged target alone; `centralized` is one network per team
+      network; `ddqn` is the same learner (discount, prioritized memory, exploration, replay
+      ratio) with one network shared by the team, so the two differ in the per-agent networks,
+      the averaged target and the rate and target pace each one's search picked; `centralized`
+      is one network per team
       over each agent's own view encoded and pooled over the team; `maddpg` has one shared
       Gumbel-softmax actor and a critic pooled over the agents' views, trained alone for its
       first 500 steps. The rates and target paces of every learner are the ones the equal
       search on validation episodes selected (the tuning sections): on the headline track
       `centralized` has the rate 1e-4 of the search under today's preset
       (`results/fair_none_central`), on the `search` track the rate 5e-4 of the first search,
-      and `ddqn` on both tracks the first search's values (the second search picked a target
-      every 1,000 steps; those runs are not made yet); every learner bootstraps
+      and `ddqn` on the headline track a target every 1,000 steps, the pick of the search under
+      today's preset (`results/fair_none_ddqn`), on the `search` track the first search's 200;
+      every learner bootstraps
       after five steps of reward (`algo.n_step=5`) and every method's searching agents pay
       0.1 for a step that ends where it began (`env.idle_reward=-0.1`; the validation probes
       section). Coverage is the fraction of the landmarks taken by an agent at the episode
@@ -64,14 +66,19 @@ sections:
       env.shape=<shape> env.n_agents=null env.n_landmarks=null env.max_steps=200 episodes=16
       tag=<shape>16`; the quick preset now plays 16 at the end of training). Its `centralized`
       rows are the runs with the rate 5e-4 of the first search, which the first table's
-      runs at 1e-4 replaced. A learner's
+      runs at 1e-4 replaced, and its `ddqn` rows the runs with a target every 200 steps, which
+      the first table's runs with 1,000 replaced. A learner's
       2-episode coverage of a shape differs from its 16-episode one by 0.02 on average and up
       to 0.11 on the headline track (0.01 and 0.03 with the `search` assist), enough to
       reorder methods a few points apart: with 2 `mapf_dqn` seemed above the greedy bot on the
       X (0.85 against 0.83), with 16 it is below it (0.84 against 0.86). With 16 on the headline track
       `mapf_dqn` covers more than the greedy bot on the house, the dolphin and the mandala and
-      less on the X and the O (0.87 against 0.91); `ddqn`, one network shared by the team, is
-      level with the bot or above it on every shape but the O (0.90 against 0.91).
+      less on the X and the O (0.87 against 0.91); `ddqn`, one network shared by the team,
+      covers more than the bot on the X (0.91 against 0.86), is level with it on the house,
+      the dolphin and the mandala and below it on the O (0.89 against 0.91); with a target
+      every 200 steps it covered 0.87 / 0.90 / 0.69 / 0.74 / 0.51 of the five shapes and 0.59
+      of the 150x150 X, with 1,000 0.91 / 0.89 / 0.68 / 0.74 / 0.51 and 0.56: the search's
+      validation gain (0.80 against 0.76) shows on the X alone.
       `centralized` and `maddpg` cover at least random + 0.2 on the X, the O and the dolphin,
       not on the house (0.62 and 0.61 against 0.65) or the mandala (0.48 and 0.51 against
       0.63, where no method, the bot included, reaches it). Against the episode step
@@ -89,7 +96,7 @@ sections:
                env.idle_reward, algo.n_step, train.total_frames]
 
   - title: "Pattern formation: what the agents do while they see no landmark, no assist"
-    folders: ["fair_none/learners/[0-2]", "fair_none/learners/[6-9]", "fair_none/learners/1[01]", fair_none/bots, fair_none_central]
+    folders: ["fair_none/learners/[0-2]", "fair_none/learners/[6-8]", fair_none/bots, fair_none_central, fair_none_ddqn]
     text: >-
       The first table's headline runs, replayed on their final evaluation's 32 episodes
       (`phalanx evaluate <run> episodes=32 tag=behaviour`, the same coverage): of the steps
@@ -166,8 +173,8 @@ sections:
       table's `centralized` rows are runs with it. `ddqn` picks a target every 1,000 steps at
       its rate of 5e-4 (0.799 ± 0.042 against the preset's 0.759 ± 0.023, the widest gap of
       the four searches, most of it from one seed: 0.794 / 0.759 / 0.843 against 0.784 /
-      0.755 / 0.739); the preset keeps a target every 200 steps until the headline's `ddqn`
-      runs are made with the new value. The train times depend on how many runs shared the
+      0.755 / 0.739), which the quick preset now holds; the first table's `ddqn` rows are runs
+      with it. The train times depend on how many runs shared the
       two cores (two to six).
     algos: [mapf_dqn, ddqn, centralized, maddpg]
     fields: [coverage]

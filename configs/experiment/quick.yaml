@@ -134,9 +134,9 @@ sections:
         lr: 0.0005
         gamma: 0.9
         updates_per_batch: 240
-        # under this preset the search picks a target every 1,000 steps (results/tune_preset,
-        # 0.799 +- 0.042 against 0.759 +- 0.023); 200 until the headline runs are made with it
-        target_update_interval: 200
+        # bench/tune.py's pick under this preset (results/tune_preset: 0.799 +- 0.042 against
+        # 0.759 +- 0.023 for a target every 200 steps)
+        target_update_interval: 1000
         buffer:
           kind: prioritized
           batch_size: 128

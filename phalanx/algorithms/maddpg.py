@@ -63,6 +63,7 @@ from phalanx.modules.maddpg import (
     CentralCritic,
     GumbelSoftmaxActor,
     PooledCritic,
+    PooledHeadsCritic,
     SequenceActor,
     make_gumbel_policy,
     straight_through_gumbel,
@@ -73,7 +74,7 @@ from phalanx.modules.recurrent import STATE_KEY
 
 #: values of ``algo.actor_objective`` and ``algo.critic``.
 ACTOR_OBJECTIVES = ("own", "team")
-CRITICS = ("joint", "pooled")
+CRITICS = ("joint", "pooled", "pooled_heads")
 
 
 class MADDPGLearner(Algorithm):
@@ -349,7 +350,8 @@ class MADDPGConfig(AlgorithmConfig):
     action (:class:`~phalanx.modules.CentralCritic`, the thesis's joint input; built for the
     trained team size); ``pooled``: one encoder per agent's own view, features and action,
     pooled over the team (:class:`~phalanx.modules.maddpg.PooledCritic`: aligned views, any
-    team size)."""
+    team size); ``pooled_heads``: the pooled layout with one output per own action, selected
+    by the action (:class:`~phalanx.modules.maddpg.PooledHeadsCritic`)."""
     critic_trunk: str = "cnn"
     """Critic's trunk: ``cnn`` or ``mlp`` (over the stacked planes, or over each agent's view)."""
     hidden_sizes: list[int] = field(default_factory=lambda: [256, 256])
@@ -450,7 +452,11 @@ class MADDPGConfig(AlgorithmConfig):
                 stateful=self.stateful,
                 device=device,
             )
-            critic_class = CentralCritic if self.critic == "joint" else PooledCritic
+            critic_class = {
+                "joint": CentralCritic,
+                "pooled": PooledCritic,
+                "pooled_heads": PooledHeadsCritic,
+            }[self.critic]
             sizes = (
                 dims
                 if self.critic == "joint"

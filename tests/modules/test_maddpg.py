@@ -249,3 +249,36 @@ def test_sequence_actor_needs_a_stateful_actor_and_its_burn_in_has_no_gradient()
     assert gru and all(p.grad is None or not p.grad.any() for p in gru)
     logits[:, 2].sum().backward()
     assert any(p.grad is not None and p.grad.any() for p in gru)
+
+
+def test_pooled_heads_critic_selects_its_own_actions_value_and_reads_the_teammates():
+    from phalanx.modules.maddpg import PooledHeadsCritic
+
+    torch.manual_seed(0)
+    critic = PooledHeadsCritic(
+        in_channels=3, view_size=3, n_features=4, n_actions=5, hidden_sizes=[8], trunk="mlp"
+    )
+    for n in (1, 2, 6):
+        observation = torch.randint(0, 2, (4, n, 3, 3, 3), dtype=torch.uint8)
+        features = torch.randn(4, n, 4)
+        action = torch.nn.functional.one_hot(torch.randint(0, 5, (4, n)), 5)
+        values = critic.action_values(observation, features, action)
+        assert values.shape == (4, n, 5)
+        value = critic(observation, features, action)
+        assert value.shape == (4, n, 1)
+        chosen = values.gather(-1, action.argmax(-1, keepdim=True))
+        torch.testing.assert_close(value, chosen)
+    # agent 0's own action only selects an entry of its values: they do not move with it
+    other = action.clone()
+    other[:, 0] = torch.roll(action[:, 0], 1, -1)
+    torch.testing.assert_close(
+        critic.action_values(observation, features, other)[:, 0], values[:, 0]
+    )
+    # a teammate's action moves agent 0's values: the critic is centralized
+    changed = action.clone()
+    changed[:, -1] = torch.roll(action[:, -1], 1, -1)
+    assert not torch.allclose(
+        critic.action_values(observation, features, changed)[:, 0], values[:, 0]
+    )
+    with pytest.raises(ValueError, match="one-hot actions"):
+        critic(observation, features, action[..., :4])

@@ -1,0 +1,8 @@
+- env=formation
+- experiment=quick
+- assist=none
+- algo=ddqn
+- seed=1
+- algo.target_update_interval=1000
+- threads=1
+- train.progress=False
