@@ -487,7 +487,9 @@ class FormationEnv(GridEnvBase):
         self._pos[envs] = torch.stack([spawn // self.width, spawn % self.width], dim=-1)
         self._committed[envs] = False
         self._last_action[envs] = 0
-        self._last_reward[envs] = 0.0
+        # out of place: the last step's output carries this tensor as its reward, and a
+        # collector resets a finished sub-env before it stores that output
+        self._last_reward = self._last_reward.index_fill(0, envs, 0.0)
         self._steps[envs] = 0
         self._paint(envs, walls, owner, spawn)
 

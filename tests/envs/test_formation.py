@@ -189,6 +189,22 @@ def test_terminated_when_every_agent_is_committed():
     assert td["coverage"].item() == 0.5
 
 
+def test_the_last_steps_reward_survives_the_reset_that_follows_it():
+    """A collector resets a finished sub-env before it stores the step: the stored reward of
+    the episode's last step (a commit that ends it, a step cut at ``max_steps``) must not be
+    the reset's."""
+    env = make("AL.L\n....", num_envs=2, max_steps=2)
+    td = env.reset()
+    td.set(("team0", "action"), torch.tensor([[RIGHT], [UP]]))
+    _, td = env.step_and_maybe_reset(td)
+    td.set(("team0", "action"), torch.tensor([[STAY], [STAY]]))
+    out, _ = env.step_and_maybe_reset(td)  # sub-env 0 commits and ends, 1 is cut at step 2
+    assert out["next", "done"].squeeze(-1).tolist() == [True, True]
+    expected = torch.tensor([COMMIT_REWARD, STEP_REWARD])
+    torch.testing.assert_close(out["next", "team0", "reward"][:, 0, 0], expected)
+    torch.testing.assert_close(out["next", "team0", "features"][:, 0, 5], expected)
+
+
 def test_truncated_at_max_steps():
     env = make("A..\n..L", max_steps=3)
     td = env.reset()
