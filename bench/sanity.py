@@ -8,6 +8,9 @@ within 0.1 of the greedy bot's, on the same evaluation episodes.
     python bench/sanity.py                          # every learner, seeds 0-2
     python bench/sanity.py --algos maddpg --seeds 0 --set algo.critic_warmup=200
     python bench/sanity.py --out runs/sanity           # keep the runs (metrics.csv, curves.png)
+
+With ``--out``, finished runs are read back from their ``summary.json``: a stopped bench goes
+on where it stopped.
 """
 
 from __future__ import annotations
@@ -22,6 +25,7 @@ from pathlib import Path
 import torch
 
 from phalanx.algorithms import ALGOS
+from phalanx.cli import one_line, stop, usage_errors
 from phalanx.config import compose
 from phalanx.train import train
 
@@ -38,12 +42,22 @@ LEARNERS = (
 YARDSTICKS = ("random", "greedy")
 
 
-def coverage(algo: str, seed: int, extra: list[str], root: Path) -> tuple[float, float]:
-    """Final coverage and training seconds of one ``experiment=sanity`` run."""
+def sanity_config(algo: str, seed: int, extra: list[str]):
+    """The run's config: ``experiment=sanity``, and ``extra`` for the learners (not the bots)."""
     overrides = ["experiment=sanity", f"algo={algo}", f"seed={seed}", "train.progress=false"]
-    cfg = compose([*overrides, *(extra if algo in LEARNERS else [])])
+    return compose([*overrides, *(extra if algo in LEARNERS else [])])
+
+
+def coverage(algo: str, seed: int, extra: list[str], root: Path) -> tuple[float, float]:
+    """Final coverage and training seconds of one ``experiment=sanity`` run; a finished run
+    under ``root`` (its ``summary.json``) is read back, not trained again."""
+    run_dir = root / f"{algo}_s{seed}"
+    if (run_dir / "summary.json").is_file():
+        summary = json.loads((run_dir / "summary.json").read_text())
+        return float(summary["eval"]["coverage"]), float(summary["wall_time_s"])
+    cfg = sanity_config(algo, seed, extra)
     started = time.perf_counter()
-    summary = train(cfg, root / f"{algo}_s{seed}")
+    summary = train(cfg, run_dir)
     return float(summary["eval"]["coverage"]), time.perf_counter() - started
 
 
@@ -61,10 +75,18 @@ def main() -> None:
     args = parser.parse_args()
     torch.set_num_threads(1)
     results = {}
+    try:  # every learner's --set checked before anything trains
+        for algo in args.algos:
+            sanity_config(algo, args.seeds[0], args.set)
+    except usage_errors() as error:
+        stop("sanity.py", one_line(error))
     with tempfile.TemporaryDirectory() as scratch:
         root = args.out or Path(scratch)
         for algo in [*YARDSTICKS, *args.algos]:
-            runs = [coverage(algo, seed, args.set, root) for seed in args.seeds]
+            try:
+                runs = [coverage(algo, seed, args.set, root) for seed in args.seeds]
+            except usage_errors() as error:
+                stop("sanity.py", one_line(error))
             results[algo] = {
                 "coverage": summarize([value for value, _ in runs]),
                 "runs": [round(value, 3) for value, _ in runs],

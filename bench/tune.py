@@ -29,7 +29,7 @@ import torch
 import yaml
 
 from phalanx.checkpoint import CHECKPOINT
-from phalanx.cli import stop
+from phalanx.cli import one_line, stop, usage_errors
 from phalanx.config import EvalConfig, compose
 from phalanx.report import mean_std, read_yaml
 from phalanx.train import resume, train
@@ -138,8 +138,8 @@ def main() -> int:
     root = args.out or Path(tempfile.mkdtemp(prefix="phalanx-tune-"))
     try:
         results = tune(args.algos, args.seeds, args.set, root, read_spaces(args.spaces))
-    except ValueError as error:
-        stop("tune.py", str(error))
+    except usage_errors() as error:
+        stop("tune.py", one_line(error))
     print(json.dumps({"seeds": args.seeds, "set": args.set, "runs": str(root), **results}))
     return 0
 

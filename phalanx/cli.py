@@ -77,7 +77,9 @@ def fault_line(error: OSError) -> str:
     )
 
 
-def _errors() -> tuple[type[BaseException], ...]:
+def usage_errors() -> tuple[type[BaseException], ...]:
+    """The errors that mean bad input (a config key, a value, a missing file or package), each
+    reported by :func:`one_line` and :func:`stop`, never with a traceback."""
     from hydra.errors import HydraException
     from omegaconf.errors import OmegaConfBaseException
 
@@ -208,7 +210,7 @@ def _hydra_train(argv: list[str]) -> None:
             if HydraConfig.get().mode == RunMode.MULTIRUN and cfg.logger.group is None:
                 cfg.logger.group = HydraConfig.get().sweep.dir
             train(cfg, run_dir, sources=sources)
-        except _errors() as error:
+        except usage_errors() as error:
             discard_unstarted(run_dir)
             stop("phalanx train", one_line(error))
         except OSError as error:
@@ -297,7 +299,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         return EXIT_USAGE
     try:
         return COMMANDS[command](rest)
-    except _errors() as error:
+    except usage_errors() as error:
         print(f"phalanx {command}: error: {one_line(error)}", file=sys.stderr)
         return EXIT_USAGE
     except OSError as error:  # a write that failed (a full disk)

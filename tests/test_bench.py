@@ -91,6 +91,10 @@ def test_bench_scripts_stop_bad_input_in_one_sentence(tmp_path: Path):
         ),
         (["tune.py", "--algos", "nosuch", "--out", str(tmp_path)], "tune.py: error: no tuning"),
         (
+            ["sanity.py", "--algos", "dqn", "--set", "algo.nosuch=1", "--out", str(tmp_path)],
+            "sanity.py: error: Could not override 'algo.nosuch'",
+        ),
+        (
             ["tune.py", "--algos", "dqn", "--spaces", str(broken)],
             f"tune.py: error: tuning file {str(broken)!r} is not valid YAML at line 1",
         ),
