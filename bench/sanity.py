@@ -27,6 +27,7 @@ import torch
 from phalanx.algorithms import ALGOS
 from phalanx.cli import one_line, stop, usage_errors
 from phalanx.config import compose
+from phalanx.outputs import record_overrides
 from phalanx.train import train
 
 LEARNERS = (
@@ -42,23 +43,27 @@ LEARNERS = (
 YARDSTICKS = ("random", "greedy")
 
 
-def sanity_config(algo: str, seed: int, extra: list[str]):
-    """The run's config: ``experiment=sanity``, and ``extra`` for the learners (not the bots)."""
+def sanity_overrides(algo: str, seed: int, extra: list[str]) -> list[str]:
+    """The run's overrides: ``experiment=sanity``, and ``extra`` for the learners (not the
+    bots)."""
     overrides = ["experiment=sanity", f"algo={algo}", f"seed={seed}", "train.progress=false"]
-    return compose([*overrides, *(extra if algo in LEARNERS else [])])
+    return [*overrides, *(extra if algo in LEARNERS else [])]
 
 
 def coverage(algo: str, seed: int, extra: list[str], root: Path) -> tuple[float, float]:
     """Final coverage and training seconds of one ``experiment=sanity`` run; a finished run
     under ``root`` (its ``summary.json``) is read back, not trained again."""
     run_dir = root / f"{algo}_s{seed}"
+    overrides = sanity_overrides(algo, seed, extra)
     if (run_dir / "summary.json").is_file():
         summary = json.loads((run_dir / "summary.json").read_text())
-        return float(summary["eval"]["coverage"]), float(summary["wall_time_s"])
-    cfg = sanity_config(algo, seed, extra)
-    started = time.perf_counter()
-    summary = train(cfg, run_dir)
-    return float(summary["eval"]["coverage"]), time.perf_counter() - started
+        seconds = float(summary["wall_time_s"])
+    else:
+        started = time.perf_counter()
+        summary = train(compose(overrides), run_dir)
+        seconds = time.perf_counter() - started
+    record_overrides(run_dir, overrides)
+    return float(summary["eval"]["coverage"]), seconds
 
 
 def summarize(values: list[float]) -> dict[str, float]:
@@ -77,7 +82,7 @@ def main() -> None:
     results = {}
     try:  # every learner's --set checked before anything trains
         for algo in args.algos:
-            sanity_config(algo, args.seeds[0], args.set)
+            compose(sanity_overrides(algo, args.seeds[0], args.set))
     except usage_errors() as error:
         stop("sanity.py", one_line(error))
     with tempfile.TemporaryDirectory() as scratch:

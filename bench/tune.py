@@ -26,11 +26,11 @@ import tempfile
 from pathlib import Path
 
 import torch
-import yaml
 
 from phalanx.checkpoint import CHECKPOINT
 from phalanx.cli import one_line, stop, usage_errors
 from phalanx.config import EvalConfig, compose
+from phalanx.outputs import record_overrides
 from phalanx.report import mean_std, read_yaml
 from phalanx.train import resume, train
 
@@ -92,13 +92,6 @@ def run_overrides(algo: str, candidate: dict, seed: int, extra: list[str]) -> li
         *extra,
         *(f"{key}={value}" for key, value in candidate.items()),
     ]
-
-
-def record_overrides(run_dir: Path, overrides: list[str]) -> None:
-    """Write the run's overrides where ``phalanx train`` (Hydra) keeps them,
-    ``.hydra/overrides.yaml``, so ``phalanx report`` prints the commands."""
-    (run_dir / ".hydra").mkdir(exist_ok=True)
-    (run_dir / ".hydra" / "overrides.yaml").write_text(yaml.safe_dump(overrides))
 
 
 def summarize(values: list[float]) -> dict:

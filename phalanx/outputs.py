@@ -12,6 +12,8 @@ import csv
 import math
 from pathlib import Path
 
+import yaml
+
 #: x-axis and the curves of ``curves.png`` (the first present name of each tuple is drawn;
 #: a run that evaluates only at its end, ``eval.every=0``, shows its training coverage).
 CURVES = (
@@ -133,3 +135,11 @@ def plot_curves(rows: list[dict[str, float]], path: Path, *, title: str = "") ->
     figure.savefig(path, dpi=100)
     plt.close(figure)
     return Path(path)
+
+
+def record_overrides(run_dir: Path, overrides: list[str]) -> None:
+    """Write a run's overrides where ``phalanx train`` (Hydra) keeps them,
+    ``.hydra/overrides.yaml``, so ``phalanx report`` prints the commands of runs that the
+    bench scripts trained through :func:`phalanx.train.train`."""
+    (Path(run_dir) / ".hydra").mkdir(exist_ok=True)
+    (Path(run_dir) / ".hydra" / "overrides.yaml").write_text(yaml.safe_dump(list(overrides)))

@@ -543,3 +543,27 @@ sections:
     algos: [maddpg]
     fields: [coverage, return]
 
+
+  - title: "Sanity: every learner on a tiny formation"
+    folders: ["sanity/runs", "sanity/maddpg_heads"]
+    against: algo.critic
+    text: >-
+      `python bench/sanity.py --out <dir>`: the tiny formation of `experiment=sanity` (6x6, 2
+      agents, 2 landmarks, 20 steps, 48,000 frames), every learner and the bots on seeds 0-2
+      (docs/baselines.md). The coverage column is the final evaluation of the networks of
+      each run's best periodic evaluation on validation episodes (`eval.select=best`, 64
+      episodes); `last` replays the last networks on the same episodes (`phalanx evaluate
+      <run> eval.select=last episodes=64 tag=last`). A learner passes when its mean is at
+      least random + 0.3 and within 0.1 of the greedy bot; a check that each learns, not a
+      comparison (the replay ratios differ, below). Every learner passes with its best
+      networks, and with its last networks every one but `maddpg` with the pooled critic
+      (0.79 against the mark 0.80), whose periodic evaluations swing between 0.6 and 0.9 late
+      in training; with the critic that has one output per own action
+      (`algo.critic=pooled_heads`, `sanity/maddpg_heads`) it learns sooner and holds (0.92
+      best, 0.92 last). These runs are made after the fix of the env's last reward (the
+      runs in `sanity/before_fix` lost it; results/README.md).
+    algos: [dueling_ddqn, mapf_dqn, dueling_dqn, ddqn, dqn, centralized, ctdt, maddpg, greedy, random]
+    fields: [coverage]
+    tags: [last]
+    settings: [env.height, env.width, env.n_landmarks, env.view_radius, env.max_steps,
+               env.team_reward, env.approach_reward, train.total_frames, eval.select]

@@ -28,8 +28,8 @@ train:
   total_frames: 48000
   checkpoint_every: 50
 eval:
-  # the networks of the best periodic evaluation on validation episodes: at 48,000 frames the
-  # last networks of the DQN family, mapf_dqn and maddpg had fallen from their peaks
+  # the networks of the best periodic evaluation on validation episodes: maddpg's last
+  # networks (pooled critic) swing late in training (docs/baselines.md, sanity checks)
   select: best
   every: 25
   episodes: 32

@@ -1,0 +1,6 @@
+- experiment=sanity
+- algo=maddpg
+- seed=1
+- algo.critic=pooled_heads
+- threads=1
+- train.progress=False
