@@ -213,6 +213,16 @@ def with_team_context(sequence: TensorDictBase, group: str) -> TensorDictBase:
     return sequence
 
 
+def check_actions(action: torch.Tensor, features: torch.Tensor, n_actions: int) -> None:
+    """Raise a ValueError unless ``action`` is ``(*B, n, n_actions)`` beside ``features``
+    ``(*B, n, F)``: what a critic reads as the team's one-hot actions."""
+    if action.shape[:-1] != features.shape[:-1] or action.shape[-1] != n_actions:
+        raise ValueError(
+            f"expected one-hot actions (*B, n_agents, {n_actions}) beside features "
+            f"{tuple(features.shape)}, got {tuple(action.shape)}."
+        )
+
+
 class _ActionCritic(nn.Module):
     """A critic whose ``net`` reads the views and the features joined with the one-hot actions:
     ``(*B, n, C, S, S)``, ``(*B, n, F)``, ``(*B, n, A)`` -> ``(*B, n, 1)``."""
@@ -223,11 +233,7 @@ class _ActionCritic(nn.Module):
     def forward(
         self, observation: torch.Tensor, features: torch.Tensor, action: torch.Tensor
     ) -> torch.Tensor:
-        if action.shape[:-1] != features.shape[:-1] or action.shape[-1] != self.n_actions:
-            raise ValueError(
-                f"expected one-hot actions (*B, n_agents, {self.n_actions}) beside features "
-                f"{tuple(features.shape)}, got {tuple(action.shape)}."
-            )
+        check_actions(action, features, self.n_actions)
         return self.net(observation, torch.cat([features, action.to(features.dtype)], -1))
 
 
@@ -374,11 +380,7 @@ class PooledHeadsCritic(nn.Module):
     ) -> torch.Tensor:
         """``(*B, n, A)``: agent ``i``'s value of each of its own actions, the teammates
         acting as ``action`` says (agent ``i``'s own entry of ``action`` is not read)."""
-        if action.shape[:-1] != features.shape[:-1] or action.shape[-1] != self.n_actions:
-            raise ValueError(
-                f"expected one-hot actions (*B, n_agents, {self.n_actions}) beside features "
-                f"{tuple(features.shape)}, got {tuple(action.shape)}."
-            )
+        check_actions(action, features, self.n_actions)
         view = as_planes(observation, features, self.view_shape).to(features.dtype)
         own = self.own.features_of(view, features)
         mates = self.mates.features_of(view, torch.cat([features, action.to(features.dtype)], -1))
