@@ -567,3 +567,24 @@ sections:
     tags: [last]
     settings: [env.height, env.width, env.n_landmarks, env.view_radius, env.max_steps,
                env.team_reward, env.approach_reward, train.total_frames, eval.select]
+
+  - title: "MADDPG: the per-action critic on the formation quick preset, no assist"
+    folders: [maddpg_critic_probe, "fair_none/learners/[6-8]"]
+    against: algo.critic
+    text: >-
+      A probe, not a tuned comparison: `maddpg` with the critic that has one output per own
+      action (`algo.critic=pooled_heads`), which learns sooner and holds on the sanity task,
+      trained with the formation quick preset and its headline evaluations (`phalanx train
+      env=formation experiment=quick assist=none algo=maddpg algo.critic=pooled_heads
+      seed=S`), next to the headline's pooled-critic runs. The per-action runs and one pooled
+      run (seed 0) were made after the fix of the env's last reward, the headline's three
+      before it (results/README.md). At this scale the per-action critic changes nothing
+      beyond the spread of seeds (0.73 ± 0.04 of unseen training-size patterns against
+      0.71 ± 0.07 for the four pooled runs; house 0.62 against 0.60), so the quick preset
+      keeps the pooled critic, which the equal search tuned; the pooled run after the fix
+      covers 0.67 at seed 0 (0.63 before it). The per-action runs' train time is that of
+      runs that shared the two cores with two to three other processes.
+    fields: [coverage]
+    tags: [x16, o16, house16, dolphin16, mandala16, x150]
+    settings: [env.height, env.width, env.n_landmarks, env.max_steps, train.total_frames]
+

@@ -1,0 +1,8 @@
+- env=formation
+- experiment=quick
+- assist=none
+- algo=maddpg
+- seed=0
+- algo.critic=pooled_heads
+- threads=1
+- train.progress=False
