@@ -186,7 +186,9 @@ def test_maddpg_learns_each_agents_rewarded_action_in_a_one_step_game():
 
 
 @pytest.mark.parametrize(
-    "critic, share", [("joint", False), ("pooled", True)], ids=["joint-per-agent", "pooled-shared"]
+    "critic, share",
+    [("joint", False), ("pooled", True), ("pooled_heads", True)],
+    ids=["joint-per-agent", "pooled-shared", "pooled-heads-shared"],
 )
 def test_maddpg_climbs_a_cooperative_matrix_game_to_its_best_joint_action(critic, share):
     """A one-step cooperative matrix game: every agent gets the team's reward, the share of
