@@ -31,14 +31,14 @@ SMOKE = [
     "device=cpu",
 ]
 #: the smoke's 6,000 frames are too few for the sanity preset's slower rates of the joint
-#: networks (1e-4: ctdt 0.25 here) and of MADDPG's critic (3e-4: 0.09); at 1e-3 they cover
-#: 0.81-0.84 before the late collapse that rate shows over the bench's 24,000 frames.
+#: networks (1e-4: ctdt 0.20 here, random's coverage; centralized 0.66) and of MADDPG's critic
+#: (3e-4: 0.31); at 1e-3 they cover 0.80-0.91.
 PER_ALGO = {
     "centralized": ["algo.lr=0.001"],
     "ctdt": ["algo.lr=0.001"],
     "maddpg": ["algo.critic_lr=0.001"],
 }
-#: coverage above random's that every learner reaches here (they reach 0.34-0.73 above it).
+#: coverage above random's that every learner reaches here (they reach 0.59-0.77 above it).
 MARGIN = 0.2
 
 
