@@ -595,18 +595,19 @@ sections:
       (results/README.md) with the headline's evaluations, next to the bots (whose rows do
       not depend on stored rewards; evaluations never lost a reward): `phalanx train
       env=formation experiment=quick assist=none algo=<algo> seed=S threads=1`, seeds 0-2
-      (`mapf_dqn` seed 0 is the README's main job from a fresh clone, `make run`).
-      `centralized` is not made again yet. Before the fix `mapf_dqn` covered 0.76 ± 0.02 of
+      (`mapf_dqn` seed 0 is the README's main job from a fresh clone, `make run`). Before
+      the fix `mapf_dqn` covered 0.76 ± 0.02 of
       unseen training-size patterns, 0.84 / 0.87 / 0.71 / 0.78 / 0.51 of the five 40x40
       shapes and 0.70 of the 150x150 X; after it 0.76 ± 0.01, 0.83 / 0.88 / 0.70 / 0.77 /
       0.49 and 0.71. `ddqn` (target every 1,000 steps) covered 0.79 ± 0.07, 0.91 / 0.89 /
-      0.68 / 0.74 / 0.51 and 0.56, and `maddpg` 0.72 ± 0.08, 0.68 / 0.75 / 0.61 / 0.66 /
+      0.68 / 0.74 / 0.51 and 0.56, `centralized` (rate 1e-4) 0.74 ± 0.04, 0.84 / 0.84 / 0.68 /
+      0.70 / 0.52 and 0.60, and `maddpg` 0.72 ± 0.08, 0.68 / 0.75 / 0.61 / 0.66 /
       0.51 and 0.46; the table gives them after it. The changes lie mostly within the
       spread of seeds, as expected of a defect that cost each 100-step episode its last
       reward; the largest is `maddpg` on the 150x150 X (0.36 ± 0.03 against 0.46 ± 0.10).
       `mapf_dqn` is still below the greedy bot on the X and the O; `ddqn` is level with it
       on the O (0.91) and above it on the X (0.90 against 0.86).
-    algos: [mapf_dqn, ddqn, maddpg, greedy, random]
+    algos: [mapf_dqn, ddqn, centralized, maddpg, greedy, random]
     fields: [coverage, success_rate, return]
     tags: [x16, o16, house16, dolphin16, mandala16, x150]
     settings: [env.height, env.width, env.n_landmarks, env.view_radius, env.max_steps,
