@@ -12,10 +12,13 @@ intro: >-
   What Phalanx's learners reach at CPU scale on its two environments, pattern formation
   (teams of agents take the landmarks of a pattern) and battle (two teams fight), next to
   hand-written bots (`greedy`, `scripted`) and a random policy (`random`), none of which
-  trains.
+  trains. Formation runs made before a fix of the env's last reward stored every episode's
+  last reward as 0 in training (results/README.md): the first formation tables, the agents'
+  behaviour, the sanity task and the per-action critic's probe are made after the fix, the
+  other formation tables before it.
 sections:
   - title: "Pattern formation: MAPF-DQN against the baselines, two tracks"
-    folders: ["fair_none/learners/[0-2]", "fair_none/learners/[6-8]", fair_none/bots, fair_none_central, fair_none_ddqn, fair_search]
+    folders: [fair_none_after_fix, fair_none/bots, fair_search_after_fix, fair_search/bots]
     tracks: assist
     text: >-
       The chapter-5 comparison under one protocol (docs/comparisons.md): every method trained
@@ -33,22 +36,39 @@ sections:
       network; `ddqn` is the same learner (discount, prioritized memory, exploration, replay
       ratio) with one network shared by the team, so the two differ in the per-agent networks,
       the averaged target and the rate and target pace each one's search picked; `centralized`
-      is one network per team
-      over each agent's own view encoded and pooled over the team; `maddpg` has one shared
-      Gumbel-softmax actor and a critic pooled over the agents' views, trained alone for its
-      first 500 steps. The rates and target paces of every learner are the ones the equal
-      search on validation episodes selected (the tuning sections): on the headline track
-      `centralized` has the rate 1e-4 of the search under today's preset
-      (`results/fair_none_central`), on the `search` track the rate 5e-4 of the first search,
-      and `ddqn` on the headline track a target every 1,000 steps, the pick of the search under
-      today's preset (`results/fair_none_ddqn`), on the `search` track the first search's 200;
-      every learner bootstraps
-      after five steps of reward (`algo.n_step=5`) and every method's searching agents pay
-      0.1 for a step that ends where it began (`env.idle_reward=-0.1`; the validation probes
-      section). Coverage is the fraction of the landmarks taken by an agent at the episode
-      end; success, the share of episodes whose coverage reaches `env.success_threshold`. The
-      40x40 columns are 16 episodes per run (`tag=<shape>16`), the 150x150 X one; the next
-      section lists the end-of-training 2 per 40x40 shape.
+      is one network per team over each agent's own view encoded and pooled over the team;
+      `maddpg` has one shared Gumbel-softmax actor and a critic pooled over the agents' views,
+      trained alone for its first 500 steps. Every learner has, on both tracks, the rate and
+      target pace that the equal search under today's preset selected on validation episodes
+      (the tuning sections), bootstraps after five steps of reward (`algo.n_step=5`), and
+      every method's searching agents pay 0.1 for a step that ends where it began
+      (`env.idle_reward=-0.1`; the validation probes section). The learners' runs are made
+      after the fix of the env's last reward (results/README.md); the next section holds the
+      same comparison before it. Coverage is the fraction of the landmarks taken by an agent
+      at the episode end; success, the share of episodes whose coverage reaches
+      `env.success_threshold`. The 40x40 columns are 16 episodes per run (`tag=<shape>16`), the
+      150x150 X one. On the headline track `mapf_dqn` covers more than the greedy bot on the
+      house, the dolphin (0.77 against 0.73) and the 150x150 X (0.71 against 0.63), as much
+      on the mandala (0.49), and less on the X (0.83 against 0.86) and the O (0.88 against
+      0.91). `ddqn`, one network shared by the team, covers more than the bot on the X (0.90)
+      and the dolphin (0.76), as much on the O, the house and the mandala, and less on the
+      150x150 X (0.61): between per-agent networks with the averaged target and one shared
+      network, the shared one covers 0.07 more of the X and 0.03 more of the O, the per-agent
+      ones 0.02 more of the house, 0.01 more of the dolphin and 0.10 more of the 150x150 X.
+      Against the episode step (docs/figures/ch5_completion.png) `mapf_dqn` takes most of its
+      landmarks sooner than the bot (at step 50 of the X 0.78, the bot 0.70) and then levels
+      off while the bot still climbs: the bot passes it after 132 steps of the X and 125 of the
+      O; `ddqn` stays above the bot on both all the way. `centralized` covers at least random
+      + 0.2 on every shape but the mandala (the house by 0.02), `maddpg` on the X, the O and
+      the dolphin, not on the house (0.645 against 0.651) or the mandala; on the mandala no
+      method, the bot included at 0.49, reaches random + 0.2 (0.63) in 200 steps.
+      With the `search` assist every learner covers 0.98 of the X and 0.99 of the O, the
+      greedy bot 0.97 and 0.99; `mapf_dqn` leads on the house, the dolphin and the mandala
+      (0.72, 0.86, 0.53; the bot 0.69, 0.79, 0.49, the other learners 0.69-0.70, 0.80-0.84,
+      0.50-0.52), so on this track the per-agent networks with the averaged target cover more
+      than one shared network on those three shapes (`ddqn` 0.69, 0.80, 0.50). The random
+      policy with the same assist covers 0.55 of the mandala, more than every method: there
+      the assist, not the policy, does the work.
     algos: [mapf_dqn, ddqn, centralized, maddpg, greedy, random]
     fields: [coverage, success_rate, return]
     tags: [x16, o16, house16, dolphin16, mandala16, x150]
@@ -56,39 +76,42 @@ sections:
                env.team_reward, env.approach_reward, env.idle_reward, env.success_threshold,
                algo.n_step, train.total_frames]
 
-  - title: "Pattern formation: the zero-shot shapes with 2 episodes per run, two tracks"
+  - title: "Pattern formation: the comparison before the fix of the env's last reward, two tracks"
+    folders: ["fair_none/learners/[0-2]", "fair_none/learners/[6-8]", fair_none/bots, fair_none_central, fair_none_ddqn, fair_search]
+    tracks: assist
+    text: >-
+      The previous section's comparison with runs made before the fix of the env's last
+      reward, which stored every episode's last reward as 0 in training (results/README.md;
+      the bots' rows do not depend on it, and evaluations never lost a reward). The same
+      preset and evaluations, but on the `search` track `centralized` has the rate 5e-4 of the
+      first search and `ddqn` its target every 200 steps. On the headline track the learners'
+      coverage before and after the fix lies mostly within the spread of seeds: `mapf_dqn`
+      0.76 ± 0.02 of unseen training-size patterns, 0.84 / 0.87 / 0.71 / 0.78 / 0.51 of the
+      five 40x40 shapes and 0.70 of the 150x150 X (after it 0.76 ± 0.01, 0.83 / 0.88 / 0.70 /
+      0.77 / 0.49 and 0.71); the largest change is `maddpg` on the 150x150 X (0.46 ± 0.10
+      before, 0.36 ± 0.03 after).
+    algos: [mapf_dqn, ddqn, centralized, maddpg, greedy, random]
+    fields: [coverage, success_rate, return]
+    tags: [x16, o16, house16, dolphin16, mandala16, x150]
+    settings: [env.height, env.width, env.n_landmarks, env.view_radius, env.max_steps,
+               env.idle_reward, algo.n_step, train.total_frames]
+
+  - title: "Pattern formation: the zero-shot shapes with 2 episodes per run, before the fix, two tracks"
     folders: [fair_none, fair_search]
     tracks: assist
     text: >-
-      The first section's runs on the five 40x40 shapes with the 2 episodes each that training
-      played at its end, where the first section's columns replay the same final weights on
-      the same evaluation seeds with 16 (`phalanx evaluate <run> env.height=40 env.width=40
-      env.shape=<shape> env.n_agents=null env.n_landmarks=null env.max_steps=200 episodes=16
-      tag=<shape>16`; the quick preset now plays 16 at the end of training). Its `centralized`
-      rows are the runs with the rate 5e-4 of the first search, which the first table's
-      runs at 1e-4 replaced, and its `ddqn` rows the runs with a target every 200 steps, which
-      the first table's runs with 1,000 replaced. A learner's
-      2-episode coverage of a shape differs from its 16-episode one by 0.02 on average and up
-      to 0.11 on the headline track (0.01 and 0.03 with the `search` assist), enough to
-      reorder methods a few points apart: with 2 `mapf_dqn` seemed above the greedy bot on the
-      X (0.85 against 0.83), with 16 it is below it (0.84 against 0.86). With 16 on the headline track
-      `mapf_dqn` covers more than the greedy bot on the house, the dolphin and the mandala and
-      less on the X and the O (0.87 against 0.91); `ddqn`, one network shared by the team,
-      covers more than the bot on the X (0.91 against 0.86), is level with it on the house,
-      the dolphin and the mandala and below it on the O (0.89 against 0.91); with a target
-      every 200 steps it covered 0.87 / 0.90 / 0.69 / 0.74 / 0.51 of the five shapes and 0.59
-      of the 150x150 X, with 1,000 0.91 / 0.89 / 0.68 / 0.74 / 0.51 and 0.56: the search's
-      validation gain (0.80 against 0.76) shows on the X alone.
-      `centralized` and `maddpg` cover at least random + 0.2 on the X, the O and the dolphin,
-      not on the house (0.62 and 0.61 against 0.65) or the mandala (0.48 and 0.51 against
-      0.63, where no method, the bot included, reaches it). Against the episode step
-      (docs/figures/ch5_completion.png) the learners take most of their landmarks sooner than
-      the bot (at step 50 of the X `mapf_dqn` 0.79, the bot 0.70) and then level off while
-      the bot still climbs: it passes `mapf_dqn` after 153 steps of the X and 101 of the O.
-      With the `search` assist every learner covers 0.98-0.99 of the X and the O, the greedy
-      bot 0.97 and 0.99; `mapf_dqn` leads on the house, the dolphin and the mandala (0.72,
-      0.87, 0.54, the bot 0.69, 0.79, 0.49), and the random policy with the same assist covers
-      0.55 of the mandala, more than every method but `mapf_dqn` (0.54) and `maddpg` (0.53).
+      The runs of `results/fair_none` and `results/fair_search`, made before the fix of the
+      env's last reward, on the five 40x40 shapes with the 2 episodes each that training
+      played at its end (the quick preset now plays 16), where the previous section replays
+      the same final weights on the same evaluation seeds with 16 (`phalanx evaluate <run>
+      env.height=40 env.width=40 env.shape=<shape> env.n_agents=null env.n_landmarks=null
+      env.max_steps=200 episodes=16 tag=<shape>16`). Its `centralized` rows include the runs
+      with the rate 5e-4 of the first search and its `ddqn` rows are the runs with a target
+      every 200 steps. A learner's 2-episode coverage of a shape differs from its 16-episode
+      one by 0.02 on average and up to 0.11 on the headline track (0.01 and 0.03 with the
+      `search` assist), enough to reorder methods a few points apart: with 2 `mapf_dqn`
+      seemed above the greedy bot on the X (0.85 against 0.83), with 16 it is below it (0.84
+      against 0.86).
     algos: [mapf_dqn, ddqn, centralized, maddpg, greedy, random]
     fields: [coverage]
     tags: [x, o, house, dolphin, mandala]
@@ -96,7 +119,7 @@ sections:
                env.idle_reward, algo.n_step, train.total_frames]
 
   - title: "Pattern formation: what the agents do while they see no landmark, no assist"
-    folders: ["fair_none/learners/[0-2]", "fair_none/learners/[6-8]", fair_none/bots, fair_none_central, fair_none_ddqn]
+    folders: [fair_none_after_fix, fair_none/bots]
     text: >-
       The first table's headline runs, replayed on their final evaluation's 32 episodes
       (`phalanx evaluate <run> episodes=32 tag=behaviour`, the same coverage): of the steps
@@ -106,11 +129,12 @@ sections:
       share that failed (`blocked_moves`: a wall, an agent, a lost contest). Agents are blind
       in most of their searching steps. The greedy bot walks straight on and turns when
       blocked. With the idle term of the quick preset the learners seldom stay put
-      (`mapf_dqn` in an eighth of its blind steps, the others in a twentieth or less) and
-      3-9% of their moves fail, but they repeat their last move in 36-60% of their blind steps
-      against the bot's 86%: they search less straight than the bot. The same learners with
-      the one-step preset and no idle term (`results/onestep_none`) stayed put in up to 28%
-      of their blind steps and 16-26% of their moves failed.
+      (`mapf_dqn` in an eighth of its blind steps, the others in a thirty-fifth or less) and
+      2-7% of their moves fail, but they repeat their last move in 38-60% of their blind steps
+      (per run) against the bot's 86%: they search less straight than the bot. The same
+      learners with the one-step preset and no idle term (`results/onestep_none`, before the
+      fix of the env's last reward) stayed put in up to 28% of their blind steps and 16-26%
+      of their moves failed.
     algos: [mapf_dqn, ddqn, centralized, maddpg, greedy, random]
     fields: [coverage]
     tags: [behaviour]
@@ -126,8 +150,8 @@ sections:
       other) and with the quick preset's pooled input (each agent's own view encoded, then
       pooled over the team). The joint rows ran with the network's defaults before the search
       (the note under the commands lists what the same command gives today). The first
-      table's pooled runs with today's preset (rate 1e-4) cover 0.74 ± 0.04 of unseen training-size
-      patterns.
+      table's pooled runs with today's preset (rate 1e-4, after the fix of the env's last
+      reward) cover 0.76 ± 0.01 of unseen training-size patterns.
     fields: [coverage]
     tags: [x, o, house, dolphin, mandala, x150]
     settings: [env.height, env.width, env.n_landmarks, env.max_steps, train.total_frames]
@@ -204,7 +228,8 @@ sections:
   - title: "Pattern formation: learned memory under the quick preset, no assist"
     folders: ["fair_none/learners/[0-2]", memory_none, gru_none]
     text: >-
-      The headline's `mapf_dqn` runs (feed-forward networks over two-frame views) next to the
+      The `mapf_dqn` runs of the comparison before the fix of the env's last reward
+      (feed-forward networks over two-frame views) next to the
       same learner with a memory of the episode that no rule acts on, trained with today's
       quick preset (5-step returns, the idle term, a target every 200 steps), seeds 0-2, the
       40x40 shapes with 16 episodes per run: `env.memory=true`, the two memory planes of the
@@ -259,7 +284,7 @@ sections:
       dolphin and mandala are the 40x40 shapes, 200 steps, 2 episodes each (`phalanx evaluate
       <run> env.height=40 env.width=40 env.shape=<shape> env.n_agents=null
       env.n_landmarks=null env.max_steps=200 episodes=2 tag=<shape>`). It does worse than the
-      quick preset's MAPF-DQN trained at 24x24 alone (first table: 0.75 / 0.82 / 0.69 / 0.71 /
+      quick preset's MAPF-DQN of the time trained at 24x24 alone (0.75 / 0.82 / 0.69 / 0.71 /
       0.49 and 0.63 on the 150x150 X, where the greedy bot also covers 0.63): the training
       coverage on random patterns fell with each larger grid (last 20 iterations of each
       phase, epsilon 0.01: 0.67, 0.48, 0.39), and the last phase had 21 iterations. One seed:
@@ -448,7 +473,8 @@ sections:
       `env.view_radius` (views of `2k+1` cells a side), trained on random patterns of 30
       landmarks at 24x24 and evaluated on unseen ones; the radius-3 runs are the first
       section's (`centralized` at every radius with the rate 5e-4 of the first search, its
-      radius-3 runs the ones the first table replaced by the rate 1e-4). At radius 1 (3x3 views) `maddpg` and `centralized`
+      radius-3 runs the ones the comparison's tables replaced by the rate 1e-4; all made before
+      the fix of the env's last reward). At radius 1 (3x3 views) `maddpg` and `centralized`
       cover more than `mapf_dqn`, the thesis's order at that radius, and they stay ahead at
       radius 2; from radius 3 `mapf_dqn` and `centralized` are level and `maddpg` behind,
       and at radius 4 `centralized` leads (the thesis has `mapf_dqn` and the centralized
@@ -587,29 +613,3 @@ sections:
     fields: [coverage]
     tags: [x16, o16, house16, dolphin16, mandala16, x150]
     settings: [env.height, env.width, env.n_landmarks, env.max_steps, train.total_frames]
-
-  - title: "Pattern formation: the headline after the fix of the env's last reward, no assist"
-    folders: [fair_none_after_fix, fair_none/bots]
-    text: >-
-      The headline's learners trained again after the fix of the env's last reward
-      (results/README.md) with the headline's evaluations, next to the bots (whose rows do
-      not depend on stored rewards; evaluations never lost a reward): `phalanx train
-      env=formation experiment=quick assist=none algo=<algo> seed=S threads=1`, seeds 0-2
-      (`mapf_dqn` seed 0 is the README's main job from a fresh clone, `make run`). Before
-      the fix `mapf_dqn` covered 0.76 ± 0.02 of
-      unseen training-size patterns, 0.84 / 0.87 / 0.71 / 0.78 / 0.51 of the five 40x40
-      shapes and 0.70 of the 150x150 X; after it 0.76 ± 0.01, 0.83 / 0.88 / 0.70 / 0.77 /
-      0.49 and 0.71. `ddqn` (target every 1,000 steps) covered 0.79 ± 0.07, 0.91 / 0.89 /
-      0.68 / 0.74 / 0.51 and 0.56, `centralized` (rate 1e-4) 0.74 ± 0.04, 0.84 / 0.84 / 0.68 /
-      0.70 / 0.52 and 0.60, and `maddpg` 0.72 ± 0.08, 0.68 / 0.75 / 0.61 / 0.66 /
-      0.51 and 0.46; the table gives them after it. The changes lie mostly within the
-      spread of seeds, as expected of a defect that cost each 100-step episode its last
-      reward; the largest is `maddpg` on the 150x150 X (0.36 ± 0.03 against 0.46 ± 0.10).
-      `mapf_dqn` is still below the greedy bot on the X and the O; `ddqn` is level with it
-      on the O (0.91) and above it on the X (0.90 against 0.86).
-    algos: [mapf_dqn, ddqn, centralized, maddpg, greedy, random]
-    fields: [coverage, success_rate, return]
-    tags: [x16, o16, house16, dolphin16, mandala16, x150]
-    settings: [env.height, env.width, env.n_landmarks, env.view_radius, env.max_steps,
-               env.idle_reward, algo.n_step, train.total_frames]
-
