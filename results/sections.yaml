@@ -352,6 +352,29 @@ sections:
     settings: [env.n_per_team, env.height, env.width, env.view_radius, env.max_steps,
                train.total_frames]
 
+  - title: "Battle: the thesis's team-shared Double DQN with the quick preset"
+    folders: [battle_ddqn, battle_select]
+    text: >-
+      Chapter 3's learner, Double DQN with one network shared by the team (`ddqn`), trained
+      with the battle quick preset exactly as the previous section's `dueling_ddqn` (the
+      curriculum, 320,000 frames, the networks of the best validation evaluation against both
+      bots, `eval.select=best`; the two runs' resolved configs differ in `algo.dueling`
+      alone): `phalanx train env=battle experiment=quick algo=ddqn seed=S threads=1`, seeds
+      0-4, evaluated by `python bench/battle_table.py <runs> --opponents random scripted
+      --episodes 50` and `--episodes 200 --suffix 200`. Both win every test episode against
+      the random bot on every seed; against the scripted bot over 200 episodes `ddqn` wins
+      0.93 ± 0.06 (its seeds 0.85-0.995), `dueling_ddqn` 0.93 ± 0.06 (0.825-0.97): on this
+      preset the dueling head changes nothing beyond the spread of seeds. The win rate and
+      alive ratio columns are the final evaluation against both bots. The `ddqn` runs'
+      train times are of two runs sharing the two cores, the `dueling_ddqn` runs' of up to
+      four.
+    algos: [ddqn, dueling_ddqn]
+    fields: [win_rate, alive_ratio]
+    tags: [vs_random, vs_scripted, vs_random200, vs_scripted200]
+    tag_fields: [win_rate]
+    settings: [env.n_per_team, env.height, env.width, env.view_radius, env.max_steps,
+               train.total_frames, eval.select]
+
   - title: "Battle: when the random bot enters the curriculum"
     folders: [battle_320k, battle_320k_a, battle_320k_b]
     text: >-

@@ -1,0 +1,6 @@
+- env=battle
+- experiment=quick
+- algo=ddqn
+- seed=0
+- threads=1
+- train.progress=False

@@ -1,0 +1,6 @@
+- env=battle
+- experiment=quick
+- algo=ddqn
+- seed=1
+- threads=1
+- train.progress=False
