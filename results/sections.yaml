@@ -352,8 +352,8 @@ sections:
     settings: [env.n_per_team, env.height, env.width, env.view_radius, env.max_steps,
                train.total_frames]
 
-  - title: "Battle: the thesis's team-shared Double DQN with the quick preset"
-    folders: [battle_ddqn, battle_select]
+  - title: "Battle: the four DQN variants with the quick preset"
+    folders: [battle_ddqn, battle_select, battle_variants]
     text: >-
       Chapter 3's learner, Double DQN with one network shared by the team (`ddqn`), trained
       with the battle quick preset exactly as the previous section's `dueling_ddqn` (the
@@ -364,11 +364,15 @@ sections:
       --episodes 50` and `--episodes 200 --suffix 200`. Both win every test episode against
       the random bot on every seed; against the scripted bot over 200 episodes `ddqn` wins
       0.93 ± 0.06 (its seeds 0.85-0.995), `dueling_ddqn` 0.93 ± 0.06 (0.825-0.97): on this
-      preset the dueling head changes nothing beyond the spread of seeds. The win rate and
+      preset the dueling head changes nothing beyond the spread of seeds. Without the double
+      target the same preset is far less reliable (`algo=dqn`, `algo=dueling_dqn`, seeds 0-2,
+      `results/battle_variants`): `dqn` wins 0.76 ± 0.41 of 200 episodes against the random
+      bot (a seed at 0.28) and 0.70 ± 0.08 against the scripted one, `dueling_dqn` 0.97 and
+      0.62 ± 0.34 (a seed at 0.24). The win rate and
       alive ratio columns are the final evaluation against both bots. The `ddqn` runs'
-      train times are of two runs sharing the two cores, the `dueling_ddqn` runs' of up to
-      four.
-    algos: [ddqn, dueling_ddqn]
+      train times are of two runs sharing the two cores (the three variants'), the
+      `dueling_ddqn` runs' of up to four.
+    algos: [ddqn, dueling_ddqn, dqn, dueling_dqn]
     fields: [win_rate, alive_ratio]
     tags: [vs_random, vs_scripted, vs_random200, vs_scripted200]
     tag_fields: [win_rate]
