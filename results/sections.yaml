@@ -13,7 +13,7 @@ intro: >-
   (teams of agents take the landmarks of a pattern) and battle (two teams fight), next to
   hand-written bots (`greedy`, `scripted`) and a random policy (`random`), none of which
   trains. Formation runs made before a fix of the env's last reward stored every episode's
-  last reward as 0 in training (results/README.md): the first formation tables, the agents'
+  last reward as 0 in training (results/README.md): the first formation section, the agents'
   behaviour, the sanity task and the per-action critic's probe are made after the fix, the
   other formation tables before it.
 sections:
@@ -59,7 +59,7 @@ sections:
       landmarks sooner than the bot (at step 50 of the X 0.78, the bot 0.70) and then levels
       off while the bot still climbs: the bot passes it after 132 steps of the X and 125 of the
       O; `ddqn` stays above the bot on both all the way. `centralized` covers at least random
-      + 0.2 on every shape but the mandala (the house by 0.02), `maddpg` on the X, the O and
+      + 0.2 on every shape but the mandala (the house by a margin of 0.02), `maddpg` on the X, the O and
       the dolphin, not on the house (0.645 against 0.651) or the mandala; on the mandala no
       method, the bot included at 0.49, reaches random + 0.2 (0.63) in 200 steps.
       With the `search` assist every learner covers 0.98 of the X and 0.99 of the O, the
