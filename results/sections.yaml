@@ -14,8 +14,8 @@ intro: >-
   hand-written bots (`greedy`, `scripted`) and a random policy (`random`), none of which
   trains. Formation runs made before a fix of the env's last reward stored every episode's
   last reward as 0 in training (results/README.md): the first formation section, the agents'
-  behaviour, the sanity task and the per-action critic's probe are made after the fix, the
-  other formation tables before it.
+  behaviour, the choice of the last or the best networks, the sanity task and the per-action
+  critic's probe are made after the fix, the other formation tables before it.
 sections:
   - title: "Pattern formation: MAPF-DQN against the baselines, two tracks"
     folders: [fair_none_after_fix, fair_none/bots, fair_search_after_fix, fair_search/bots]
@@ -140,6 +140,34 @@ sections:
     tags: [behaviour]
     tag_fields: [blind_share, blind_stay, blind_straight, blocked_moves]
     settings: [env.height, env.width, env.n_landmarks, env.view_radius, env.max_steps]
+
+  - title: "Pattern formation: the last networks or the best on validation, no assist"
+    folders: [fair_none_after_fix, select_none]
+    text: >-
+      The first table's headline learners judged by other networks: the same commands with
+      `eval.select=best` (results/select_none), which keeps the networks of the periodic
+      evaluation (every 8,000 frames, 8 episodes) that covered the most of the validation
+      patterns, unseen random patterns of the training distribution whose seeds no test
+      uses, and judges the run by them; battle's preset does so. Training is the same
+      (same seeds; every `train/` column of `metrics.csv` equals the first table's run's),
+      so the rows differ only in which networks are evaluated. The selection helps no
+      method consistently, so the formation preset keeps the last networks: `centralized`
+      gains on every shape (0.02-0.07, the 150x150 X 0.57 to 0.64), `maddpg` loses on every
+      one (the house 0.645 to 0.597, the dolphin 0.66 to 0.61), and `mapf_dqn` and `ddqn`
+      move by -0.02 to +0.03 either way (`mapf_dqn` on the X 0.83 to 0.85, still below the
+      greedy bot's 0.86, on the O 0.88 to 0.87). The selected evaluations came at 64,000
+      to 96,000 of the 100,000 frames; from 48,000 frames on, a periodic evaluation's
+      coverage moves by 0.03 on average from the one before (median 0.02), as much as the
+      learners' differences, and a network's rank on 24x24 validation patterns does not carry over to
+      the 40x40 shapes (`maddpg` seed 1: selected at 0.712 on validation, then 0.63 on the
+      house, its last networks 0.73). The train times are of different days, each with two
+      jobs on the two cores.
+    algos: [mapf_dqn, ddqn, centralized, maddpg]
+    against: eval.select
+    fields: [coverage]
+    tags: [x16, o16, house16, dolphin16, mandala16, x150]
+    settings: [env.height, env.width, env.n_landmarks, env.max_steps, eval.every,
+               eval.episodes, train.total_frames]
 
   - title: "Pattern formation: the centralized network's two inputs, no assist"
     folders: [fair_none_joint, "onestep_none/learners/[345]"]

@@ -1,0 +1,8 @@
+- env=formation
+- experiment=quick
+- assist=none
+- algo=maddpg
+- seed=0
+- eval.select=best
+- threads=1
+- train.progress=False
