@@ -393,10 +393,13 @@ sections:
       the random bot on every seed; against the scripted bot over 200 episodes `ddqn` wins
       0.93 ± 0.06 (its seeds 0.85-0.995), `dueling_ddqn` 0.93 ± 0.06 (0.825-0.97): on this
       preset the dueling head changes nothing beyond the spread of seeds. Without the double
-      target the same preset is far less reliable (`algo=dqn`, `algo=dueling_dqn`, seeds 0-2,
-      `results/battle_variants`): `dqn` wins 0.76 ± 0.41 of 200 episodes against the random
-      bot (a seed at 0.28) and 0.70 ± 0.08 against the scripted one, `dueling_dqn` 0.97 and
-      0.62 ± 0.34 (a seed at 0.24). The win rate and
+      target the same preset is far less reliable (`algo=dqn`, `algo=dueling_dqn`, seeds 0-4,
+      `results/battle_variants`): over 200 episodes `dqn` wins 0.86 ± 0.32 against the random
+      bot (seed 1 at 0.28, the others 0.995-1.00) and 0.70 ± 0.18 against the scripted one
+      (seed 4 at 0.46), `dueling_dqn` 0.98 ± 0.03 against random (seed 1 at 0.94) and 0.76 ±
+      0.31 against scripted (seed 2 at 0.24, the others 0.72-0.98): two of five `dqn` seeds
+      and two of five `dueling_dqn` seeds miss 0.95 against random or 0.6 against scripted,
+      none of the ten double-target runs does. The win rate and
       alive ratio columns are the final evaluation against both bots. The `ddqn` runs'
       train times are of two runs sharing the two cores (the three variants'), the
       `dueling_ddqn` runs' of up to four.

@@ -1,0 +1,6 @@
+- env=battle
+- experiment=quick
+- algo=dqn
+- seed=3
+- threads=1
+- train.progress=False

@@ -1,0 +1,6 @@
+- env=battle
+- experiment=quick
+- algo=dqn
+- seed=4
+- threads=1
+- train.progress=False
