@@ -524,6 +524,31 @@ sections:
                train.total_frames]
 
   - title: "Pattern formation: coverage against the view radius, no assist, today's preset"
+    folders: [radius_none_after_fix, "fair_none_after_fix/m*", "fair_none_after_fix/c*",
+              radius_none/bots, fair_none/bots]
+    text: >-
+      Figure 5.4 under the first section's protocol and preset (5-step returns, the idle
+      term), after the fix of the env's last reward: the learned policies alone
+      (`assist=none`) and the bots at each view radius `env.view_radius` (views of `2k+1`
+      cells a side), trained on random patterns of 30 landmarks at 24x24 and evaluated on
+      unseen ones; the radius-3 runs are the first section's, and every learner has today's
+      tuned values at every radius (`centralized` the rate 1e-4). At radius 1 (3x3 views)
+      `centralized` (0.61) and `maddpg` (0.60) cover more than `mapf_dqn` (0.54), the
+      thesis's order at that radius; at radius 2 `centralized` leads (0.73, the other two
+      0.68); at radius 3 `mapf_dqn` and `centralized` are level (0.76) with `maddpg` behind
+      (0.72), and at radius 4 too (0.80 and 0.79, `maddpg` 0.71; the thesis has `mapf_dqn`
+      and the centralized network level in success rate from radius 4, `maddpg` less
+      stable). Every learner gains with the radius, `maddpg` not after radius 3; the greedy
+      bot covers more than every learner at every radius (0.75 at radius 1, 0.83 at radius
+      4). The values are within 0.05 of the same sweep before the fix (next section).
+    against: env.view_radius
+    algos: [mapf_dqn, centralized, maddpg, greedy, random]
+    fields: [coverage, success_rate, return]
+    tags: []
+    settings: [env.height, env.width, env.n_landmarks, env.max_steps, env.team_reward,
+               env.approach_reward, env.idle_reward, train.total_frames]
+
+  - title: "Pattern formation: coverage against the view radius, no assist, before the fix"
     folders: [radius_none, "fair_none/learners/[0-8]", fair_none/bots]
     text: >-
       Figure 5.4 under the first section's protocol and preset (5-step returns, the idle

@@ -1,0 +1,9 @@
+- env=formation
+- experiment=quick
+- assist=none
+- algo=maddpg
+- seed=2
+- env.view_radius=1
+- threads=1
+- train.progress=False
+- eval.zero_shot=[]

@@ -1,0 +1,9 @@
+- env=formation
+- experiment=quick
+- assist=none
+- algo=centralized
+- seed=2
+- env.view_radius=2
+- threads=1
+- train.progress=False
+- eval.zero_shot=[]
