@@ -59,8 +59,8 @@ sections:
       landmarks sooner than the bot (at step 50 of the X 0.78, the bot 0.70) and then levels
       off while the bot still climbs: the bot passes it after 132 steps of the X and 125 of the
       O; `ddqn` stays above the bot on both all the way. `centralized` covers at least random
-      + 0.2 on every shape but the mandala (the house by a margin of 0.02), `maddpg` on the X, the O and
-      the dolphin, not on the house (0.645 against 0.651) or the mandala; on the mandala no
+      + 0.2 on every shape but the mandala (the house by a margin of 0.02), `maddpg` on the
+      X, the O and the dolphin, not on the house (0.645 against 0.651) or the mandala; on the mandala no
       method, the bot included at 0.49, reaches random + 0.2 (0.63) in 200 steps.
       With the `search` assist every learner covers 0.98 of the X and 0.99 of the O, the
       greedy bot 0.97 and 0.99; `mapf_dqn` leads on the house, the dolphin and the mandala
@@ -158,8 +158,8 @@ sections:
       greedy bot's 0.86, on the O 0.88 to 0.87). The selected evaluations came at 64,000
       to 96,000 of the 100,000 frames; from 48,000 frames on, a periodic evaluation's
       coverage moves by 0.03 on average from the one before (median 0.02), as much as the
-      learners' differences, and a network's rank on 24x24 validation patterns does not carry over to
-      the 40x40 shapes (`maddpg` seed 1: selected at 0.712 on validation, then 0.63 on the
+      learners' differences, and a network's rank on 24x24 validation patterns does not
+      carry over to the 40x40 shapes (`maddpg` seed 1: selected at 0.712 on validation, then 0.63 on the
       house, its last networks 0.73). The train times are of different days, each with two
       jobs on the two cores.
     algos: [mapf_dqn, ddqn, centralized, maddpg]
