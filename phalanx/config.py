@@ -135,6 +135,10 @@ class EvalConfig:
     the periodic evaluations play validation episodes (``seed + validation_seed_offset``), never
     the final evaluation's; the score is the first of coverage, success rate, win rate and
     return that the task reports; ties go to the later evaluation."""
+    select_by: str = "pooled"
+    """How ``select=best`` scores an evaluation against ``eval.opponent=scripted+random``:
+    ``pooled`` (the score over all its episodes) or ``worst`` (the lower of the two bots'
+    scores, so a team that beats one bot and loses to the other is not chosen)."""
     validation_seed_offset: int = 20_000
     """The periodic evaluations' seed offset when ``select=best``."""
 
@@ -161,6 +165,10 @@ LOGGER_BACKENDS = ("csv", "tensorboard", "wandb", "mlflow", "none")
 DEVICES = ("auto", "cpu", "cuda")
 #: ``eval.select``: which networks a finished run is judged by.
 SELECTIONS = ("last", "best")
+#: ``eval.select_by``: the score of a periodic evaluation against a mix of bots.
+SELECT_SCORES = ("pooled", "worst")
+#: opponents of bots only, which split the sub-envs between them in consecutive blocks.
+BOT_MIXES = {"scripted+random": ("scripted", "random")}
 
 
 @dataclass
@@ -606,6 +614,7 @@ def validate(cfg: DictConfig) -> None:
         raise ValueError(f"eval.select must be one of {SELECTIONS}, got {cfg.eval.select!r}.")
     if cfg.eval.select == "best" and not cfg.eval.every:
         raise ValueError("eval.select=best needs periodic evaluations (eval.every > 0), got 0.")
+    _check_select_by(cfg)
     if cfg.eval.select == "best" and cfg.eval.validation_seed_offset == cfg.eval.seed_offset:
         raise ValueError(
             f"eval.validation_seed_offset={cfg.eval.validation_seed_offset} equals "
@@ -614,6 +623,26 @@ def validate(cfg: DictConfig) -> None:
     OmegaConf.to_object(cfg.env)
     eval_env_config(cfg)
     OmegaConf.to_object(cfg.algo)
+
+
+def _check_select_by(cfg: DictConfig) -> None:
+    """``eval.select_by=worst`` ranks periodic evaluations against a mix of bots."""
+    select_by = cfg.eval.select_by
+    if select_by not in SELECT_SCORES:
+        raise ValueError(f"eval.select_by must be one of {SELECT_SCORES}, got {select_by!r}.")
+    if select_by == "pooled":
+        return
+    if cfg.eval.select != "best":
+        raise ValueError(
+            f"eval.select_by=worst ranks the periodic evaluations; it needs eval.select=best, "
+            f"got {cfg.eval.select!r}."
+        )
+    opponent = cfg.eval.opponent or cfg.opponent
+    if opponent not in BOT_MIXES:
+        raise ValueError(
+            f"eval.select_by=worst needs a two-team evaluation against a mix of bots "
+            f"(eval.opponent={' or '.join(BOT_MIXES)}), got the opponent {opponent!r}."
+        )
 
 
 def _check_workers(cfg: DictConfig) -> None:

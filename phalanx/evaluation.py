@@ -92,6 +92,7 @@ from phalanx.teams import (
     load_learner_state,
     ordered_groups,
     scored_groups,
+    sub_env_opponents,
 )
 
 #: the summary fields, in the order they are reported.
@@ -337,6 +338,7 @@ def run_episodes(
     frame_every: int = 1,
     per_step: bool = False,
     visits: bool = False,
+    opponents: list[str] | None = None,
 ) -> tuple[dict, list[np.ndarray]]:
     """Play ``episodes`` deterministic episodes (greedy actions) and summarize them.
 
@@ -351,6 +353,11 @@ def run_episodes(
         frame_every: record every this many steps (the last frame always), to bound memory.
         per_step: add the per-step curves (``coverage_by_step`` / ``alive_by_step``).
         visits: add ``visits``, the per-group cell densities (pop it before writing JSON).
+        opponents: the opponent of each sub-env (a mix of bots,
+            :func:`~phalanx.teams.sub_env_opponents`): adds ``<field>_vs_<opponent>`` for each
+            summary field, over that opponent's episodes, and ``episodes_vs_<opponent>`` (a
+            round keeps its first sub-envs, so unless ``episodes`` is a multiple of the
+            sub-envs the first opponent plays more of them).
 
     Returns:
         ``(fields, frames)``: the fields of the module docstring (floats, and the lists asked
@@ -360,7 +367,7 @@ def run_episodes(
         raise ValueError(f"episodes must be a positive integer, got {episodes}.")
     if max_steps < 1:
         raise ValueError(f"max_steps must be a positive integer, got {max_steps}.")
-    columns: dict[str, list[torch.Tensor]] = {}
+    columns: dict[str, list[torch.Tensor]] = {"sub_env": []}
     curves: dict[str, list[torch.Tensor]] = {}
     counter = VisitCounter(env) if visits else None
     frames: list[np.ndarray] = []
@@ -371,13 +378,17 @@ def run_episodes(
             keep = min(env.batch_size[0], episodes - played)
             round_ = _Round(env, per_step=per_step, visits=counter, keep=keep)
             frames.extend(_play_round(env, policy, max_steps, record_every, round_))
+            columns["sub_env"].append(torch.arange(keep))
             for name, value in round_.per_episode().items():
                 columns.setdefault(name, []).append(value[:keep].cpu())
             for name, history in (round_.curves or {}).items():
                 curves.setdefault(name, []).append(torch.stack(history, 1)[:keep].cpu())
             played += keep
     per_episode = {name: torch.cat(parts) for name, parts in columns.items()}
-    fields: dict = summarize(per_episode, n_agents=_n_scored_agents(env))
+    sub_env = per_episode.pop("sub_env")
+    n_agents = _n_scored_agents(env)
+    fields: dict = summarize(per_episode, n_agents=n_agents)
+    fields.update(per_opponent(per_episode, sub_env, opponents or [], n_agents=n_agents))
     for name, parts in curves.items():
         fields[name] = _padded(parts).double().mean(0).tolist()
     if counter is not None:
@@ -387,6 +398,28 @@ def run_episodes(
 
 def _n_scored_agents(env: EnvBase) -> int:
     return sum(len(env.group_map[group]) for group in scored_groups(env))
+
+
+def per_opponent(
+    per_episode: dict[str, torch.Tensor],
+    sub_env: torch.Tensor,
+    opponents: list[str],
+    *,
+    n_agents: int,
+) -> dict[str, float]:
+    """``<field>_vs_<opponent>``: the summary fields over the episodes of each opponent's
+    sub-envs (``opponents[i]`` played sub-env ``i``; ``sub_env`` is each episode's)."""
+    fields = {}
+    for name in dict.fromkeys(opponents):
+        played = torch.tensor([opponents[index] == name for index in sub_env.tolist()])
+        if not bool(played.any()):
+            continue
+        subset = summarize(
+            {key: value[played] for key, value in per_episode.items()}, n_agents=n_agents
+        )
+        fields.update({f"{key}_vs_{name}": subset[key] for key in SUMMARY_ORDER if key in subset})
+        fields[f"episodes_vs_{name}"] = subset["episodes"]
+    return fields
 
 
 def summarize(per_episode: dict[str, torch.Tensor], *, n_agents: int) -> dict[str, float]:
@@ -514,6 +547,7 @@ def evaluate_run(run_dir: str | Path, overrides: list[str] | tuple[str, ...] = (
             max_steps=env_cfg.episode_limit,
             per_step=True,
             visits=options["heatmap"],
+            opponents=sub_env_opponents(learners, env.batch_size[0]),
         )
     stem = "eval" if options["tag"] is None else f"eval_{options['tag']}"
     visits = fields.pop("visits", None)

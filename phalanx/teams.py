@@ -28,7 +28,7 @@ from torchrl.envs import EnvBase
 
 from phalanx.algorithms import ALGOS, FixedPolicyLearner
 from phalanx.checkpoint import selected_checkpoint
-from phalanx.config import load, training_opponent
+from phalanx.config import BOT_MIXES, load, training_opponent
 from phalanx.modules.assist import make_assist
 
 BATTLE_GROUPS = ("red", "blue")
@@ -39,8 +39,6 @@ MIXED_OPPONENTS = {
     "self+random": ("random",),
     "self+scripted+random": ("scripted", "random"),
 }
-#: opponents of bots only, which split the sub-envs between them in consecutive blocks.
-BOT_MIXES = {"scripted+random": ("scripted", "random")}
 BUILTIN_OPPONENTS = ("self", "random", "scripted", *MIXED_OPPONENTS, *BOT_MIXES)
 #: opponents whose second team is a learner built from ``algo`` (its state is in checkpoints).
 SELF_PLAY = ("self", *MIXED_OPPONENTS)
@@ -229,7 +227,7 @@ def _opponent(opponent: str, *, env: EnvBase, group: str, device, seed: int):
             _opponent(name, env=env, group=group, device=device, seed=seed + 100 * k)
             for k, name in enumerate(BOT_MIXES[opponent])
         ]
-        return BotMix(group=group, bots=bots)
+        return BotMix(group=group, bots=bots, names=BOT_MIXES[opponent])
     if opponent in BUILTIN_OPPONENTS:
         bot = ALGOS[opponent]()
         _check_supported(bot, env, f"{opponent} (as opponent)")
@@ -301,13 +299,19 @@ def load_learner_state(learner, state: dict, *, group: str) -> None:
 class BotMix(FixedPolicyLearner):
     """``opponent=scripted+random``: the first bot plays the first half of the sub-envs (the
     first ``ceil(B / 2)``), the second the rest (:class:`MaskedPolicy`); it learns nothing.
-    Its state is the bots' generators (each restarts from the same state when reseeded)."""
+    Its state is the bots' generators (each restarts from the same state when reseeded).
+    ``names``: the bots' names, in the order of ``bots`` (:meth:`sub_env_opponents`)."""
 
-    def __init__(self, *, group: str, bots: list) -> None:
-        self.bots = list(bots)
+    def __init__(self, *, group: str, bots: list, names: tuple[str, ...]) -> None:
+        self.bots, self.names = list(bots), tuple(names)
         first, second = (bot.policy(explore=False) for bot in self.bots)
         module = MaskedPolicy(group=group, learned=second, bots=[first], fraction=0.5)
         super().__init__(group=group, module=module)
+
+    def sub_env_opponents(self, num_envs: int) -> list[str]:
+        """The name of the bot that plays each of ``num_envs`` sub-envs."""
+        first = bot_index(num_envs, 0.5, 1).tolist()
+        return [self.names[0] if index == 0 else self.names[1] for index in first]
 
     def state_dict(self, replay: bool = True) -> dict[str, Any]:
         return {"mix_bots": [bot.state_dict() for bot in self.bots]}
@@ -316,6 +320,13 @@ class BotMix(FixedPolicyLearner):
         states = state_dict.get("mix_bots") or [state_dict] * len(self.bots)
         for bot, state in zip(self.bots, states, strict=True):
             bot.load_state_dict(state)
+
+
+def sub_env_opponents(learners: dict, num_envs: int) -> list[str] | None:
+    """The opponent of each sub-env when the second team is a mix of bots (:class:`BotMix`),
+    for per-opponent scores (:func:`~phalanx.evaluation.run_episodes`); else ``None``."""
+    mixes = [learner for learner in learners.values() if isinstance(learner, BotMix)]
+    return mixes[0].sub_env_opponents(num_envs) if mixes else None
 
 
 @dataclass

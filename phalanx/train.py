@@ -94,6 +94,7 @@ from phalanx.teams import (
     load_learner_state,
     ordered_groups,
     scored_groups,
+    sub_env_opponents,
 )
 from phalanx.tracking import log_outputs, open_logger
 
@@ -634,15 +635,21 @@ def evaluate_policy(
             max_steps=limit,
             frame_every=max(1, math.ceil(limit / GIF_FRAMES)),
             per_step=per_step,
+            opponents=sub_env_opponents(run.eval_learners, run.eval_env.batch_size[0]),
         )
     return {f"eval/{name}": value for name, value in fields.items() if name != "episodes"}, frames
 
 
 def keep_best(run: Run, scores: dict[str, Any]) -> None:
     """``eval.select=best``: when this periodic evaluation scores at least as high as the best
-    so far, write the trained groups' states (without replay) to ``best.pt``."""
+    so far, write the trained groups' states (without replay) to ``best.pt``. With
+    ``eval.select_by=worst`` the score is the lowest of the per-opponent ones
+    (``worst_<metric>``)."""
     metric = next(name for name in SELECTION_ORDER if f"eval/{name}" in scores)
     value = float(scores[f"eval/{metric}"])
+    if run.cfg.eval.select_by == "worst":
+        value = min(float(v) for k, v in scores.items() if k.startswith(f"eval/{metric}_vs_"))
+        metric = f"worst_{metric}"
     if run.selected is not None and value < run.selected["value"]:
         return
     run.selected = {

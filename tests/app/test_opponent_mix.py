@@ -165,6 +165,8 @@ def test_the_bot_mix_plays_scripted_then_random_and_reseeds_both(tiny: dict) -> 
     mix = learners["blue"]
     assert isinstance(mix, BotMix) and not mix.trains
     assert [type(bot.module).__name__[:6] for bot in mix.bots] == ["Script", "Random"]
+    assert mix.sub_env_opponents(4) == ["scripted", "scripted", "random", "random"]
+    assert mix.sub_env_opponents(3) == ["scripted", "scripted", "random"]  # ceil(3 / 2) scripted
     td = env.reset()
     mix.policy(explore=False)(td.clone())  # the scripted bot makes its generator when it acts
     saved = mix.state_dict()
@@ -181,11 +183,38 @@ def test_the_bot_mix_plays_scripted_then_random_and_reseeds_both(tiny: dict) -> 
     assert torch.equal(mix.policy(explore=False)(td.clone()).get(("blue", "action")), acted)
 
 
-def test_a_run_validates_against_the_bot_mix(tmp_path: Path, tiny: dict) -> None:
-    overrides = [*tiny["battle"], "eval.opponent=scripted+random", "eval.select=best"]
-    summary = tiny["train"](tmp_path / "run", overrides)
-    assert summary["selected"]["metric"] == "win_rate"
+@pytest.mark.parametrize("select_by", ["pooled", "worst"])
+def test_a_run_validates_against_the_bot_mix(tmp_path: Path, tiny: dict, select_by: str) -> None:
     from phalanx.evaluation import evaluate_run
+    from phalanx.outputs import read_metrics
 
+    overrides = [*tiny["battle"], "eval.opponent=scripted+random", "eval.select=best"]
+    overrides += ["eval.episodes=4", "eval.final_episodes=4", f"eval.select_by={select_by}"]
+    summary = tiny["train"](tmp_path / "run", overrides)
+    rows = [row for row in read_metrics(tmp_path / "run" / "metrics.csv") if "eval/steps" in row]
+    assert rows
+    for row in rows:  # 2 episodes against each bot: the pooled score is their mean
+        per_bot = [row["eval/win_rate_vs_scripted"], row["eval/win_rate_vs_random"]]
+        assert row["eval/win_rate"] == pytest.approx(sum(per_bot) / 2)
+        assert row["eval/return"] == pytest.approx(
+            (row["eval/return_vs_scripted"] + row["eval/return_vs_random"]) / 2
+        )
+    if select_by == "worst":
+        scores = [
+            min(row["eval/win_rate_vs_scripted"], row["eval/win_rate_vs_random"]) for row in rows
+        ]
+    else:
+        scores = [row["eval/win_rate"] for row in rows]
+    chosen = max(range(len(rows)), key=lambda index: (scores[index], index))
+    metric = "worst_win_rate" if select_by == "worst" else "win_rate"
+    assert summary["selected"]["metric"] == metric
+    assert summary["selected"]["iteration"] == rows[chosen]["iteration"]
+    assert summary["selected"]["value"] == pytest.approx(scores[chosen])
     fields = evaluate_run(tmp_path / "run", [])
     assert fields["win_rate"] == pytest.approx(summary["eval"]["win_rate"])
+    assert {"win_rate_vs_scripted", "win_rate_vs_random"} <= set(summary["eval"])
+    assert summary["eval"]["episodes_vs_scripted"] == summary["eval"]["episodes_vs_random"] == 2
+    three = evaluate_run(tmp_path / "run", ["episodes=3", "tag=three"])  # rounds of 4 sub-envs
+    assert (three["episodes_vs_scripted"], three["episodes_vs_random"]) == (2, 1)
+    alone = evaluate_run(tmp_path / "run", ["opponent=scripted", "tag=scripted"])
+    assert "win_rate_vs_scripted" not in alone  # one bot: no per-opponent fields

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import json
 from pathlib import Path
+from types import SimpleNamespace
 
 import pytest
 import torch
@@ -11,6 +12,7 @@ import torch
 from phalanx.checkpoint import load_best, load_checkpoint, selected_checkpoint
 from phalanx.cli import main
 from phalanx.outputs import read_metrics
+from phalanx.train import keep_best
 
 SELECT = ["eval.select=best", "eval.every=1", "train.total_frames=120"]
 
@@ -98,6 +100,16 @@ def test_a_resumed_run_selects_as_the_whole_one(
     ("overrides", "message"),
     [
         (["eval.select=worst"], "eval.select must be one of ('last', 'best'), got 'worst'."),
+        (
+            ["eval.select=best", "eval.select_by=min"],
+            "eval.select_by must be one of ('pooled', 'worst'), got 'min'.",
+        ),
+        (["eval.select_by=worst"], "it needs eval.select=best, got 'last'."),
+        (
+            ["eval.select=best", "eval.select_by=worst"],
+            "eval.select_by=worst needs a two-team evaluation against a mix of bots "
+            "(eval.opponent=scripted+random), got the opponent 'self'.",
+        ),
         (["eval.select=best", "eval.every=0"], "eval.select=best needs periodic evaluations"),
         (
             ["eval.select=best", "eval.validation_seed_offset=10000"],
@@ -111,3 +123,41 @@ def test_bad_selections_stop_with_one_sentence(
     code = main(["train", *tiny["formation"], *overrides, f"hydra.run.dir={tmp_path / 'run'}"])
     assert code == 2
     assert message in capsys.readouterr().err
+
+
+class _Learner:
+    def state_dict(self, replay: bool = True) -> dict:
+        return {"replay": replay}
+
+
+def _selecting_run(tmp_path: Path, select_by: str) -> SimpleNamespace:
+    cfg = SimpleNamespace(eval=SimpleNamespace(select_by=select_by))
+    return SimpleNamespace(
+        cfg=cfg,
+        selected=None,
+        iteration=0,
+        frames=0,
+        learners={"red": _Learner()},
+        trained=["red"],
+        run_dir=tmp_path,
+    )
+
+
+@pytest.mark.parametrize(("select_by", "iteration"), [("pooled", 1), ("worst", 2)])
+def test_worst_selection_keeps_the_team_that_beats_both_bots(
+    tmp_path: Path, select_by: str, iteration: int
+) -> None:
+    # evaluation 1 beats random and loses to scripted; evaluation 2 wins less but against both
+    evaluations = [
+        {"eval/win_rate": 0.75, "eval/win_rate_vs_scripted": 0.5, "eval/win_rate_vs_random": 1.0},
+        {"eval/win_rate": 0.7, "eval/win_rate_vs_scripted": 0.65, "eval/win_rate_vs_random": 0.75},
+        {"eval/win_rate": 0.5, "eval/win_rate_vs_scripted": 0.0, "eval/win_rate_vs_random": 1.0},
+    ]
+    run = _selecting_run(tmp_path, select_by)
+    for index, scores in enumerate(evaluations, start=1):
+        run.iteration, run.frames = index, 10 * index
+        keep_best(run, scores)
+    assert run.selected["iteration"] == iteration
+    expected = {"pooled": ("win_rate", 0.75), "worst": ("worst_win_rate", 0.65)}[select_by]
+    assert (run.selected["metric"], run.selected["value"]) == expected
+    assert load_best(tmp_path)["iteration"] == iteration
