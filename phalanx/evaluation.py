@@ -16,7 +16,9 @@ the team. ``steps`` is the episode length. ``alive_ratio`` is the thesis's phi =
 4.6): v living agents of the scored team and w of the opponent at the episode end; when the
 opponent has no living agent it counts as one (phi = v / max(w, 1)), so wiping out the opponent
 with v survivors scores v, and 0 survivors on both sides scores 0. Each field ``x`` also comes
-with ``x_std`` (over episodes); ``episodes`` says how many were played.
+with ``x_std`` (over episodes); ``episodes`` says how many were played. Against a mix of bots
+(``opponent=scripted+random``) each field also comes per bot, ``x_vs_<bot>`` (no std), with
+``episodes_vs_<bot>``.
 
 Formation evaluations also say what the agents did while they were still looking for a
 landmark (each a per-episode rate, then averaged; :func:`behaviour_counts`): ``blind_share``,
