@@ -10,7 +10,9 @@ tagged ``vs_random`` / ``vs_scripted`` / ``vs_dqn`` (``eval_<tag>.json``, column
 beside the first). ``--heatmap`` also writes the visit densities of the ``vs_dqn`` episodes
 (figure 4.10). The output holds, per algorithm and opponent, the mean and sample std over seeds
 of ``win_rate``, ``alive_ratio`` (phi), ``return`` (per agent), ``team_return`` and ``steps``
-(``runs`` lists the per-seed values).
+(``runs`` lists the per-seed values). ``--reuse`` reads a run's ``eval_<tag>.json`` when it
+holds ``--episodes`` episodes instead of playing them again (evaluations are deterministic, so
+the numbers are the same), for a table over runs evaluated one by one as they finished.
 
     python bench/battle_table.py multirun/<date_time> --episodes 50 --heatmap
     python bench/battle_table.py multirun/<date_time> --algos ctdt     # only the ctdt runs
@@ -51,6 +53,14 @@ def summarize(values: list[float]) -> dict:
     return {"mean": round(mean, 4), "std": round(std, 4), "runs": values}
 
 
+def reused(path: Path, episodes: int) -> dict | None:
+    """The fields of an earlier evaluation at ``path`` if it played ``episodes`` episodes."""
+    if not path.is_file():
+        return None
+    fields = json.loads(path.read_text())
+    return fields if fields.get("episodes") == episodes else None
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("roots", nargs="+", type=Path, help="directories holding battle runs")
@@ -60,6 +70,9 @@ def main() -> None:
     parser.add_argument("--algos", nargs="*", help="evaluate only these algorithms' runs")
     parser.add_argument(
         "--suffix", default="", help="tags vs_<opponent><suffix>, e.g. 200 beside the 50-episode"
+    )
+    parser.add_argument(
+        "--reuse", action="store_true", help="read eval_<tag>.json files of --episodes episodes"
     )
     args = parser.parse_args()
     torch.set_num_threads(1)
@@ -78,11 +91,12 @@ def main() -> None:
                 target = str(runs[("dqn", seed)])
             else:
                 target = opponent
-            tag = f"tag=vs_{opponent}{args.suffix}"
-            overrides = [f"opponent={target}", f"episodes={args.episodes}", tag]
+            tag = f"vs_{opponent}{args.suffix}"
+            overrides = [f"opponent={target}", f"episodes={args.episodes}", f"tag={tag}"]
             if args.heatmap and opponent == "dqn":
                 overrides.append("heatmap=true")
-            fields = evaluate_run(run_dir, overrides)
+            fields = reused(run_dir / f"eval_{tag}.json", args.episodes) if args.reuse else None
+            fields = fields or evaluate_run(run_dir, overrides)
             per_field = results.setdefault(algo, {}).setdefault(opponent, {})
             for name in FIELDS:
                 per_field.setdefault(name, []).append(fields[name])
