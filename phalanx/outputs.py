@@ -105,8 +105,22 @@ def group_curves(rows: list[dict[str, float]], name: str) -> dict[str, tuple[lis
     return found
 
 
+def opponent_curves(rows: list[dict[str, float]], name: str) -> dict[str, tuple[list, list]]:
+    """``{opponent: (frames, values)}`` of ``<name>_vs_<opponent>``: an evaluation against a mix
+    of bots scores each bot too (``eval/win_rate_vs_scripted``, ...)."""
+    prefix = f"{name}_vs_"
+    columns = sorted({key for row in rows for key in row if key.startswith(prefix)})
+    found = {}
+    for key in columns:
+        points = curve(rows, (key,))
+        if points is not None:
+            found[key.removeprefix(prefix)] = points[1:]
+    return found
+
+
 def plot_curves(rows: list[dict[str, float]], path: Path, *, title: str = "") -> Path:
-    """``curves.png``: training return, the main eval metric and the TD loss against frames."""
+    """``curves.png``: training return, the main eval metric (and its per-bot scores against a
+    mix of bots) and the TD loss against frames."""
     import matplotlib
 
     matplotlib.use("Agg")
@@ -117,7 +131,13 @@ def plot_curves(rows: list[dict[str, float]], path: Path, *, title: str = "") ->
         found = curve(rows, names)
         if found is not None:
             name, frames, values = found
-            axis.plot(frames, values, marker="." if len(values) < 30 else None)
+            marker = "." if len(values) < 30 else None
+            opponents = opponent_curves(rows, name)
+            axis.plot(frames, values, marker=marker, label="pooled" if opponents else None)
+            for opponent, (x, y) in opponents.items():
+                axis.plot(x, y, marker=marker, linestyle="--", label=f"vs {opponent}")
+            if opponents:
+                axis.legend(fontsize="small")
         else:
             groups = group_curves(rows, names[0])
             if not groups:

@@ -54,3 +54,31 @@ def test_plot_curves_falls_back_to_training_coverage_without_evaluations(tmp_pat
     rows = [{"frames": 100.0 * i, "train/coverage": 0.1 * i, "train/td_loss": 1.0} for i in (1, 2)]
     plot_curves(rows, tmp_path / "curves.png")
     assert titles == ["train/episode_return (not logged)", "train/coverage", "train/td_loss"]
+
+
+def test_plot_curves_draws_each_bot_of_a_mix_beside_the_pooled_win_rate(tmp_path, monkeypatch):
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    drawn = []
+    original = plt.Axes.plot
+
+    def spy(self, *args, **kwargs):
+        drawn.append((kwargs.get("label"), list(args[1])))
+        return original(self, *args, **kwargs)
+
+    monkeypatch.setattr(plt.Axes, "plot", spy)
+    rows = [
+        {"frames": 100.0, "train/td_loss": 1.0},
+        {
+            "frames": 200.0,
+            "eval/win_rate": 0.5,
+            "eval/win_rate_vs_random": 1.0,
+            "eval/win_rate_vs_scripted": 0.0,
+            "eval/win_rate_std": 0.5,
+        },
+    ]
+    plot_curves(rows, tmp_path / "curves.png")
+    assert drawn[:3] == [("pooled", [0.5]), ("vs random", [1.0]), ("vs scripted", [0.0])]
