@@ -776,6 +776,17 @@ FIELD_LABELS = {
     "return": "return per agent",
     "steps": "steps",
 }
+
+
+def field_label(name: str) -> str:
+    """A column header: :data:`FIELD_LABELS`, and ``<field>_vs_<bot>`` as ``<label> vs <bot>``
+    (the per-bot scores of an evaluation against a mix of bots)."""
+    field, sep, bot = name.partition("_vs_")
+    if sep and field in FIELD_LABELS:
+        return f"{FIELD_LABELS[field]} vs {bot}"
+    return FIELD_LABELS.get(name, name)
+
+
 #: the hand-written bots, listed after the learners.
 BOTS = ("greedy", "scripted", "random")
 
@@ -1277,7 +1288,7 @@ def _column_notes(
         episodes = _distinct(run.config.get("eval.final_episodes") for run in runs)
         opponent = _distinct(run.config.get("eval.opponent") for run in runs)
         notes.append(
-            f"{', '.join(FIELD_LABELS.get(name, name) for name in fields)}: the final "
+            f"{', '.join(field_label(name) for name in fields)}: the final "
             f"evaluation at the end of training, on {_evaluation_env(runs)}"
             + (f" against `eval.opponent={opponent}`" if opponent else "")
             + (f", {episodes} episodes per run" if episodes else "")
@@ -1291,7 +1302,7 @@ def _column_notes(
         episodes = _distinct(
             int(run.tagged[tag]["episodes"]) for run in tagged if "episodes" in run.tagged[tag]
         )
-        what = " and ".join(FIELD_LABELS.get(name, name) for name in names)
+        what = " and ".join(field_label(name) for name in names)
         if tagged and all(
             tag in {str(shape) for shape in run.config.get("eval.zero_shot", ())} for run in tagged
         ):
@@ -1378,7 +1389,7 @@ def markdown_rows(
     the tagged columns and the train time."""
     envs = sorted({row.env for row in rows if row.env})
     header = ["algo", *(["env"] if len(envs) > 1 else []), *(f"`{key}`" for key in keys), "n"]
-    header += [FIELD_LABELS.get(name, name) for name in fields]
+    header += [field_label(name) for name in fields]
     header += [_tag_header(tag, name, tag_columns) for tag, name in tag_columns]
     header.append("train time (s)")
     lines = ["| " + " | ".join(header) + " |", "|" + "---|" * len(header)]

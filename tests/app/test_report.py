@@ -14,6 +14,7 @@ from phalanx.cli import main
 from phalanx.report import (
     _evaluation_env,
     against,
+    field_label,
     find_runs,
     group_settings,
     late_values,
@@ -517,3 +518,9 @@ def test_a_note_says_when_the_recorded_commands_would_not_remake_the_runs(tmp_pa
     assert "`assist` (search; today none)" in note and "seed" not in note
     _composed_run(tmp_path / "gone", command, recorded=["algo.no_such_key=1"])
     assert "no longer compose" in drift_note(find_runs(tmp_path / "gone"))
+
+
+def test_per_bot_fields_get_readable_headers() -> None:
+    assert field_label("win_rate_vs_scripted") == "win rate vs scripted"
+    assert field_label("alive_ratio_vs_random") == "alive ratio vs random"
+    assert field_label("coverage") == "coverage" and field_label("blind_share") == "blind_share"
