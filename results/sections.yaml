@@ -410,6 +410,36 @@ sections:
     settings: [env.n_per_team, env.height, env.width, env.view_radius, env.max_steps,
                train.total_frames, eval.select]
 
+  - title: "Battle: the networks of the best evaluation against the worse bot"
+    folders: [battle_variants, battle_variants_worst]
+    text: >-
+      The two single-target variants of the previous section (`dqn`, `dueling_dqn`, seeds
+      0-4), trained again with `eval.select_by=worst`: the periodic validation evaluations
+      against both bots are ranked by the lower of the two bots' win rates instead of the win
+      rate over all their episodes (`pooled`, the preset). Training is the same: every
+      `train/` column and every pooled evaluation of the ten `metrics.csv` equals that of
+      `results/battle_variants`, so the two rows of a variant differ only in which networks
+      are judged, and the new runs' `eval/win_rate_vs_scripted` and `eval/win_rate_vs_random`
+      columns show what each evaluation of the earlier runs saw. Nine of the ten runs keep the
+      same networks under both rules. The failing seeds fail at every late evaluation:
+      `dqn` seed 1 beat the random bot in every validation episode until 208,000 frames,
+      then in 25-100% of them (the random bot enters the curriculum at 200,000 frames), and
+      `dqn` seed 4 won at most 0.375 of its episodes against the scripted bot from 144,000
+      frames on. The one run whose choice changes, `dueling_dqn` seed 2, trades one bot for
+      the other: over 200 test episodes 0.995 against random and 0.24 against scripted
+      before, 0.445 and 0.475 after. Selection does not rescue these seeds; the double
+      target does (the previous section), and the preset keeps `pooled`. Columns vs_random200
+      and vs_scripted200 are 200 test episodes against each bot (`python bench/battle_table.py
+      <runs> --opponents random scripted --episodes 200 --suffix 200 --reuse`); win rate and
+      the per-bot columns are the final evaluation against both bots (16 episodes each). The
+      `worst` runs' train times are of two runs sharing the two cores with the test suite.
+    algos: [dqn, dueling_dqn]
+    fields: [win_rate, win_rate_vs_scripted, win_rate_vs_random]
+    tags: [vs_random200, vs_scripted200]
+    tag_fields: [win_rate]
+    settings: [env.n_per_team, env.height, env.width, env.view_radius, env.max_steps,
+               train.total_frames, eval.select]
+
   - title: "Battle: when the random bot enters the curriculum"
     folders: [battle_320k, battle_320k_a, battle_320k_b]
     text: >-

@@ -1,0 +1,7 @@
+- env=battle
+- experiment=quick
+- algo=dueling_dqn
+- seed=2
+- eval.select_by=worst
+- threads=1
+- train.progress=False
