@@ -14,8 +14,9 @@ intro: >-
   hand-written bots (`greedy`, `scripted`) and a random policy (`random`), none of which
   trains. Formation runs made before a fix of the env's last reward stored every episode's
   last reward as 0 in training (results/README.md): the first formation section, the agents'
-  behaviour, the choice of the last or the best networks, the sanity task and the per-action
-  critic's probe are made after the fix, the other formation tables before it.
+  behaviour, the choice of the last or the best networks, the view radius and the several
+  teams after the fix (their titles say so), the sanity task and the per-action critic's probe
+  are made after the fix, the other formation tables before it.
 sections:
   - title: "Pattern formation: MAPF-DQN against the baselines, two tracks"
     folders: [fair_none_after_fix, fair_none/bots, fair_search_after_fix, fair_search/bots]
@@ -553,7 +554,7 @@ sections:
     settings: [env.map_size, env.max_cycles, collector.frames_per_batch, algo.updates_per_batch,
                train.total_frames]
 
-  - title: "Pattern formation: coverage against the view radius, no assist, today's preset"
+  - title: "Pattern formation: coverage against the view radius after the fix of the env's last reward, no assist"
     folders: [radius_none_after_fix, "fair_none_after_fix/m*", "fair_none_after_fix/c*",
               radius_none/bots, fair_none/bots]
     text: >-
@@ -618,15 +619,41 @@ sections:
     settings: [env.height, env.width, env.n_landmarks, env.max_steps, env.team_reward,
                env.approach_reward, train.total_frames]
 
-  - title: "Pattern formation: several teams, no assist, today's preset"
+  - title: "Pattern formation: several teams after the fix of the env's last reward, no assist"
+    folders: [teams_none_after_fix, "fair_none_after_fix/m*", "fair_none_after_fix/c*",
+              teams_none/bots/0, teams_none/bots/4, teams_none/bots/8, teams_none/bots/12,
+              teams_none/bots/16, teams_none/bots/20, fair_none/bots]
+    text: >-
+      Figures 5.5-5.7 remade after the fix of the env's last reward, so far with one and two
+      teams: `phalanx train env=formation experiment=quick assist=none algo=<algo> seed=S
+      env.n_teams=2 threads=1 'eval.zero_shot=[]'` for `mapf_dqn`, `centralized` and
+      `maddpg`, seeds 0-2, every learner with today's tuned values (`centralized` the rate
+      1e-4); one team is the first section's runs, the bots those of the next section (they
+      do not train, so the fix does not touch them). With two teams `maddpg`
+      covers the most (0.71), `mapf_dqn` is level with the greedy bot (0.67 and 0.67), and
+      `centralized` is below it (0.65 ± 0.07, seeds 0.57-0.70). Before the fix (next section)
+      the same two-team runs covered 0.69 (`mapf_dqn`), 0.69 (`maddpg`) and 0.76
+      (`centralized`, then with the rate 5e-4 of the first search, not today's 1e-4, so its
+      drop is the fix and the rate together, not told apart here). Coverage falls from one
+      team to two for every method, least for `maddpg` (0.72 to 0.71). Three to five teams
+      are still to be remade; until then the next section is the sweep.
+    against: env.n_teams
+    algos: [mapf_dqn, centralized, maddpg, greedy, random]
+    fields: [coverage, success_rate, return]
+    tags: []
+    settings: [env.height, env.width, env.n_landmarks, env.view_radius, env.max_steps,
+               env.approach_reward, env.idle_reward, train.total_frames]
+
+  - title: "Pattern formation: several teams, no assist, before the fix"
     folders: [teams_none, "fair_none/learners/[0-8]", fair_none/bots]
     text: >-
       Figures 5.5-5.7 under the first section's protocol and preset (5-step returns, the
       idle term, no assist): the landmarks of each random pattern (30 at 24x24) are split
       between `env.n_teams` teams by position, one agent per landmark; each team learns its
       own policy (its own networks and memory), and an agent also sees the other teams'
-      agents and free landmarks. One team is the first section's runs (`centralized` at
-      every team count with the rate 5e-4 of the first search). With one team the
+      agents and free landmarks. All made before the fix of the env's last reward; one team
+      is the comparison's runs of that time (`results/fair_none`, `centralized` at every team
+      count with the rate 5e-4 of the first search). With one team the
       greedy bot (which goes for the nearest free landmark of its own team) covers the most;
       from 2 teams on the learners cover more than it, `centralized` the most at 2, 3 and 4
       teams (0.66 against `mapf_dqn`'s 0.64 at 4), `mapf_dqn` and `centralized` level at 5
