@@ -781,9 +781,9 @@ FIELD_LABELS = {
 def field_label(name: str) -> str:
     """A column header: :data:`FIELD_LABELS`, and ``<field>_vs_<bot>`` as ``<label> vs <bot>``
     (the per-bot scores of an evaluation against a mix of bots)."""
-    field, sep, bot = name.partition("_vs_")
-    if sep and field in FIELD_LABELS:
-        return f"{FIELD_LABELS[field]} vs {bot}"
+    base, sep, bot = name.partition("_vs_")
+    if sep and base in FIELD_LABELS:
+        return f"{FIELD_LABELS[base]} vs {bot}"
     return FIELD_LABELS.get(name, name)
 
 
