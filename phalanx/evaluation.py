@@ -369,7 +369,8 @@ def run_episodes(
         raise ValueError(f"episodes must be a positive integer, got {episodes}.")
     if max_steps < 1:
         raise ValueError(f"max_steps must be a positive integer, got {max_steps}.")
-    columns: dict[str, list[torch.Tensor]] = {"sub_env": []}
+    columns: dict[str, list[torch.Tensor]] = {}
+    sub_envs: list[torch.Tensor] = []  # each kept episode's sub-env
     curves: dict[str, list[torch.Tensor]] = {}
     counter = VisitCounter(env) if visits else None
     frames: list[np.ndarray] = []
@@ -380,16 +381,16 @@ def run_episodes(
             keep = min(env.batch_size[0], episodes - played)
             round_ = _Round(env, per_step=per_step, visits=counter, keep=keep)
             frames.extend(_play_round(env, policy, max_steps, record_every, round_))
-            columns["sub_env"].append(torch.arange(keep))
+            sub_envs.append(torch.arange(keep))
             for name, value in round_.per_episode().items():
                 columns.setdefault(name, []).append(value[:keep].cpu())
             for name, history in (round_.curves or {}).items():
                 curves.setdefault(name, []).append(torch.stack(history, 1)[:keep].cpu())
             played += keep
     per_episode = {name: torch.cat(parts) for name, parts in columns.items()}
-    sub_env = per_episode.pop("sub_env")
     n_agents = _n_scored_agents(env)
     fields: dict = summarize(per_episode, n_agents=n_agents)
+    sub_env = torch.cat(sub_envs)
     fields.update(per_opponent(per_episode, sub_env, opponents or [], n_agents=n_agents))
     for name, parts in curves.items():
         fields[name] = _padded(parts).double().mean(0).tolist()

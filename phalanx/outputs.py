@@ -87,6 +87,17 @@ def curve(rows: list[dict[str, float]], names: tuple[str, ...]) -> tuple[str, li
     return None
 
 
+def _labelled_curves(rows: list[dict[str, float]], label_of) -> dict[str, tuple[list, list]]:
+    """``{label: (frames, values)}`` of every column that ``label_of`` names (else ``None``)."""
+    found = {}
+    for key in sorted({key for row in rows for key in row}):
+        label = label_of(key)
+        points = curve(rows, (key,)) if label is not None else None
+        if points is not None:
+            found[label] = points[1:]
+    return found
+
+
 def group_curves(rows: list[dict[str, float]], name: str) -> dict[str, tuple[list, list]]:
     """``{group: (frames, values)}`` of ``train/<group>/<metric>`` for ``name = train/<metric>``.
 
@@ -94,28 +105,21 @@ def group_curves(rows: list[dict[str, float]], name: str) -> dict[str, tuple[lis
     learners' metrics per group; ``curves.png`` draws one line per group for them.
     """
     prefix, _, metric = name.partition("/")
-    columns = sorted({key for row in rows for key in row})
-    found = {}
-    for key in columns:
+
+    def group(key: str) -> str | None:
         parts = key.split("/")
-        if len(parts) == 3 and parts[0] == prefix and parts[2] == metric:
-            points = curve(rows, (key,))
-            if points is not None:
-                found[parts[1]] = points[1:]
-    return found
+        return parts[1] if len(parts) == 3 and (parts[0], parts[2]) == (prefix, metric) else None
+
+    return _labelled_curves(rows, group)
 
 
 def opponent_curves(rows: list[dict[str, float]], name: str) -> dict[str, tuple[list, list]]:
     """``{opponent: (frames, values)}`` of ``<name>_vs_<opponent>``: an evaluation against a mix
     of bots scores each bot too (``eval/win_rate_vs_scripted``, ...)."""
     prefix = f"{name}_vs_"
-    columns = sorted({key for row in rows for key in row if key.startswith(prefix)})
-    found = {}
-    for key in columns:
-        points = curve(rows, (key,))
-        if points is not None:
-            found[key.removeprefix(prefix)] = points[1:]
-    return found
+    return _labelled_curves(
+        rows, lambda key: key.removeprefix(prefix) if key.startswith(prefix) else None
+    )
 
 
 def plot_curves(rows: list[dict[str, float]], path: Path, *, title: str = "") -> Path:

@@ -310,7 +310,8 @@ class BotMix(FixedPolicyLearner):
 
     def sub_env_opponents(self, num_envs: int) -> list[str]:
         """The name of the bot that plays each of ``num_envs`` sub-envs."""
-        first = bot_index(num_envs, 0.5, 1).tolist()
+        module = self.module  # the MaskedPolicy: its first bot in its bot sub-envs
+        first = bot_index(num_envs, module.fraction, len(module.bots)).tolist()
         return [self.names[0] if index == 0 else self.names[1] for index in first]
 
     def state_dict(self, replay: bool = True) -> dict[str, Any]:
