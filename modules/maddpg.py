@@ -22,7 +22,7 @@ from __future__ import annotations
 from collections.abc import Sequence
 
 import torch
-from phalanx.modules.actor import agent_action_spec
+from phalanx.modules.actor import FixedEGreedyModule, agent_action_spec
 from phalanx.modules.centralized import PooledTeamQNet
 from phalanx.modules.qnet import MultiAgentQNet, QNet, as_planes
 from phalanx.modules.recurrent import (
@@ -429,8 +429,10 @@ def make_gumbel_policy(
     Q-learners put their action values: each agent's greedy action is its argmax) and
     ``(group, "action")`` ``(*B, n)``. ``explore``: Gumbel sampling; ``epsilon`` adds
     :class:`~torchrl.modules.EGreedyModule` (uniform random actions with that probability, its
-    ``eps`` buffer set by the learner's schedule). Stateful actors act through
-    :class:`~phalanx.modules.StatefulQModule` (their GRU state carried from step to step)."""
+    ``eps`` buffer set by the learner's schedule); without ``explore`` it is a fixed evaluation
+    epsilon, which acts under every exploration type (``FixedEGreedyModule``). Stateful actors
+    act through :class:`~phalanx.modules.StatefulQModule` (their GRU state carried from step
+    to step)."""
     if actor.stateful:
         logits: TensorDictModuleBase = StatefulQModule(actor.net, group=group)
     else:
@@ -442,8 +444,9 @@ def make_gumbel_policy(
     modules: list[TensorDictModuleBase] = [logits, GumbelSample(group=group, explore=explore)]
     if epsilon is not None:
         parameter = next(actor.parameters())
+        egreedy = EGreedyModule if explore else FixedEGreedyModule
         modules.append(
-            EGreedyModule(
+            egreedy(
                 spec=agent_action_spec(env, group),
                 eps_init=float(epsilon),
                 eps_end=0.0,

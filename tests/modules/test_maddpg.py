@@ -144,6 +144,28 @@ def test_gumbel_policy_is_greedy_or_sampled():
     assert 0.1 < float((random_action == greedy_big).float().mean()) < 0.35
 
 
+def test_evaluation_epsilon_acts_under_deterministic_exploration():
+    torch.manual_seed(0)
+    env = FormationEnv(num_envs=200, height=6, width=6, n_agents=3, view_radius=1, max_steps=5)
+    actor = GumbelSoftmaxActor(
+        n_agents=3,
+        share_params=True,
+        in_channels=env.observation_spec["team0", "observation"].shape[-3],
+        view_size=3,
+        n_features=env.observation_spec["team0", "features"].shape[-1],
+        n_actions=5,
+        hidden_sizes=(16,),
+    )
+    td = env.reset()
+    with set_exploration_type(ExplorationType.DETERMINISTIC):
+        greedy = make_gumbel_policy(actor=actor, env=env, group="team0", explore=False)
+        noisy = make_gumbel_policy(actor=actor, env=env, group="team0", explore=False, epsilon=1.0)
+        argmax = greedy(td.clone()).get(("team0", "action"))
+        action = noisy(td.clone()).get(("team0", "action"))
+    # uniform over 5 actions differs from the argmax 4/5 of the time
+    assert 0.7 < float(action.ne(argmax).float().mean()) < 0.9
+
+
 def test_pooled_critic_serves_any_team_size_and_reads_the_teammates():
     from phalanx.modules.maddpg import PooledCritic
 
