@@ -13,8 +13,8 @@ intro: >-
   (teams of agents take the landmarks of a pattern) and battle (two teams fight), next to
   hand-written bots (`greedy`, `scripted`) and a random policy (`random`), none of which
   trains. Formation runs made before a fix of the env's last reward stored every episode's
-  last reward as 0 in training (results/README.md): the first formation section, the agents'
-  behaviour, the choice of the last or the best networks, the view radius and the several
+  last reward as 0 in training (results/README.md): the first formation section, its
+  epsilon-greedy evaluation, the agents' behaviour, the choice of the last or the best networks, the view radius and the several
   teams after the fix (their titles say so), the sanity task and the per-action critic's probe
   are made after the fix, the other formation tables before it.
 sections:
@@ -76,6 +76,37 @@ sections:
     settings: [env.height, env.width, env.n_landmarks, env.view_radius, env.max_steps,
                env.team_reward, env.approach_reward, env.idle_reward, env.success_threshold,
                algo.n_step, train.total_frames]
+
+  - title: "Pattern formation: an epsilon-greedy evaluation tuned on validation patterns, no assist"
+    folders: [eval_epsilon_none, fair_none/bots]
+    text: >-
+      The headline's learner runs (the first section's, the same trainings) replayed with an
+      epsilon-greedy evaluation: each agent takes a uniform random action with probability
+      `algo.exploration.eval_epsilon` at each step, otherwise its network's choice, so no
+      rule chooses the moves. The epsilon was tuned alike for every learner by
+      `bench/eval_epsilon.py`: 32 validation episodes of the training distribution per run
+      (`seed + 20000`, no test shape) at each of 0, 0.01, 0.03, 0.1, 0.2 and 0.3 (the
+      `val_eps*` columns), the best mean over seeds 0-2 picked. The picks: `mapf_dqn` 0.03
+      (0.764 ± 0.016 at 0 to 0.780 ± 0.012), `ddqn` 0.01 (0.780 ± 0.010 to 0.783 ± 0.015),
+      `centralized` 0.2 (0.729 ± 0.015 to 0.748 ± 0.027), `maddpg` 0.2 (0.703 ± 0.023 to
+      0.721 ± 0.019). The shape columns are each learner's pick, played on the first section's
+      episodes; the bots are its bots. Against its greedy evaluation (the first section)
+      `mapf_dqn` covers 0.01 more of the X (0.84, the greedy bot 0.86), as much of the O
+      (0.89, the bot 0.91), 0.01 more of the house, the dolphin and the 150x150 X, and 0.06
+      more of the mandala (0.55, the bot 0.50): still below the bot on the X and the O.
+      `ddqn` moves by at most 0.005; `centralized` gains up to 0.02 (the O), `maddpg` 0.01-0.03,
+      which takes it above random + 0.2 on the house (0.66 against 0.65), so with this
+      evaluation `maddpg` reaches random + 0.2 on every shape but the mandala, where no
+      method does. The presets keep a greedy evaluation (`eval_epsilon: 0`): every validation
+      gain is within about one standard deviation over seeds. Commands: `python
+      bench/eval_epsilon.py <runs> --set eval.select=last`, then `phalanx evaluate <run>
+      algo.exploration.eval_epsilon=<pick>` with the first section's shape overrides.
+    algos: [mapf_dqn, ddqn, centralized, maddpg, greedy, random]
+    fields: []
+    tags: [val_eps0, val_eps0p01, val_eps0p03, val_eps0p1, val_eps0p2, val_eps0p3, x16, o16,
+           house16, dolphin16, mandala16, x150]
+    settings: [env.height, env.width, env.n_landmarks, env.view_radius, env.max_steps,
+               env.idle_reward, algo.n_step, train.total_frames]
 
   - title: "Pattern formation: the comparison before the fix of the env's last reward, two tracks"
     folders: ["fair_none/learners/[0-2]", "fair_none/learners/[6-8]", fair_none/bots, fair_none_central, fair_none_ddqn, fair_search]
@@ -622,11 +653,13 @@ sections:
   - title: "Pattern formation: several teams after the fix of the env's last reward, no assist"
     folders: [teams_none_after_fix, "fair_none_after_fix/m*", "fair_none_after_fix/c*",
               teams_none/bots/0, teams_none/bots/4, teams_none/bots/8, teams_none/bots/12,
-              teams_none/bots/16, teams_none/bots/20, fair_none/bots]
+              teams_none/bots/16, teams_none/bots/20, teams_none/bots/1, teams_none/bots/5,
+              teams_none/bots/9, teams_none/bots/13, teams_none/bots/17, teams_none/bots/21,
+              fair_none/bots]
     text: >-
-      Figures 5.5-5.7 remade after the fix of the env's last reward, so far with one and two
+      Figures 5.5-5.7 remade after the fix of the env's last reward, so far with one to three
       teams: `phalanx train env=formation experiment=quick assist=none algo=<algo> seed=S
-      env.n_teams=2 threads=1 'eval.zero_shot=[]'` for `mapf_dqn`, `centralized` and
+      env.n_teams=T threads=1 'eval.zero_shot=[]'` for `mapf_dqn`, `centralized` and
       `maddpg`, seeds 0-2, every learner with today's tuned values (`centralized` the rate
       1e-4); one team is the first section's runs, the bots those of the next section (they
       do not train, so the fix does not touch them). With two teams `maddpg`
@@ -635,8 +668,11 @@ sections:
       the same two-team runs covered 0.69 (`mapf_dqn`), 0.69 (`maddpg`) and 0.76
       (`centralized`, then with the rate 5e-4 of the first search, not today's 1e-4, so its
       drop is the fix and the rate together, not told apart here). Coverage falls from one
-      team to two for every method, least for `maddpg` (0.72 to 0.71). Three to five teams
-      are still to be remade; until then the next section is the sweep.
+      team to two for every method, least for `maddpg` (0.72 to 0.71). With three teams
+      `mapf_dqn` covers the most (0.66 ± 0.02), above the greedy bot (0.61), `maddpg` 0.63 ±
+      0.05 and `centralized` 0.60 ± 0.05 (seeds 0.55-0.65), level with the bot (before the
+      fix 0.67, 0.65 and 0.70). Four and five teams are still to be remade; until then the
+      next section is the sweep there.
     against: env.n_teams
     algos: [mapf_dqn, centralized, maddpg, greedy, random]
     fields: [coverage, success_rate, return]

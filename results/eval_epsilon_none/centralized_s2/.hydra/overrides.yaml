@@ -1,0 +1,7 @@
+- env=formation
+- experiment=quick
+- assist=none
+- algo=centralized
+- seed=2
+- threads=1
+- train.progress=False

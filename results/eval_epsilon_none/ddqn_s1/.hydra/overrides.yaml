@@ -1,0 +1,7 @@
+- env=formation
+- experiment=quick
+- assist=none
+- algo=ddqn
+- seed=1
+- threads=1
+- train.progress=False
