@@ -3,6 +3,8 @@
 import re
 from pathlib import Path
 
+import torch
+
 README = Path(__file__).resolve().parents[1] / "README.md"
 
 
@@ -14,6 +16,7 @@ def readme_example() -> str:
 
 def test_readme_example_trains_and_reports(capsys) -> None:
     namespace: dict = {}
+    torch.manual_seed(0)  # the example draws its weights and exploration from the global RNG
     exec(compile(readme_example(), "README.md", "exec"), namespace)
     printed = [
         line for line in capsys.readouterr().out.splitlines() if line.startswith("coverage ")
