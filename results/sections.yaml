@@ -108,6 +108,26 @@ sections:
     settings: [env.height, env.width, env.n_landmarks, env.view_radius, env.max_steps,
                env.idle_reward, algo.n_step, train.total_frames]
 
+  - title: "Pattern formation: MAPF-DQN's agents beyond the trained team, no assist"
+    folders: ["fair_none_after_fix/mapf_dqn_*"]
+    text: >-
+      The headline's `mapf_dqn` runs (trained with 30 agents, one network each) on the
+      zero-shot shapes, which have more agents: agent `i` acts with network `i mod 30`
+      (`algo.extra_agents=modulo`, the default; the first section's columns) or, beyond the
+      first 30, with the mean of the 30 networks, the network the averaged target is made of
+      (`algo.extra_agents=mean`; the `_mean` columns, `phalanx evaluate <run>
+      algo.extra_agents=mean ... tag=x16_mean` and so on, with the first section's shape overrides,
+      the same episodes). The mean network covers 0.02 more of the X, 0.015 less of the
+      mandala and 0.03 less of the 150x150 X, and the same elsewhere (within 0.005): neither
+      way of serving the extra agents lifts `mapf_dqn` above the greedy bot on the X or the O.
+      Only a zero-shot ablation: it cannot be chosen on validation patterns, whose teams are
+      the trained size, so the default stays `modulo`.
+    algos: [mapf_dqn]
+    fields: []
+    tags: [x16, x16_mean, o16, o16_mean, house16, house16_mean, dolphin16, dolphin16_mean,
+           mandala16, mandala16_mean, x150, x150_mean]
+    settings: [env.height, env.width, env.n_landmarks, env.max_steps, train.total_frames]
+
   - title: "Pattern formation: the comparison before the fix of the env's last reward, two tracks"
     folders: ["fair_none/learners/[0-2]", "fair_none/learners/[6-8]", fair_none/bots, fair_none_central, fair_none_ddqn, fair_search]
     tracks: assist
