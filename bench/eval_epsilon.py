@@ -37,7 +37,8 @@ VALIDATION_OFFSET = EvalConfig.validation_seed_offset
 
 
 def trained_runs(roots: list[Path], algos: list[str] | None) -> dict[str, list[Path]]:
-    """``algo -> run dirs`` of the finished runs below ``roots`` that kept their checkpoint."""
+    """``algo -> run dirs`` of the finished learner runs below ``roots`` that kept their
+    checkpoint (bots, which have no evaluation epsilon, are left out)."""
     runs: dict[str, list[Path]] = {}
     for root in roots:
         if not root.is_dir():
@@ -46,8 +47,9 @@ def trained_runs(roots: list[Path], algos: list[str] | None) -> dict[str, list[P
             run_dir = summary.parent
             if not (run_dir / CHECKPOINT).is_file():
                 continue
-            algo = str(OmegaConf.load(run_dir / "config.yaml").algo_name)
-            if algos is None or algo in algos:
+            saved = OmegaConf.load(run_dir / "config.yaml")
+            algo = str(saved.algo_name)
+            if "exploration" in saved.algo and (algos is None or algo in algos):
                 runs.setdefault(algo, []).append(run_dir)
     if not runs:
         raise ValueError(f"no finished run with its {CHECKPOINT} below {[str(r) for r in roots]}.")

@@ -13,7 +13,8 @@ ROOT = Path(__file__).resolve().parents[2]
 SCRIPT = ROOT / "bench" / "eval_epsilon.py"
 sys.path.insert(0, str(SCRIPT.parent))
 
-from eval_epsilon import select, tag  # noqa: E402
+from eval_epsilon import select, tag, trained_runs  # noqa: E402
+from omegaconf import OmegaConf  # noqa: E402
 
 
 def test_replays_each_epsilon_on_validation_seeds_and_reuses_them(formation_run, tmp_path):
@@ -42,6 +43,18 @@ def test_selection_takes_the_best_mean_and_the_smaller_epsilon_of_a_tie():
     table = select({0.03: [0.5, 0.7]})["candidates"]["0.03"]
     assert table["mean"] == 0.6 and table["runs"] == [0.5, 0.7]
     assert tag(0.03) == "val_eps0p03" and tag(0.0) == "val_eps0"
+
+
+def test_bots_and_runs_without_their_checkpoint_are_left_out(formation_run, tmp_path):
+    for name in ("learner", "bot", "archived"):
+        shutil.copytree(formation_run, tmp_path / name)
+    bot = OmegaConf.load(tmp_path / "bot" / "config.yaml")
+    bot.algo_name = "greedy"
+    del bot.algo["exploration"]  # a bot has no evaluation epsilon
+    OmegaConf.save(bot, tmp_path / "bot" / "config.yaml")
+    (tmp_path / "archived" / "checkpoint.pt").unlink()  # phalanx archive drops it
+    assert trained_runs([tmp_path], None) == {"mapf_dqn": [tmp_path / "learner"]}
+    assert trained_runs([tmp_path], ["mapf_dqn", "greedy"]) == {"mapf_dqn": [tmp_path / "learner"]}
 
 
 def test_bad_input_stops_in_one_sentence(tmp_path):
