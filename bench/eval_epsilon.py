@@ -24,16 +24,13 @@ from pathlib import Path
 
 import torch
 from omegaconf import OmegaConf
-from tune import summarize
+from tune import VALIDATION_OFFSET, summarize, validation_value
 
 from phalanx.checkpoint import CHECKPOINT
 from phalanx.cli import one_line, stop, usage_errors
-from phalanx.config import EvalConfig
 from phalanx.evaluation import evaluate_run
 
 EPSILONS = (0.0, 0.01, 0.03, 0.1, 0.2, 0.3)
-#: the validation episodes' seed offset, the one ``eval.select=best`` and bench/tune.py score on.
-VALIDATION_OFFSET = EvalConfig.validation_seed_offset
 
 
 def trained_runs(roots: list[Path], algos: list[str] | None) -> dict[str, list[Path]]:
@@ -75,7 +72,7 @@ def validation_score(run_dir: Path, epsilon: float, args: argparse.Namespace) ->
             "gif=false",
         ]
         fields = evaluate_run(run_dir, overrides)
-    return float(fields["coverage"] if "coverage" in fields else fields["return"])
+    return validation_value(fields)
 
 
 def select(scores: dict[float, list[float]]) -> dict:

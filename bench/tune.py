@@ -76,7 +76,11 @@ def validation_score(algo: str, candidate: dict, seed: int, extra: list[str], ro
         else:
             summary = train(compose(overrides), run_dir)
         record_overrides(run_dir, overrides)
-    fields = summary["eval"]
+    return validation_value(summary["eval"])
+
+
+def validation_value(fields: dict) -> float:
+    """The score of an evaluation's fields: coverage, or return for envs without coverage."""
     return float(fields["coverage"] if "coverage" in fields else fields["return"])
 
 

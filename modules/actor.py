@@ -44,6 +44,24 @@ def agent_action_spec(env: EnvBase, group: str) -> Composite:
     return Composite({group: Composite(action=single)})
 
 
+def epsilon_module(
+    env: EnvBase, group: str, epsilon: float, *, device, always_explore: bool
+) -> EGreedyModule:
+    """Uniform random actions for each agent of ``group`` with probability ``epsilon``: the
+    learner's exploration (its ``eps`` buffer set from the schedule; acts under the RANDOM
+    exploration type only) or, ``always_explore=True``, a fixed evaluation epsilon that acts
+    under every type (:class:`FixedEGreedyModule`)."""
+    egreedy = FixedEGreedyModule if always_explore else EGreedyModule
+    return egreedy(
+        spec=agent_action_spec(env, group),
+        eps_init=float(epsilon),
+        eps_end=0.0,
+        annealing_num_steps=1,
+        action_key=(group, "action"),
+        device=device,
+    )
+
+
 def make_q_actor(
     *,
     net: nn.Module,
@@ -81,15 +99,8 @@ def make_q_actor(
     ]
     if epsilon is not None:
         parameter = next(net.parameters(), None)
-        egreedy = FixedEGreedyModule if always_explore else EGreedyModule
+        device = env.device if parameter is None else parameter.device
         modules.append(
-            egreedy(
-                spec=agent_action_spec(env, group),
-                eps_init=float(epsilon),
-                eps_end=0.0,
-                annealing_num_steps=1,
-                action_key=(group, "action"),
-                device=env.device if parameter is None else parameter.device,
-            )
+            epsilon_module(env, group, epsilon, device=device, always_explore=always_explore)
         )
     return TensorDictSequential(*modules)

@@ -22,7 +22,7 @@ from __future__ import annotations
 from collections.abc import Sequence
 
 import torch
-from phalanx.modules.actor import FixedEGreedyModule, agent_action_spec
+from phalanx.modules.actor import epsilon_module
 from phalanx.modules.centralized import PooledTeamQNet
 from phalanx.modules.qnet import MultiAgentQNet, QNet, as_planes
 from phalanx.modules.recurrent import (
@@ -36,7 +36,6 @@ from tensordict.nn import TensorDictModule, TensorDictModuleBase, TensorDictSequ
 from torch import nn
 from torchrl.envs import EnvBase
 from torchrl.envs.utils import ExplorationType, exploration_type
-from torchrl.modules import EGreedyModule
 
 
 def straight_through_gumbel(logits: torch.Tensor, temperature: float = 1.0) -> torch.Tensor:
@@ -443,16 +442,9 @@ def make_gumbel_policy(
         )
     modules: list[TensorDictModuleBase] = [logits, GumbelSample(group=group, explore=explore)]
     if epsilon is not None:
-        parameter = next(actor.parameters())
-        egreedy = EGreedyModule if explore else FixedEGreedyModule
+        # without Gumbel sampling it is a fixed evaluation epsilon: it acts under every type
+        device = next(actor.parameters()).device
         modules.append(
-            egreedy(
-                spec=agent_action_spec(env, group),
-                eps_init=float(epsilon),
-                eps_end=0.0,
-                annealing_num_steps=1,
-                action_key=(group, "action"),
-                device=parameter.device,
-            )
+            epsilon_module(env, group, epsilon, device=device, always_explore=not explore)
         )
     return TensorDictSequential(*modules)
