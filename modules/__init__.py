@@ -14,11 +14,12 @@ from phalanx.modules.maddpg import (
     make_gumbel_policy,
     straight_through_gumbel,
 )
-from phalanx.modules.qnet import DuelingHead, GRUCell, MultiAgentQNet, QNet, make_head
+from phalanx.modules.qnet import AgentMeanNet, DuelingHead, GRUCell, MultiAgentQNet, QNet, make_head
 from phalanx.modules.random_policy import RandomGroupPolicy
 from phalanx.modules.recurrent import StatefulMultiAgentQNet, StatefulQModule, StatefulQNet
 
 __all__ = [
+    "AgentMeanNet",
     "CentralCritic",
     "DecentralizedQNet",
     "DuelingHead",

@@ -9,7 +9,8 @@ float inside) and the feature vector as ``(*B, n_agents, F)``, and writes the Q-
   view (parameter sharing); any number of agents.
 - ``share_params=False, centralized=False``: per-agent nets (MAPF-DQN), parameters stacked with
   ``TensorDict.from_modules`` and vmapped over the agent dim. With more agents than trained,
-  agent ``i`` uses network ``i mod n_agents`` (or the agents' mean: ``extra_agents="mean"``).
+  agent ``i`` uses network ``i mod n_agents`` (or the agents' mean: ``extra_agents="mean"``);
+  :class:`AgentMeanNet` runs every agent on the agents' mean network.
 - ``recurrent=True`` (shared or per-agent): a GRU unrolls over the ``frames`` stacked in the view
   (the env's history, newest first), DRQN-style from a zero state at every call.
 - ``share_params=True, centralized=True``: ``joint`` mode (thesis ch. 3 "tensorized" input): the
@@ -336,13 +337,24 @@ class MultiAgentQNet(MultiAgentNetBase):
             features.narrow(agent_dim, 0, self.n_agents),
             agent_dim,
         )
+        rest = self._on_mean(
+            view.narrow(agent_dim, self.n_agents, n_agents - self.n_agents),
+            features.narrow(agent_dim, self.n_agents, n_agents - self.n_agents),
+        )
+        return torch.cat([first, rest], agent_dim)
+
+    def forward_mean(self, observation: torch.Tensor, features: torch.Tensor) -> torch.Tensor:
+        """Every agent, however many, on the mean of the per-agent networks' weights (eq. 5.1's
+        theta^-, from the current weights)."""
+        if self.share_params or self.centralized:
+            raise ValueError("the agents' mean network needs per-agent nets (share_params=False).")
+        view = as_planes(observation, features, self.view_shape).to(features.dtype)
+        return self._on_mean(view, features)
+
+    def _on_mean(self, view: torch.Tensor, features: torch.Tensor) -> torch.Tensor:
         mean = self.params.apply(lambda p: p.mean(0), batch_size=[])
         with mean.to_module(self._empty_net, preserve_module_state=False):
-            rest = self._empty_net(
-                view.narrow(agent_dim, self.n_agents, n_agents - self.n_agents),
-                features.narrow(agent_dim, self.n_agents, n_agents - self.n_agents),
-            )
-        return torch.cat([first, rest], agent_dim)
+            return self._empty_net(view, features)
 
     def _per_agent(
         self, params: TensorDictBase, view: torch.Tensor, features: torch.Tensor, agent_dim: int
@@ -392,3 +404,16 @@ class MultiAgentQNet(MultiAgentNetBase):
         with self.params.to_module(self._empty_net, preserve_module_state=False):
             q_values = self._empty_net(joint_view, joint_features)
         return q_values.unflatten(-1, (n_agents, self.n_actions))
+
+
+class AgentMeanNet(nn.Module):
+    """A per-agent :class:`MultiAgentQNet` seen as one network: every agent acts with the mean
+    of the agents' current weights (MAPF-DQN's averaged network, eq. 5.1), each on its own
+    view; the per-agent parameters stay the ones that train."""
+
+    def __init__(self, net: MultiAgentQNet) -> None:
+        super().__init__()
+        self.net = net
+
+    def forward(self, observation: torch.Tensor, features: torch.Tensor) -> torch.Tensor:
+        return self.net.forward_mean(observation, features)

@@ -36,3 +36,4 @@ exploration:
   eval_epsilon: 0.0
 identical_init: true
 extra_agents: modulo
+test_network: own

@@ -21,6 +21,7 @@ from typing import Any, ClassVar
 import torch
 from tensordict import TensorDictBase
 from tensordict.nn import TensorDictModuleBase, TensorDictSequential
+from torch import nn
 from torchrl.envs import EnvBase
 from torchrl.modules import QValueModule
 from torchrl.objectives import DQNLoss, HardUpdate
@@ -84,9 +85,12 @@ class QLearner(Algorithm):
         return None
 
     def _make_actors(self, env: EnvBase):
-        common = {"net": self.net, "env": env, "group": self.group}
-        explore = make_q_actor(**common, epsilon=self.epsilon(0), value_module=self._value_module())
+        common = {"env": env, "group": self.group}
+        explore = make_q_actor(
+            net=self.net, **common, epsilon=self.epsilon(0), value_module=self._value_module()
+        )
         greedy = make_q_actor(
+            net=self.config.test_net(self.net),
             **common,
             epsilon=self.eval_epsilon or None,
             always_explore=True,
@@ -395,6 +399,10 @@ class DQNConfig(AlgorithmConfig):
     def _net_options(self) -> dict[str, Any]:
         """How the team's agents share the network: one shared net, or one joint net."""
         return {"share_params": True, "centralized": self.mode == "joint"}
+
+    def test_net(self, net: MultiAgentQNet) -> nn.Module:
+        """The network the greedy (evaluation) policy acts with: the trained one."""
+        return net
 
     def make_net(self, env: EnvBase, group: str, device, seed: int) -> MultiAgentQNet:
         """The team's network, initialised from ``seed``."""

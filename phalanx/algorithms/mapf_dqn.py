@@ -3,17 +3,24 @@ prioritized memory of the team's agent transitions, each agent training on its o
 target = the mean of the agents' weights (eq. 5.1) every tau steps, double target (eq. 5.2);
 chapter 5's values (lr 1e-4, gamma 0.9, batch 128, target every 10,000 steps, epsilon linear
 0.5 -> 0.01, memory 1e6). With more agents than trained (zero-shot evaluation), agent ``i``
-uses network ``i mod n`` or the agents' mean network (``extra_agents``)."""
+uses network ``i mod n`` or the agents' mean network (``extra_agents``); ``test_network=mean``
+evaluates every agent on the mean network."""
 
 from __future__ import annotations
 
 from dataclasses import dataclass, field
 from typing import Any, ClassVar
 
+from torch import nn
+
 from phalanx.algorithms.base import register
 from phalanx.algorithms.dqn import DQNConfig
 from phalanx.collectors.buffer import BufferConfig
 from phalanx.collectors.schedules import ExplorationConfig
+from phalanx.modules.qnet import AgentMeanNet, MultiAgentQNet
+
+#: what MAPF-DQN's agents act with at evaluation: each its own network, or the agents' mean.
+TEST_NETWORKS = ("own", "mean")
 
 
 @register
@@ -37,6 +44,28 @@ class MAPFDQNConfig(DQNConfig):
     extra_agents: str = "modulo"
     """Teams larger than trained (evaluation): agent ``i`` uses network ``i mod n``
     (``modulo``) or, beyond the trained agents, the agents' mean network (``mean``)."""
+    test_network: str = "own"
+    """What the agents act with in evaluations: each its own network (``own``, the thesis's
+    "each agent of the team has its own main network"; extra agents as ``extra_agents`` says)
+    or every agent the mean of the agents' current weights (``mean``: eq. 5.1's averaged
+    network, one copy per agent, each on its own view). Training is the same either way."""
+
+    def _check(self) -> None:
+        super()._check()
+        if self.test_network not in TEST_NETWORKS:
+            raise ValueError(
+                f"mapf_dqn test_network must be one of {TEST_NETWORKS}, got {self.test_network!r}."
+            )
+        if self.test_network == "mean" and self.stateful:
+            raise ValueError(
+                "mapf_dqn test_network=mean averages feed-forward or view-history nets; it "
+                "needs algo.sequence_length=0 with recurrent=true, got "
+                f"sequence_length={self.sequence_length}."
+            )
+
+    def test_net(self, net: MultiAgentQNet) -> nn.Module:
+        """Each agent's own network, or the agents' mean network (``test_network``)."""
+        return AgentMeanNet(net) if self.test_network == "mean" else net
 
     def _net_options(self) -> dict[str, Any]:
         """One network per agent, every one from the same weights (``identical_init``)."""

@@ -202,6 +202,47 @@ def test_sequence_options_are_checked(options, match, make_corridor):
         config.build(env=env, group="team0")
 
 
+def test_mapf_dqn_can_test_every_agent_on_the_mean_network():
+    env = FormationEnv(
+        num_envs=2, height=6, width=6, n_agents=3, view_radius=1, max_steps=6, seed=0
+    )
+    learner = tiny_config("mapf_dqn").build(env=env, group="team0", seed=0)
+    with torch.no_grad():
+        for value in learner.net.params.values(True, True):
+            value.add_(torch.randn_like(value))  # the agents' networks differ
+    td = env.reset()
+    own = q_outputs({"team0": learner}, td).get(("team0", "action_value"))
+    mean = tiny_config("mapf_dqn")
+    mean.test_network = "mean"
+    mean_learner = mean.build(env=env, group="team0", seed=0)
+    mean_learner.net.load_state_dict(learner.net.state_dict())
+    tested = q_outputs({"team0": mean_learner}, td).get(("team0", "action_value"))
+    explore = mean_learner.policy(explore=True)
+    with torch.no_grad():
+        trained = explore(td.clone()).get(("team0", "action_value"))
+    torch.testing.assert_close(trained, own)  # training acts with each agent's own network
+    single = learner.net.get_stateful_net()
+    weights = learner.net.params.data.apply(lambda p: p.mean(0), batch_size=[])
+    with torch.no_grad(), weights.to_module(single):
+        expected = single(td.get(("team0", "observation")).float(), td.get(("team0", "features")))
+    torch.testing.assert_close(tested, expected)
+    assert not torch.allclose(tested, own)
+
+
+@pytest.mark.parametrize(
+    "options,match",
+    [
+        ({"test_network": "average"}, "test_network must be one of"),
+        ({"test_network": "mean", **STATEFUL}, "test_network=mean averages"),
+    ],
+)
+def test_mapf_dqn_test_network_is_checked(options, match, make_corridor):
+    env = tiny_envs(make_corridor)["formation"]()
+    config = dataclasses.replace(tiny_config("mapf_dqn"), **options)
+    with pytest.raises(ValueError, match=match):
+        config.build(env=env, group="team0")
+
+
 def test_a_sequence_memory_needs_whole_sequences_per_batch(make_corridor):
     env = tiny_envs(make_corridor)["formation"]()
     config = dataclasses.replace(tiny_config("ddqn"), recurrent=True, sequence_length=4)

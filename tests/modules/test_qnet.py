@@ -3,6 +3,7 @@
 import pytest
 import torch
 from phalanx.modules import (
+    AgentMeanNet,
     DuelingHead,
     GRUCell,
     HeadFineTuner,
@@ -282,6 +283,24 @@ def test_extra_agents_can_use_the_mean_network():
             centralized=False,
             extra_agents="average",
         )
+
+
+@pytest.mark.parametrize("team", [2, 3, 5])  # fewer, as many and more agents than networks
+def test_agent_mean_net_runs_every_agent_on_the_mean_weights(team):
+    net = make_net(n_agents=3, share_params=False)
+    with torch.no_grad():
+        for value in net.params.values(True, True):
+            value.add_(torch.randn_like(value))  # the agents' networks differ
+    observation, features = inputs(2, team)
+    q_values = AgentMeanNet(net)(observation, features)
+    single = net.get_stateful_net()
+    mean = net.params.data.apply(lambda p: p.mean(0), batch_size=[])
+    with mean.to_module(single):
+        expected = single(observation.float(), features)
+    torch.testing.assert_close(q_values, expected)
+    assert not torch.allclose(q_values, net(observation, features)[:, :team])
+    with pytest.raises(ValueError, match="per-agent nets"):
+        AgentMeanNet(make_net(share_params=True))(observation, features)
 
 
 def test_gru_cell_matches_torch_gru_cell():
