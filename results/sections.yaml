@@ -108,24 +108,37 @@ sections:
     settings: [env.height, env.width, env.n_landmarks, env.view_radius, env.max_steps,
                env.idle_reward, algo.n_step, train.total_frames]
 
-  - title: "Pattern formation: MAPF-DQN's agents beyond the trained team, no assist"
+  - title: "Pattern formation: MAPF-DQN's agents on the mean network, no assist"
     folders: ["fair_none_after_fix/mapf_dqn_*"]
     text: >-
-      The headline's `mapf_dqn` runs (trained with 30 agents, one network each) on the
-      zero-shot shapes, which have more agents: agent `i` acts with network `i mod 30`
+      The headline's `mapf_dqn` runs (trained with 30 agents, one network each) evaluated
+      again, the same trainings and episodes, with two other ways of using the mean of the 30
+      networks, the network the averaged target is made of (eq. 5.1). Beyond the trained team:
+      on the zero-shot shapes, which have more agents, agent `i` acts with network `i mod 30`
       (`algo.extra_agents=modulo`, the default; the first section's columns) or, beyond the
-      first 30, with the mean of the 30 networks, the network the averaged target is made of
-      (`algo.extra_agents=mean`; the `_mean` columns, `phalanx evaluate <run>
-      algo.extra_agents=mean ... tag=x16_mean` and so on, with the first section's shape overrides,
-      the same episodes). The mean network covers 0.02 more of the X, 0.015 less of the
-      mandala and 0.03 less of the 150x150 X, and the same elsewhere (within 0.005): neither
-      way of serving the extra agents lifts `mapf_dqn` above the greedy bot on the X or the O.
-      Only a zero-shot ablation: it cannot be chosen on validation patterns, whose teams are
-      the trained size, so the default stays `modulo`.
+      first 30, with the mean network (`algo.extra_agents=mean`, the `_mean` columns). Every
+      agent: `algo.test_network=mean` makes all of them, however many, act with the mean
+      network, each on its own view (the `_meannet` columns); `val_own` and `val_mean` are 32
+      validation episodes of the training distribution (`seed + 20000`, 30 agents) with each
+      agent's own network and with the mean one. The extra agents on the mean network cover
+      0.02 more of the X, 0.015 less of the mandala and 0.03 less of the 150x150 X, and the
+      same elsewhere (within 0.005). Every agent on the mean network covers more of the X
+      (0.87 against 0.83, above the greedy bot's 0.86, on two seeds 0.90 and 0.92, the third
+      0.78 as with its own networks), as much of the O (0.89 against 0.88, below the bot's
+      0.91), the house, the dolphin and the mandala (within 0.015), and less of the 150x150 X
+      (0.68 against 0.71) and of the validation patterns (0.749 against 0.764): blind agents
+      on the mean network go straight on more often. Neither is chosen: the validation
+      patterns, the only ones a choice may look at, favour each agent's own network (and
+      their teams are the trained size, where `extra_agents` plays no part), so the defaults
+      stay `own` and `modulo`. Commands: `phalanx evaluate <run> algo.test_network=mean ...
+      tag=x16_meannet` (or `algo.extra_agents=mean ... tag=x16_mean`) with the first
+      section's shape overrides; `phalanx evaluate <run> eval.seed_offset=20000 episodes=32
+      algo.test_network=<own|mean> tag=val_<own|mean>`.
     algos: [mapf_dqn]
     fields: []
-    tags: [x16, x16_mean, o16, o16_mean, house16, house16_mean, dolphin16, dolphin16_mean,
-           mandala16, mandala16_mean, x150, x150_mean]
+    tags: [val_own, val_mean, x16, x16_mean, x16_meannet, o16, o16_mean, o16_meannet, house16,
+           house16_mean, house16_meannet, dolphin16, dolphin16_mean, dolphin16_meannet,
+           mandala16, mandala16_mean, mandala16_meannet, x150, x150_mean, x150_meannet]
     settings: [env.height, env.width, env.n_landmarks, env.max_steps, train.total_frames]
 
   - title: "Pattern formation: the comparison before the fix of the env's last reward, two tracks"
