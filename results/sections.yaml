@@ -685,13 +685,9 @@ sections:
 
   - title: "Pattern formation: several teams after the fix of the env's last reward, no assist"
     folders: [teams_none_after_fix, "fair_none_after_fix/m*", "fair_none_after_fix/c*",
-              teams_none/bots/0, teams_none/bots/4, teams_none/bots/8, teams_none/bots/12,
-              teams_none/bots/16, teams_none/bots/20, teams_none/bots/1, teams_none/bots/5,
-              teams_none/bots/9, teams_none/bots/13, teams_none/bots/17, teams_none/bots/21,
-              teams_none/bots/2, teams_none/bots/6, teams_none/bots/10, teams_none/bots/14,
-              teams_none/bots/18, teams_none/bots/22, fair_none/bots]
+              teams_none/bots, fair_none/bots]
     text: >-
-      Figures 5.5-5.7 remade after the fix of the env's last reward, so far with one to four
+      Figures 5.5-5.7 remade after the fix of the env's last reward, with one to five
       teams (docs/figures/ch5_teams.png and ch5_teams_returns.png): `phalanx train env=formation experiment=quick assist=none algo=<algo> seed=S
       env.n_teams=T threads=1 'eval.zero_shot=[]'` for `mapf_dqn`, `centralized` and
       `maddpg`, seeds 0-2, every learner with today's tuned values (`centralized` the rate
@@ -707,9 +703,11 @@ sections:
       0.05 and `centralized` 0.60 ± 0.05 (seeds 0.55-0.65), level with the bot (before the
       fix 0.67, 0.65 and 0.70). With four `mapf_dqn` still covers the most (0.62 ± 0.01),
       `centralized` 0.60 ± 0.04 and `maddpg` 0.57 ± 0.06 (seeds 0.51-0.61), all above the
-      bot's 0.55 (before the fix 0.64, 0.66 and 0.57). Coverage falls with the number of teams
-      for every method. Five teams are still to be remade; until then the next section is the
-      sweep there.
+      bot's 0.55 (before the fix 0.64, 0.66 and 0.57). With five `mapf_dqn` covers 0.62 ±
+      0.01, as with four, `centralized` 0.56 ± 0.04, above the bot's 0.51, and `maddpg` 0.47 ±
+      0.09 (seeds 0.37-0.53), below it (before the fix 0.61, 0.61 and 0.48). Coverage falls
+      with the number of teams for every method, least for `mapf_dqn`, which from three teams
+      on covers the most.
     against: env.n_teams
     algos: [mapf_dqn, centralized, maddpg, greedy, random]
     fields: [coverage, success_rate, return]

@@ -1,0 +1,9 @@
+- env=formation
+- experiment=quick
+- assist=none
+- algo=maddpg
+- seed=2
+- env.n_teams=5
+- threads=1
+- train.progress=False
+- eval.zero_shot=[]
