@@ -159,6 +159,9 @@ class FormationConfig(EnvConfig):
     """Append two planes of the agent's own memory of the episode, egocentric and coarse:
     blocks of ``(2k+1) x (2k+1)`` cells around it holding a cell it has never seen, and a cell
     it last saw as a free landmark of its team (learned memory: no rule chooses moves)."""
+    position_features: bool = True
+    """Give each agent its own position (row / H, col / W) among its features; ``false``
+    leaves those two entries 0: the agent knows what it sees, its last action and reward."""
 
     def __post_init__(self) -> None:
         _positive(self, "height", "width", "n_agents", "n_landmarks", "n_teams", "max_steps")

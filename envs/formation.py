@@ -12,7 +12,8 @@ Observation          ``(team, "observation")`` uint8 ``[B, n, C, 2k+1, 2k+1]`` 0
                      ``n_teams + 3``; ``history=True`` appends the previous frames
                      (``history_frames * C`` planes, newest first).
                      ``(team, "features")`` float ``[B, n, 9]``: last action one-hot (5), last
-                     reward, row / H, col / W, free own landmarks in view / (2k+1)^2.
+                     reward, row / H, col / W (0 and 0 with ``position_features=False``),
+                     free own landmarks in view / (2k+1)^2.
                      ``(team, "committed")`` bool ``[B, n]``; ``(team, "position")`` int64
                      ``[B, n, 2]`` (row, col) and ``(team, "last_action")`` int64 ``[B, n]``
                      for policies that read them by name (the assists).
@@ -176,6 +177,9 @@ class FormationEnv(GridEnvBase):
         history: append the previous frames' planes to the observation (thesis: t and t-1).
         history_frames: frames in that history, newest first (2: the thesis's t and t-1).
         memory: append the two memory planes (see the module docstring).
+        position_features: put the agent's own position (row / H, col / W) in its features;
+            ``False`` leaves those two entries 0, so an agent knows only what it sees, its
+            last action and reward.
         device: torch device of every tensor.
         seed: seed of the env's generator (shapes, obstacles, spawns, contested cells).
 
@@ -205,6 +209,7 @@ class FormationEnv(GridEnvBase):
         history: bool = False,
         history_frames: int = 2,
         memory: bool = False,
+        position_features: bool = True,
         device: torch.device | str = "cpu",
         seed: int | None = None,
     ) -> None:
@@ -226,6 +231,7 @@ class FormationEnv(GridEnvBase):
         #: frames stacked in each observation, newest first (1 without history).
         self.n_frames = history_frames if self.history else 1
         self.memory = bool(memory)
+        self.position_features = bool(position_features)
         self.obstacle_density = float(obstacle_density)
         self.random_shape = landmarks is None
         cells = self.height * self.width
@@ -629,7 +635,7 @@ class FormationEnv(GridEnvBase):
             [
                 torch.nn.functional.one_hot(self._last_action, 5).float(),
                 self._last_reward.unsqueeze(-1),
-                self._pos.float() / self._grid_scale,
+                self._pos.float() / self._grid_scale * self.position_features,
                 landmarks_seen.unsqueeze(-1),
             ],
             dim=-1,

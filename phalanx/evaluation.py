@@ -508,6 +508,13 @@ def check_same_views(trained_on: EnvBase, evaluated_on: EnvBase) -> None:
                     f"evaluation env gives {evaluated[key]}: overrides may change the grid, the "
                     "shape and the team size, not the view radius, the history or the teams"
                 )
+    trained = getattr(trained_on, "position_features", None)
+    evaluated = getattr(evaluated_on, "position_features", None)
+    if trained != evaluated:
+        raise ValueError(
+            f"the run's networks were trained with env.position_features={trained}, the "
+            f"evaluation env has env.position_features={evaluated}: evaluate with the same value"
+        )
 
 
 def evaluate_run(run_dir: str | Path, overrides: list[str] | tuple[str, ...] = ()) -> dict:

@@ -19,3 +19,4 @@ success_threshold: 0.85
 history: false
 history_frames: 2
 memory: false
+position_features: true

@@ -88,6 +88,11 @@ def test_evaluate_bad_override(formation_run: Path, override: str, capsys) -> No
     assert override.split("=")[0].removeprefix("env.") in capsys.readouterr().err
 
 
+def test_evaluate_refuses_other_position_features(formation_run: Path, capsys) -> None:
+    assert main(["evaluate", str(formation_run), "env.position_features=false"]) == 2
+    assert "env.position_features=False" in capsys.readouterr().err
+
+
 def test_alive_ratio_and_win_at_episode_end() -> None:
     """phi = v / max(w, 1): 2 survivors against none -> 2; none on both sides -> 0."""
     td = TensorDict(

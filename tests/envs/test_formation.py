@@ -327,6 +327,18 @@ def test_observation_planes_and_features_of_a_layout():
     assert features[8].item() == pytest.approx(1 / 9)
 
 
+def test_without_position_features_an_agent_is_not_told_where_it_is():
+    env = make("#A.\n.AL\n...", view_radius=1, position_features=False)
+    td = env.reset()
+    assert td["team0", "features"][0, :, 6:8].abs().sum() == 0
+    assert td["team0", "position"][0, 1].tolist() == [1, 1]  # the assists still read it
+    td = act(env, td, [DOWN, RIGHT])
+    features = td["team0", "features"][0]
+    assert features[:, 6:8].abs().sum() == 0
+    assert features[0, :5].tolist() == [0, 0, 1, 0, 0]
+    assert features[1, :5].tolist() == [0, 0, 0, 0, 1]
+
+
 def test_history_stacks_the_previous_frame():
     env = FormationEnv(
         num_envs=2, height=7, width=7, n_agents=5, view_radius=2, max_steps=20, history=True,
