@@ -15,8 +15,9 @@ install-test:
 run: install
 	OMP_NUM_THREADS=2 $(PYTHON) -m phalanx train
 
+# one test process per core (pytest-xdist; every test runs one torch thread)
 test: install-test
-	$(PYTHON) -m pytest -p no:cacheprovider tests
+	$(PYTHON) -m pytest -p no:cacheprovider -n auto tests
 	$(PYTHON) -m ruff check .
 
 lint:

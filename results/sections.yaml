@@ -141,6 +141,28 @@ sections:
            mandala16, mandala16_mean, mandala16_meannet, x150, x150_mean, x150_meannet]
     settings: [env.height, env.width, env.n_landmarks, env.max_steps, train.total_frames]
 
+  - title: "Pattern formation: MAPF-DQN below the greedy bot on the X and the O, probes, no assist"
+    folders: ["fair_none_after_fix/mapf_dqn_*", budget_none, nopos_none]
+    text: >-
+      The headline's `mapf_dqn` (the first row: 100,000 frames, each agent told its position
+      among its features) next to the same learner trained with twice the frames
+      (`train.total_frames=200000`, exploration and the importance weights' schedule
+      stretched with it) and without the position features (`env.position_features=false`:
+      the features' row / H and col / W are 0), seeds 0-2, evaluated like the first section
+      (`val_own`: 32 validation episodes of the training distribution, `seed + 20000`; the
+      shapes 16 episodes each, at the end of training). Twice the frames does not lift the
+      late-episode plateau of the first section's completion curves: validation 0.766
+      against 0.764, the X 0.84 against 0.83, the O 0.87 against 0.88, and less of the
+      dolphin (0.74 against 0.77) and of the 150x150 X (0.65 against 0.71). Without its
+      position an agent does far worse on every shape but the mandala (the X 0.69, the O 0.77,
+      the 150x150 X 0.52) and on validation (0.746): the position features are part of how
+      the agents spread out, not the cause of the circuits.
+    algos: [mapf_dqn]
+    fields: [coverage]
+    tags: [val_own, x, o, house, dolphin, mandala, x150]
+    settings: [train.total_frames, env.position_features, algo.buffer.batch_size,
+               algo.updates_per_batch, algo.target_update_interval]
+
   - title: "Pattern formation: the comparison before the fix of the env's last reward, two tracks"
     folders: ["fair_none/learners/[0-2]", "fair_none/learners/[6-8]", fair_none/bots, fair_none_central, fair_none_ddqn, fair_search]
     tracks: assist

@@ -1,0 +1,8 @@
+- env=formation
+- experiment=quick
+- assist=none
+- algo=mapf_dqn
+- seed=0
+- train.total_frames=200000
+- threads=1
+- train.progress=False
