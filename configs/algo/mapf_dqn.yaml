@@ -37,3 +37,4 @@ exploration:
 identical_init: true
 extra_agents: modulo
 test_network: own
+consensus: 0.0

@@ -110,9 +110,15 @@ class QLearner(Algorithm):
         """torchrl's HardUpdate counts ``interval + 1`` steps between copies: ask for tau - 1."""
         if not self.delay_value:
             return None
-        updater_class = AgentMeanHardUpdate if self.per_agent else HardUpdate
         interval = self.config.target_update_interval - 1
-        updater = updater_class(self.loss, value_network_update_interval=interval)
+        if self.per_agent:
+            updater = AgentMeanHardUpdate(
+                self.loss,
+                value_network_update_interval=interval,
+                consensus=self.config.target_consensus(),
+            )
+        else:
+            updater = HardUpdate(self.loss, value_network_update_interval=interval)
         if not updater.initialized:
             updater.init_()
         if self.per_agent:
@@ -403,6 +409,11 @@ class DQNConfig(AlgorithmConfig):
     def test_net(self, net: MultiAgentQNet) -> nn.Module:
         """The network the greedy (evaluation) policy acts with: the trained one."""
         return net
+
+    def target_consensus(self) -> float:
+        """Share of the way each per-agent network moves to the agents' mean at every target
+        update (0: none)."""
+        return 0.0
 
     def make_net(self, env: EnvBase, group: str, device, seed: int) -> MultiAgentQNet:
         """The team's network, initialised from ``seed``."""

@@ -50,8 +50,15 @@ class MAPFDQNConfig(DQNConfig):
     or every agent the mean of the agents' current weights (``mean``: eq. 5.1's averaged
     network, one copy per agent, each on its own view). Training is the same either way."""
 
+    consensus: float = 0.0
+    """At every target update, after the target is set to the agents' mean, each agent's
+    network moves this share of the way to it (0: independent networks, the thesis; 1: every
+    agent restarts from the mean)."""
+
     def _check(self) -> None:
         super()._check()
+        if not 0.0 <= self.consensus <= 1.0:
+            raise ValueError(f"mapf_dqn consensus must be in [0, 1], got {self.consensus!r}.")
         if self.test_network not in TEST_NETWORKS:
             raise ValueError(
                 f"mapf_dqn test_network must be one of {TEST_NETWORKS}, got {self.test_network!r}."
@@ -62,6 +69,9 @@ class MAPFDQNConfig(DQNConfig):
                 "needs algo.sequence_length=0 with recurrent=true, got "
                 f"sequence_length={self.sequence_length}."
             )
+
+    def target_consensus(self) -> float:
+        return self.consensus
 
     def test_net(self, net: MultiAgentQNet) -> nn.Module:
         """Each agent's own network, or the agents' mean network (``test_network``)."""

@@ -229,10 +229,34 @@ def test_mapf_dqn_can_test_every_agent_on_the_mean_network():
     assert not torch.allclose(tested, own)
 
 
+@pytest.mark.parametrize("consensus", [0.0, 0.5, 1.0])
+def test_mapf_dqn_consensus_moves_each_network_toward_the_mean(consensus):
+    env = FormationEnv(
+        num_envs=2, height=6, width=6, n_agents=3, view_radius=1, max_steps=6, seed=0
+    )
+    config = dataclasses.replace(tiny_config("mapf_dqn"), consensus=consensus)
+    learner = config.build(env=env, group="team0", seed=0)
+    params = learner.net.params
+    with torch.no_grad():
+        for value in params.values(True, True):
+            value.add_(torch.randn_like(value))
+    before = params.detach().clone()
+    mean = before.apply(lambda p: p.mean(0, keepdim=True).expand_as(p))
+    learner.target_updater.step()  # torchrl counts interval + 1 steps: the first only counts
+    torch.testing.assert_close(params.detach(), before)
+    learner.target_updater.step()
+    expected = before.apply(lambda p, m: p + consensus * (m - p), mean)
+    torch.testing.assert_close(params.detach(), expected)
+    target = learner.loss.target_value_network_params
+    for value in target.values(True, True):
+        torch.testing.assert_close(value, value[:1].expand_as(value))
+
+
 @pytest.mark.parametrize(
     "options,match",
     [
         ({"test_network": "average"}, "test_network must be one of"),
+        ({"consensus": 1.5}, r"consensus must be in \[0, 1\]"),
         ({"test_network": "mean", **STATEFUL}, "test_network=mean averages"),
     ],
 )
