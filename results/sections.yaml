@@ -163,6 +163,35 @@ sections:
     settings: [train.total_frames, env.position_features, algo.buffer.batch_size,
                algo.updates_per_batch, algo.target_update_interval]
 
+  - title: "Pattern formation: MAPF-DQN's minibatch and its networks' consensus, probes, no assist"
+    folders: ["fair_none_after_fix/mapf_dqn_*", batch_none]
+    text: >-
+      The headline's `mapf_dqn` (the first row of each kind: minibatches of 32 per agent, 32
+      optimizer steps per batch of 800 frames, a target every 200 steps, the rate 1e-4) next
+      to the same learner at the same replay ratio with larger minibatches and fewer steps
+      (64 x 16 and 128 x 8, the target every 100 and 50 steps, so at the same pace in frames),
+      at the same rate or at a rate grown with the minibatch (2e-4 and 4e-4), and with its
+      agents' networks pulled toward their mean (`algo.consensus=c`: at every target update
+      each network moves the share `c` of the way to the agents' mean), seeds 0-2, evaluated
+      like the previous section. At the same rate the larger minibatches lose coverage
+      everywhere (validation 0.71 and 0.68 against 0.76): half or a quarter of the gradient
+      steps at the same step size learn less. With the rate doubled, 64 x 16 is level on
+      validation (0.766 ± 0.009 against 0.764 ± 0.016), the X, the house and the dolphin,
+      0.02 lower on the O, and higher on the mandala (0.53 against 0.49) and the 150x150 X
+      (0.75 ± 0.03 against 0.71 ± 0.08); its main job runs 1.16-1.22x the agent transitions
+      per CPU second (`bench/results/train_batch64.jsonl`, docs/benchmarks.md). 128 x 8 at 4e-4
+      is level on validation (0.761) and lower on the O, the dolphin and the 150x150 X (0.64).
+      Consensus lowers validation coverage (0.755 at 0.2, 0.736 at 0.5) and the X (0.80 and
+      0.78), though one seed at 0.2 covered 0.88 of the X and 0.90 of the O: its other two
+      seeds covered 0.82 and 0.70. None lifts `mapf_dqn` above the greedy bot (0.86 and 0.91)
+      on the X and the O, and none is chosen by validation, so the preset is unchanged. The
+      probes' train times are those of two or three jobs sharing the two cores, not a timing.
+    algos: [mapf_dqn]
+    fields: [coverage]
+    tags: [val_own, x, o, house, dolphin, mandala, x150]
+    settings: [algo.buffer.batch_size, algo.updates_per_batch, algo.target_update_interval,
+               algo.lr, algo.consensus]
+
   - title: "Pattern formation: the comparison before the fix of the env's last reward, two tracks"
     folders: ["fair_none/learners/[0-2]", "fair_none/learners/[6-8]", fair_none/bots, fair_none_central, fair_none_ddqn, fair_search]
     tracks: assist

@@ -1,0 +1,11 @@
+- env=formation
+- experiment=quick
+- assist=none
+- algo=mapf_dqn
+- seed=2
+- algo.buffer.batch_size=128
+- algo.updates_per_batch=8
+- algo.target_update_interval=50
+- algo.lr=0.0004
+- threads=1
+- train.progress=False

@@ -1,0 +1,10 @@
+- env=formation
+- experiment=quick
+- assist=none
+- algo=mapf_dqn
+- seed=0
+- algo.buffer.batch_size=64
+- algo.updates_per_batch=16
+- algo.target_update_interval=100
+- threads=1
+- train.progress=False

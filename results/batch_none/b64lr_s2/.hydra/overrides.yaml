@@ -1,0 +1,11 @@
+- env=formation
+- experiment=quick
+- assist=none
+- algo=mapf_dqn
+- seed=2
+- algo.buffer.batch_size=64
+- algo.updates_per_batch=16
+- algo.target_update_interval=100
+- algo.lr=0.0002
+- threads=1
+- train.progress=False

@@ -1,0 +1,8 @@
+- env=formation
+- experiment=quick
+- assist=none
+- algo=mapf_dqn
+- seed=1
+- algo.consensus=0.5
+- threads=1
+- train.progress=False
