@@ -14,9 +14,11 @@ intro: >-
   hand-written bots (`greedy`, `scripted`) and a random policy (`random`), none of which
   trains. Formation runs made before a fix of the env's last reward stored every episode's
   last reward as 0 in training (results/README.md): the first formation section, its
-  epsilon-greedy evaluation, the agents' behaviour, the choice of the last or the best networks, the view radius and the several
-  teams after the fix (their titles say so), the sanity task and the per-action critic's probe
-  are made after the fix, the other formation tables before it.
+  epsilon-greedy evaluation, MAPF-DQN's mean network and its probes (the X and the O, the
+  minibatch and consensus), the agents' behaviour, the choice of the last or the best
+  networks, the view radius and the several teams after the fix (their titles say so), the
+  sanity task and the per-action critic's probe are made after the fix, the other formation
+  tables before it.
 sections:
   - title: "Pattern formation: MAPF-DQN against the baselines, two tracks"
     folders: [fair_none_after_fix, fair_none/bots, fair_search_after_fix, fair_search/bots]
